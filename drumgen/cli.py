@@ -1,0 +1,264 @@
+"""The ``drumgen`` command. Thin: every verb calls the library.
+
+Exit codes: 0 success; 1 a comparison or check failed; 2 bad input (one line on stderr,
+``error: ...``, no traceback) or a verb that is not built yet.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+from drumgen.errors import DrumgenError
+
+PRESETS = ("small", "poeschel1995-spheres", "poeschel1995-clumps")
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that exits 2 with a one-line ``error:`` message."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        sys.stderr.write(f"error: {self.prog}: {message}\n")
+        raise SystemExit(2)
+
+
+def _fail(message: str) -> int:
+    sys.stderr.write(f"error: {message}\n")
+    return 2
+
+
+# --------------------------------------------------------------------------------------
+# scene
+# --------------------------------------------------------------------------------------
+
+
+def cmd_scene_new(args: argparse.Namespace) -> int:
+    from drumgen.presets import preset_text
+
+    text = preset_text(args.preset)
+    from drumgen.atomic import write_text
+
+    write_text(Path(args.out), text)
+    print(f"wrote {args.out} (preset {args.preset})")
+    return 0
+
+
+def cmd_scene_validate(args: argparse.Namespace) -> int:
+    from drumgen.scene import load_scene
+
+    scene = load_scene(args.file)
+    print(f"{args.file}: valid scene {scene.name!r} ({scene.grains.model}, "
+          f"{scene.grains.n_grains()} grains)")
+    return 0
+
+
+def cmd_scene_explain(args: argparse.Namespace) -> int:
+    from drumgen.explain import explain_text
+    from drumgen.scene import load_scene
+
+    scene = load_scene(args.file)
+    print(explain_text(scene, packing_path=args.packing))
+    return 0
+
+
+# --------------------------------------------------------------------------------------
+# engines
+# --------------------------------------------------------------------------------------
+
+
+def cmd_settle(args: argparse.Namespace) -> int:
+    from drumgen.settle import settle
+    from drumgen.scene import load_scene
+
+    scene = load_scene(args.scene)
+    path = settle(scene, scene_path=Path(args.scene), out=Path(args.out) if args.out else None,
+                  engine=args.engine, force=args.force)
+    print(f"settled state: {path}")
+    return 0
+
+
+def cmd_deck(args: argparse.Namespace) -> int:
+    from drumgen.engines import get_engine
+    from drumgen.scene import load_scene
+
+    scene = load_scene(args.scene)
+    engine = get_engine(args.engine)
+    if args.job:
+        path = engine.write_job(scene, Path(args.scene), Path(args.out), scheduler=args.job,
+                                ranks=args.ranks, templates=args.templates)
+        print(f"wrote {path}")
+        return 0
+    deck = engine.render(scene, Path(args.out), scene_path=Path(args.scene),
+                         templates=Path(args.templates) if args.templates else None)
+    print(f"wrote {deck.entry}")
+    return 0
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from drumgen.engines import get_engine
+    from drumgen.scene import load_scene
+
+    resume = Path(args.resume) if args.resume else None
+    if resume is not None:
+        scene_path = resume / "scene.toml"
+        out = resume
+    else:
+        if not args.scene or not args.out:
+            return _fail("run: give SCENE and --out DIR (or --resume DIR)")
+        scene_path, out = Path(args.scene), Path(args.out)
+    scene = load_scene(scene_path)
+    engine = get_engine(args.engine)
+    manifest = engine.run(
+        scene, out, scene_path=scene_path, ranks=args.ranks, resume=resume is not None,
+        allow_unstable_dt=args.allow_unstable_dt, progress=not args.quiet,
+        templates=Path(args.templates) if args.templates else None,
+    )
+    if not manifest.get("completed"):
+        return _fail(f"run incomplete: {manifest.get('failure')}")
+    print(f"{out}: {manifest['steps']} steps of {manifest['particles']} particles in "
+          f"{manifest['wall_s']:.1f} s ({manifest['particle_steps_per_s']:.3g} particle-steps/s)")
+    return 0
+
+
+def cmd_observe(args: argparse.Namespace) -> int:
+    from drumgen.observables.run import observe_run
+
+    _df, summary = observe_run(Path(args.dir), names=args.names, all_=args.all)
+    print(f"{args.dir}: wrote observables.csv, summary.json and plots "
+          f"({', '.join(sorted(summary.get('observables', [])))})")
+    return 0
+
+
+def cmd_compare(args: argparse.Namespace) -> int:
+    from drumgen.compare import run_compare
+
+    ok = run_compare(Path(args.scene), [e.strip() for e in args.engines.split(",") if e.strip()],
+                     Path(args.out), tiers=args.tiers)
+    return 0 if ok else 1
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    from drumgen.bench import run_bench
+
+    return run_bench(args.what, Path(args.out), full=args.full)
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from drumgen.sweep import run_sweep
+
+    return run_sweep(args)
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    from drumgen.demo import run_demo
+
+    return run_demo(Path(args.out), engines=args.engines)
+
+
+# --------------------------------------------------------------------------------------
+# parser
+# --------------------------------------------------------------------------------------
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="drumgen", description=__doc__.splitlines()[0])
+    from drumgen import __version__
+
+    p.add_argument("--version", action="version", version=f"drumgen {__version__}")
+    sub = p.add_subparsers(dest="verb", required=True, parser_class=_Parser)
+
+    scene = sub.add_parser("scene", help="create, validate and explain scene files")
+    ssub = scene.add_subparsers(dest="action", required=True, parser_class=_Parser)
+    new = ssub.add_parser("new", help="write a preset scene")
+    new.add_argument("--preset", required=True, choices=PRESETS)
+    new.add_argument("--out", required=True)
+    new.set_defaults(func=cmd_scene_new)
+    val = ssub.add_parser("validate", help="check a scene file")
+    val.add_argument("file")
+    val.set_defaults(func=cmd_scene_validate)
+    exp = ssub.add_parser("explain", help="print effects, derived quantities and dt limits")
+    exp.add_argument("file")
+    exp.add_argument("--packing", default=None, help="a packing/settled dump for the dt limits")
+    exp.set_defaults(func=cmd_scene_explain)
+
+    st = sub.add_parser("settle", help="settle the packing under gravity (shared start state)")
+    st.add_argument("scene")
+    st.add_argument("--out", default=None, help="where to write the settled state (default: cache)")
+    st.add_argument("--engine", default="lammps", choices=("lammps", "reference"))
+    st.add_argument("--force", action="store_true", help="recompute even if cached")
+    st.set_defaults(func=cmd_settle)
+
+    dk = sub.add_parser("deck", help="render an engine deck")
+    dk.add_argument("scene")
+    dk.add_argument("--engine", required=True, choices=("lammps", "liggghts"))
+    dk.add_argument("--out", required=True)
+    dk.add_argument("--templates", default=None, help="a folder of user templates, searched first")
+    dk.add_argument("--job", default=None, choices=("slurm",), help="write a batch job script")
+    dk.add_argument("--ranks", type=int, default=1)
+    dk.set_defaults(func=cmd_deck)
+
+    rn = sub.add_parser("run", help="run a scene with an engine")
+    rn.add_argument("scene", nargs="?")
+    rn.add_argument("--engine", required=True, choices=("reference", "lammps", "liggghts"))
+    rn.add_argument("--out", default=None)
+    rn.add_argument("--resume", default=None, help="continue an interrupted run in DIR")
+    rn.add_argument("--ranks", type=int, default=1)
+    rn.add_argument("--templates", default=None)
+    rn.add_argument("--allow-unstable-dt", action="store_true")
+    rn.add_argument("--quiet", action="store_true", help="no progress bar")
+    rn.set_defaults(func=cmd_run)
+
+    ob = sub.add_parser("observe", help="compute observables of a run directory")
+    ob.add_argument("dir")
+    ob.add_argument("--all", action="store_true", help="every observable, not only the scene's")
+    ob.add_argument("--names", nargs="*", default=None)
+    ob.set_defaults(func=cmd_observe)
+
+    cp = sub.add_parser("compare", help="cross-validate engines on one scene")
+    cp.add_argument("scene")
+    cp.add_argument("--engines", default="reference,lammps,liggghts")
+    cp.add_argument("--out", required=True)
+    cp.add_argument("--tiers", default="1,2,3,4")
+    cp.set_defaults(func=cmd_compare)
+
+    bn = sub.add_parser("bench", help="benchmarks: throughput, accuracy, stability, dumps")
+    bn.add_argument("what", choices=("throughput", "accuracy", "stability", "dumps"))
+    bn.add_argument("--out", required=True)
+    bn.add_argument("--full", action="store_true", help="full sizes (slow)")
+    bn.set_defaults(func=cmd_bench)
+
+    sw = sub.add_parser("sweep", help="parameter sweeps (resumable; cluster job scripts)")
+    sw.add_argument("scene", nargs="?")
+    sw.add_argument("--vary", action="append", default=[])
+    sw.add_argument("--engine", default="lammps")
+    sw.add_argument("--ranks", type=int, default=1)
+    sw.add_argument("--jobs", type=int, default=1)
+    sw.add_argument("--out", default=None)
+    sw.add_argument("--resume", default=None)
+    sw.add_argument("--job", default=None, choices=("slurm",))
+    sw.set_defaults(func=cmd_sweep)
+
+    dm = sub.add_parser("demo", help="the main job on the small preset")
+    dm.add_argument("--out", default="demo_out")
+    dm.add_argument("--engines", default="reference,lammps,liggghts")
+    dm.set_defaults(func=cmd_demo)
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    func: Callable[[argparse.Namespace], int] = args.func
+    try:
+        return func(args)
+    except DrumgenError as exc:
+        return _fail(str(exc).splitlines()[0] if str(exc) else type(exc).__name__)
+    except KeyboardInterrupt:
+        sys.stderr.write("error: interrupted\n")
+        return 130
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,34 @@
+"""Engines: one module per engine with the same face.
+
+Each engine module provides
+- ``render(scene, out, *, scene_path=None, templates=None) -> Deck`` (deck engines only),
+- ``run(scene, out, *, scene_path=None, ranks=1, resume=False, allow_unstable_dt=False,
+  progress=True, templates=None) -> dict`` (the manifest),
+- ``settle(scene, packing, out_path) -> Path`` (engines that can settle),
+- ``write_job(scene, scene_path, out, scheduler, ranks, templates) -> Path`` (deck engines),
+- ``version() -> str``.
+Every run fills the run directory of :mod:`drumgen.rundir`.
+"""
+
+from __future__ import annotations
+
+import importlib
+from types import ModuleType
+
+from drumgen.errors import DrumgenError
+
+ENGINES = ("reference", "lammps", "liggghts")
+
+
+def get_engine(name: str) -> ModuleType:
+    """The engine module ``name`` (one of :data:`ENGINES`)."""
+    if name not in ENGINES:
+        raise DrumgenError(f"--engine: unknown engine {name!r} (allowed: {', '.join(ENGINES)})")
+    try:
+        return importlib.import_module(f"drumgen.engines.{name}")
+    except ModuleNotFoundError as exc:
+        if exc.name == f"drumgen.engines.{name}":
+            from drumgen.errors import NotBuiltError
+
+            raise NotBuiltError(f"engine {name!r}: not built yet") from None
+        raise

@@ -1,0 +1,101 @@
+"""``drumgen scene explain``: the resolved effects, derived quantities and time-step limits of a
+scene, as text a researcher can read to see what regime the scene is in."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+from drumgen import derived, physics
+from drumgen.scene import Scene
+
+
+def _row(label: str, value: str, note: str = "") -> str:
+    return f"  {label:<38} {value:<16} {note}".rstrip()
+
+
+def explain_text(scene: Scene, packing_path: str | Path | None = None) -> str:
+    """The explanation of ``scene``; with ``packing_path`` (a packing or settled dump) the
+    time-step limits come from the packing's assembled matrices."""
+    reg = derived.regime(scene)
+    lines = [f"scene {scene.name!r} (seed {scene.seed}): {scene.grains.n_grains()} "
+             f"{scene.grains.model}, drum R = {scene.drum.radius:g} m, wall {scene.drum.wall}"]
+    lines.append("")
+    lines.append("active effects (only these are simulated, in every engine):")
+    for eff in physics.active_effects(scene):
+        lines.append(f"  - {eff}")
+    wc = scene.drum.wall_contact
+    if wc is not None:
+        lines.append("wall contact parameters used (declared in drum.wall_contact):")
+        lines.append(f"  youngs={wc.youngs:g} gamma_n={wc.gamma_n:g} gamma_s={wc.gamma_s:g} "
+                     f"mu={wc.mu:g}")
+    lines.append("")
+    lines.append("derived quantities (SI):")
+    lines.append(_row("mean sphere radius R", f"{reg.mean_radius_m:.6g} m"))
+    lines.append(_row("sphere mass (mean)", f"{reg.sphere_mass_kg:.6g} kg",
+                      f"rule {scene.grains.shape_2d}, I = {reg.inertia_factor} m r^2"))
+    if scene.grains.model == "clumps":
+        lines.append(_row("clump mass (mean)", f"{reg.grain_mass_kg:.6g} kg"))
+    lines.append(_row("effective stiffness", _stiffness(scene)))
+    lines.append(_row("Froude number Omega^2 R/g", f"{reg.froude:.4g}", _regime_name(reg.froude)))
+    lines.append(_row("rotation period", f"{reg.rotation_period_s:.6g} s"))
+    lines.append(_row("typical impact speed", f"{reg.typical_speed_m_per_s:.4g} m/s"))
+    lines.append(_row("contact time at that speed", f"{reg.contact_time_s:.4g} s"))
+    lines.append(_row("contact time / rotation period", f"{reg.contact_time_over_period:.3g}"))
+    lines.append(_row("damping ratio zeta", f"{reg.damping_ratio:.3g}",
+                      f"at overlap {reg.reference_overlap_m:.3g} m"
+                      + (" (overdamped)" if reg.damping_ratio >= 1 else "")))
+    lines.append(_row("restitution at typical speed", f"{reg.restitution_typical:.3g}",
+                      "normal force floor " + scene.contact.normal_force_floor))
+    lines.append(_row("bed depth", f"{reg.bed_depth_m:.4g} m"))
+    lines.append(_row("hydrostatic bottom overlap / R", f"{reg.hydrostatic_overlap_over_r:.3g}",
+                      "(scenes above 0.1 are rejected)"))
+    lines.append("")
+    lines.append(_dt_block(scene, packing_path))
+    return "\n".join(lines)
+
+
+def _stiffness(scene: Scene) -> str:
+    c = scene.contact
+    if c.law == "linear":
+        return f"Y = {c.youngs:.6g} N/m (F = Y xi)"
+    r = scene.grains.mean_radius()
+    k_lammps = c.youngs / math.sqrt(r / 2)
+    return f"Y = {c.youngs:.6g} N/m^1.5 (F = Y xi^1.5; LAMMPS K = Y/sqrt(R_eff) = {k_lammps:.4g})"
+
+
+def _regime_name(fr: float) -> str:
+    """Flow regime by Froude number (Mellmann 2001, bounds approximate; PHYSICS.md)."""
+    if not math.isfinite(fr):
+        return "(no gravity)"
+    for bound, name in ((1e-4, "slumping"), (1e-2, "rolling"), (0.1, "cascading"),
+                        (1.0, "cataracting")):
+        if fr < bound:
+            return f"({name})"
+    return "(centrifuging)"
+
+
+def _dt_block(scene: Scene, packing_path: str | Path | None) -> str:
+    packing = None
+    source = "pair rates x largest coordination number (no packing given)"
+    if packing_path is not None:
+        from drumgen.packing import Packing, wall_type
+
+        wt = wall_type(scene)
+        packing = Packing.read(packing_path, [wt] if wt else [])
+        source = f"assembled matrices of {packing_path}"
+    out = [f"time-step limits ({source}); run.dt = {scene.run.dt:g} s:"]
+    header = f"  {'integrator':<10} {'dt_crit (s)':<12} {'binding effect':<24} per effect"
+    out.append(header)
+    for method in physics.INTEGRATORS:
+        rep = physics.critical_time_step(scene, packing, integrator=method)
+        per = ", ".join(f"{lim.effect} {lim.dt_crit:.3g}" for lim in rep.limits)
+        mark = " <- scene" if method == physics.integrator_key(scene) else ""
+        out.append(f"  {method:<10} {rep.dt_crit:<12.4g} {rep.binding.effect:<24} {per}{mark}")
+    rep = physics.critical_time_step(scene, packing)
+    ratio = scene.run.dt / rep.dt_crit
+    verdict = ("refused (above dt_crit)" if ratio > 1 else
+               f"warning (above {physics.WARN_FRACTION} dt_crit)" if ratio > physics.WARN_FRACTION
+               else "accepted")
+    out.append(f"  run.dt / dt_crit = {ratio:.3g}: {verdict}")
+    return "\n".join(out)

@@ -1,0 +1,118 @@
+"""Observables of a drum run: the paper's measurements as pandas DataFrames and PNG plots.
+
+Each observable is a small unit over a trajectory (``prepare(ctx)`` / ``per_frame(frame)`` /
+``conclude() -> DataFrame``, :mod:`drumgen.observables.base`), with units in column names.
+
+>>> from drumgen.observables import NAMES, REQUIRED_COLUMNS, make
+>>> sorted(REQUIRED_COLUMNS["surface_speed"])
+['vx', 'vy']
+
+Library use over a trajectory::
+
+    from drumgen import dumps
+    from drumgen.observables import Context, compute
+    ctx = Context(drum_radius_m=0.08, omega_rad_per_s=0.01, dt_s=1e-6)
+    done = compute(dumps.read("dump.txt"), ctx, ["theta", "surface_speed"])
+    done["theta"].result          # DataFrame: step, time_s, theta_deg
+
+A run directory (scene copy, manifest, dumps): :func:`drumgen.observables.run.observe_run`.
+Θ against Ω over several runs: :func:`drumgen.observables.steady.theta_vs_omega`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+from typing import Any
+
+from drumgen.observables.avalanches import Avalanches
+from drumgen.observables.base import Context, FrameData, FrameLike, Observable
+from drumgen.observables.contacts import Coordination, NormalForces, SlidingFraction
+from drumgen.observables.convection import Convection
+from drumgen.observables.energy import KineticEnergy
+from drumgen.observables.figures import Snapshot, Traces
+from drumgen.observables.steady import block_average, fit_power_law, steady_mean, theta_vs_omega
+from drumgen.observables.surface import SpaceTime, SurfaceProfile, SurfaceSpeed
+from drumgen.observables.theta import Theta
+
+#: Every observable, in a fixed order (the scene's ``outputs.observables`` choose from these).
+NAMES: tuple[str, ...] = (
+    "theta",
+    "surface_speed",
+    "surface_profile",
+    "spacetime",
+    "snapshot",
+    "traces",
+    "convection",
+    "avalanches",
+    "kinetic_energy",
+    "coordination",
+    "sliding_fraction",
+    "normal_forces",
+)
+
+REGISTRY: dict[str, type[Observable]] = {
+    cls.name: cls
+    for cls in (Theta, SurfaceSpeed, SurfaceProfile, SpaceTime, Snapshot, Traces, Convection,
+                Avalanches, KineticEnergy, Coordination, SlidingFraction, NormalForces)
+}
+assert tuple(REGISTRY) == NAMES
+
+#: Dump columns each observable needs beyond ``id type radius mass x y z`` (+ ``mol`` for
+#: clumps, always dumped); the deck generators take the union over a scene's observables.
+REQUIRED_COLUMNS: dict[str, frozenset[str]] = {n: REGISTRY[n].required_columns for n in NAMES}
+
+
+def make(name: str, **params: Any) -> Observable:
+    """A new observable by name; unknown names raise :class:`drumgen.errors.DrumgenError`."""
+    from drumgen.observables.base import DrumgenError
+
+    if name not in REGISTRY:
+        raise DrumgenError(f"observable {name!r} unknown (allowed: {', '.join(NAMES)})")
+    return REGISTRY[name](**params)
+
+
+def required_columns(names: Iterable[str]) -> frozenset[str]:
+    """Union of :data:`REQUIRED_COLUMNS` over ``names``."""
+    out: set[str] = set()
+    for n in names:
+        make(n)  # validates the name
+        out |= REQUIRED_COLUMNS[n]
+    return frozenset(out)
+
+
+def compute(
+    trajectory: Iterable[FrameLike],
+    ctx: Context,
+    names: Iterable[str],
+    params: Mapping[str, Mapping[str, Any]] | None = None,
+) -> dict[str, Observable]:
+    """Run the named observables over ``trajectory`` in one pass (each frame's grain view is
+    built once); returns the concluded observables by name (``.result`` is the DataFrame)."""
+    params = params or {}
+    obs = {n: make(n, **dict(params.get(n, {}))) for n in names}
+    for o in obs.values():
+        o.prepare(ctx)
+    for frame in trajectory:
+        fd = FrameData.from_frame(frame, ctx)
+        for o in obs.values():
+            o.per_frame(fd)
+    for o in obs.values():
+        o.conclude()
+    return obs
+
+
+__all__ = [
+    "NAMES",
+    "REGISTRY",
+    "REQUIRED_COLUMNS",
+    "Context",
+    "FrameData",
+    "Observable",
+    "block_average",
+    "compute",
+    "fit_power_law",
+    "make",
+    "required_columns",
+    "steady_mean",
+    "theta_vs_omega",
+]

@@ -1,0 +1,155 @@
+"""PNG plots of the observables (matplotlib, Agg backend). Every file is written to a
+temporary name in its directory and moved into place, so a reader never sees half a file."""
+
+from __future__ import annotations
+
+import math
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+from matplotlib.collections import EllipseCollection
+from matplotlib.figure import Figure
+
+DPI = 120
+
+
+def out_path(out_dir: str | os.PathLike[str], stem: str) -> str:
+    """``out_dir/stem.png``."""
+    return str(Path(out_dir) / f"{stem}.png")
+
+
+def save(fig: Figure, path: str | os.PathLike[str]) -> None:
+    """Write ``fig`` as PNG to ``path`` through a temporary file and ``os.replace``."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".png", dir=path.parent)
+    os.close(fd)
+    try:
+        fig.savefig(tmp, dpi=DPI, format="png")
+        os.replace(tmp, path)
+    finally:
+        plt.close(fig)
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+
+
+def _drum(ax: Any, radius: float) -> None:
+    ax.add_patch(plt.Circle((0, 0), radius, fill=False, color="0.3", lw=1.0))
+    ax.set_xlim(-1.05 * radius, 1.05 * radius)
+    ax.set_ylim(-1.05 * radius, 1.05 * radius)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+
+
+def plot_snapshot(df: pd.DataFrame, drum_radius: float, path: str, title: str = "") -> None:
+    """Spheres drawn to scale, coloured by their grain's speed (blue slow, red fast)."""
+    fig, ax = plt.subplots(figsize=(6.4, 6.0))
+    d = 2.0 * df["radius_m"].to_numpy(float)
+    coll = EllipseCollection(d, d, np.zeros_like(d), units="xy",
+                             offsets=df[["x_m", "y_m"]].to_numpy(float),
+                             offset_transform=ax.transData, cmap="jet")
+    coll.set_array(df["speed_m_per_s"].to_numpy(float))
+    ax.add_collection(coll)
+    _drum(ax, drum_radius)
+    fig.colorbar(coll, ax=ax, label="speed (m/s)")
+    ax.set_title(title)
+    save(fig, path)
+
+
+def plot_traces(df: pd.DataFrame, drum_radius: float, path: str) -> None:
+    """Paths of the grains' centres of mass (lab frame) over the window."""
+    fig, ax = plt.subplots(figsize=(6.0, 6.0))
+    for _, g in df.groupby("grain", sort=False):
+        ax.plot(g["x_m"].to_numpy(), g["y_m"].to_numpy(), lw=0.4, color="k", alpha=0.6)
+    _drum(ax, drum_radius)
+    steps = df["step"]
+    ax.set_title(f"traces, steps {int(steps.min())}–{int(steps.max())}")
+    save(fig, path)
+
+
+def plot_spacetime(t: np.ndarray, s: np.ndarray, v: np.ndarray, path: str) -> None:
+    """Speed along the surface (x) against time (y), colour = speed (the paper's fig. 7)."""
+    fig, ax = plt.subplots(figsize=(6.0, 7.0))
+    mesh = ax.pcolormesh(s, t, np.ma.masked_invalid(v), shading="nearest", cmap="jet")
+    fig.colorbar(mesh, ax=ax, label="speed (m/s)")
+    ax.set_xlabel("position along the surface s (m, uphill positive)")
+    ax.set_ylabel("time (s)")
+    save(fig, path)
+
+
+def plot_theta_speed(series: pd.DataFrame, events: pd.DataFrame, path: str) -> None:
+    """Θ(t) and v̄(t) (the paper's fig. 9) with avalanche onsets marked."""
+    fig, (a1, a2) = plt.subplots(2, 1, sharex=True, figsize=(7.0, 5.0))
+    t = series["time_s"].to_numpy(float)
+    a1.plot(t, series["theta_deg"].to_numpy(float), lw=0.8)
+    a1.set_ylabel("Θ (deg)")
+    a2.plot(t, series["surface_speed_m_per_s"].to_numpy(float), lw=0.8, color="C3")
+    a2.set_ylabel("v̄ (m/s)")
+    a2.set_xlabel("time (s)")
+    for onset in events.get("onset_s", []):
+        for a in (a1, a2):
+            a.axvline(float(onset), color="0.6", lw=0.5, ls=":")
+    save(fig, path)
+
+
+def plot_stream(centres: np.ndarray, fields: dict[str, Any], drum_radius: float,
+                path: str) -> None:
+    """Mean velocity field (arrows) and stream function (contours) of one window, cells
+    marked (+ counter-clockwise, x clockwise)."""
+    fig, ax = plt.subplots(figsize=(6.4, 6.0))
+    psi = np.ma.masked_invalid(fields["psi"])
+    xx, yy = np.meshgrid(centres, centres)
+    if psi.count() > 3:
+        cs = ax.contourf(xx, yy, psi, levels=20, cmap="RdBu_r")
+        fig.colorbar(cs, ax=ax, label="ψ (m²/s)")
+    ax.quiver(xx, yy, np.nan_to_num(fields["u"]), np.nan_to_num(fields["v"]), scale=None,
+              width=0.002)
+    for r, c, sign in fields.get("cells", []):
+        ax.plot(centres[c], centres[r], "k+" if sign > 0 else "kx", ms=12, mew=2)
+    _drum(ax, drum_radius)
+    ax.set_title(f"window {fields.get('window', '')}: {len(fields.get('cells', []))} cells")
+    save(fig, path)
+
+
+def plot_force_distribution(dist: pd.DataFrame, path: str) -> None:
+    """P(f), f = F_n/⟨F_n⟩, log scale."""
+    fig, ax = plt.subplots(figsize=(6.0, 4.0))
+    mid = 0.5 * (dist["f_low"] + dist["f_high"])
+    pdf = dist["pdf"].to_numpy(float)
+    ax.semilogy(mid, np.where(pdf > 0, pdf, np.nan), "o-", ms=3)
+    ax.set_xlabel("F_n / ⟨F_n⟩")
+    ax.set_ylabel("probability density")
+    save(fig, path)
+
+
+def plot_theta_omega(table: pd.DataFrame, fit: dict[str, Any], path: str) -> None:
+    """Steady Θ against |Ω| with confidence intervals and the fitted Θ_c + A |Ω|^m."""
+    fig, ax = plt.subplots(figsize=(6.0, 4.5))
+    w = np.abs(table["omega_rad_per_s"].to_numpy(float))
+    th = table["theta_mean_deg"].to_numpy(float)
+    lo = th - table["theta_ci_low_deg"].to_numpy(float)
+    hi = table["theta_ci_high_deg"].to_numpy(float) - th
+    ax.errorbar(w, th, yerr=[np.nan_to_num(lo), np.nan_to_num(hi)], fmt="o", capsize=3)
+    if fit.get("status") == "ok" and w.size:
+        ww = np.linspace(0.0, float(w.max()) * 1.05, 200)
+        ax.plot(ww, fit["theta_c_deg"] + fit["A_deg"] * ww ** fit["m"], "-",
+                label=(f"Θ_c = {fit['theta_c_deg']:.3g} ± {fit['theta_c_deg_err']:.2g}°, "
+                       f"m = {fit['m']:.3g} ± {fit['m_err']:.2g}"))
+        ax.legend()
+    else:
+        ax.set_title(f"fit {fit.get('status', 'n/a')}")
+    ax.set_xlabel("|Ω| (rad/s)")
+    ax.set_ylabel("Θ (deg)")
+    if w.size and math.isfinite(float(w.max())):
+        ax.set_xlim(left=0)
+    save(fig, path)

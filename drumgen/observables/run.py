@@ -1,0 +1,265 @@
+"""``drumgen observe DIR``: the observables of a run directory.
+
+Reads ``DIR/scene.toml`` (:func:`drumgen.scene.load_scene`), ``DIR/manifest.json`` (``dumps``,
+``wall_types``, ``completed``, ``engine``) and the dumps, computes the observables the scene's
+``outputs.observables`` name (or ``names``, or every one with ``all_``) in one pass over the
+frames, and writes, each to a temporary path moved into place:
+
+* ``DIR/observables.csv``: one row per dumped frame; ``step``, ``time_s``, then the columns of
+  every per-frame observable (units in the names: ``theta_deg``, ``surface_speed_m_per_s``,
+  ``ke_trans_J`` …);
+* tables of the other observables: ``spacetime.csv``, ``convection.csv``, ``avalanches.csv``,
+  ``normal_forces_distribution.csv``, ``snapshot.csv``;
+* PNG plots: ``series.png`` (every per-frame column against time), and ``snapshot.png``,
+  ``traces.png``, ``spacetime.png``, ``convection.png``, ``theta_speed.png``,
+  ``normal_forces.png`` for the observables that make them;
+* ``DIR/summary.json``: the run (engine, completed, Ω, Froude number, frames), the
+  observables computed and skipped (with the reason), the steady mean with its 95 %
+  confidence interval of every per-frame column (:func:`drumgen.observables.steady.steady_mean`),
+  each observable's own summary, and the files written.
+
+Frames are taken from the dumps in the manifest's order; a frame whose step is not above the
+previous one (a restart that rewrote steps) is dropped and counted in the summary. An
+observable named explicitly whose dump columns are missing is an error; with ``all_`` it is
+skipped and the reason recorded.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import warnings
+from collections.abc import Iterable, Iterator, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from drumgen.observables import NAMES, REQUIRED_COLUMNS, compute
+from drumgen.observables.base import Context, DrumgenError, check_columns
+from drumgen.observables.steady import steady_mean
+
+OBSERVABLES_CSV = "observables.csv"
+SUMMARY_JSON = "summary.json"
+
+#: Tables written for non-series observables: name -> file.
+TABLE_FILES = {
+    "spacetime": "spacetime.csv",
+    "convection": "convection.csv",
+    "avalanches": "avalanches.csv",
+    "snapshot": "snapshot.csv",
+}
+
+
+def _read_manifest(run_dir: Path) -> dict[str, Any]:
+    path = run_dir / "manifest.json"
+    try:
+        manifest = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise DrumgenError(f"{path}: missing (not a drumgen run directory)") from None
+    except (OSError, ValueError) as exc:
+        raise DrumgenError(f"{path}: unreadable ({str(exc).splitlines()[0]})") from None
+    if not isinstance(manifest, dict):
+        raise DrumgenError(f"{path}: not a JSON object")
+    for key in ("dumps", "wall_types"):
+        if key not in manifest:
+            raise DrumgenError(f"{path}: key {key!r} missing (the run-directory contract)")
+    if not isinstance(manifest["dumps"], list) or not manifest["dumps"]:
+        raise DrumgenError(f"{path}: dumps = {manifest['dumps']!r} (a non-empty list of paths)")
+    return manifest
+
+
+def _frames(paths: Sequence[Path], counter: dict[str, int]) -> Iterator[Any]:
+    from drumgen import dumps
+
+    last = None
+    for p in paths:
+        traj = dumps.read(p)
+        try:
+            for frame in traj:
+                if last is not None and frame.step <= last:
+                    counter["dropped"] += 1
+                    continue
+                last = frame.step
+                counter["frames"] += 1
+                yield frame
+        finally:
+            close = getattr(traj, "close", None)
+            if close is not None:
+                close()
+
+
+def _choose(names: Iterable[str] | None, all_: bool, scene_names: Sequence[str]) -> list[str]:
+    if all_:
+        return list(NAMES)
+    chosen = list(scene_names) if names is None else list(names)
+    for n in chosen:
+        if n not in NAMES:
+            raise DrumgenError(f"observable {n!r} unknown (allowed: {', '.join(NAMES)})")
+    return list(dict.fromkeys(chosen))
+
+
+def _clean(obj: Any) -> Any:
+    """JSON-ready: NaN/inf -> None, numpy scalars -> Python."""
+    if isinstance(obj, dict):
+        return {str(k): _clean(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_clean(v) for v in obj]
+    if isinstance(obj, np.generic):
+        obj = obj.item()
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    return obj
+
+
+def _write_csv(df: pd.DataFrame, path: Path) -> None:
+    from drumgen.atomic import atomic_path
+
+    with atomic_path(path) as tmp:
+        df.to_csv(tmp, index=False, float_format="%.10g")
+
+
+def _plot_series(table: pd.DataFrame, path: Path) -> bool:
+    from drumgen.observables import plots
+
+    cols = [c for c in table.columns
+            if c not in ("step", "time_s") and not c.startswith("n_")
+            and pd.api.types.is_numeric_dtype(table[c]) and table[c].notna().any()]
+    if not cols or table.empty:
+        return False
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(len(cols), 1, sharex=True, figsize=(7.0, 1.6 * len(cols) + 0.8),
+                             squeeze=False)
+    t = table["time_s"].to_numpy(float)
+    for ax, c in zip(axes[:, 0], cols, strict=True):
+        ax.plot(t, table[c].to_numpy(float), lw=0.8)
+        ax.set_ylabel(c, fontsize=7)
+    axes[-1, 0].set_xlabel("time (s)")
+    plots.save(fig, path)
+    return True
+
+
+def observe_run(
+    run_dir: str | Path,
+    names: Iterable[str] | None = None,
+    all_: bool = False,
+    params: dict[str, dict[str, Any]] | None = None,
+) -> tuple[pd.DataFrame, dict[str, Any]]:
+    """Compute and write the observables of ``run_dir`` (module docstring). ``params``: per
+    observable keyword parameters (e.g. ``{"convection": {"window_frames": 10}}``). Returns
+    (the ``observables.csv`` table, the summary dict)."""
+    from drumgen.derived import froude
+    from drumgen.scene import load_scene
+
+    run_dir = Path(run_dir)
+    scene = load_scene(run_dir / "scene.toml")
+    manifest = _read_manifest(run_dir)
+    ctx = Context.from_scene(scene, manifest["wall_types"])
+    chosen = _choose(names, all_, list(scene.outputs.observables))
+
+    dump_paths = [run_dir / str(p) for p in manifest["dumps"]]
+    for p in dump_paths:
+        if not p.is_file():
+            raise DrumgenError(f"{run_dir / 'manifest.json'}: dump {p} listed but missing")
+    from drumgen import dumps
+
+    first = dumps.read(dump_paths[0])
+    try:
+        if len(first) == 0:
+            raise DrumgenError(f"{dump_paths[0]}: no complete frame")
+        columns = set(first.columns)
+    finally:
+        if hasattr(first, "close"):
+            first.close()
+    skipped: dict[str, str] = {}
+    run_names = []
+    for n in chosen:
+        missing = check_columns(n, REQUIRED_COLUMNS[n], columns)
+        if missing:
+            reason = f"dump columns missing: {' '.join(missing)}"
+            if not all_:
+                raise DrumgenError(f"{dump_paths[0]}: observable {n!r} needs {reason}")
+            skipped[n] = reason
+        else:
+            run_names.append(n)
+
+    counter = {"frames": 0, "dropped": 0}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN slices of empty frames
+        done = compute(_frames(dump_paths, counter), ctx, run_names, params)
+    if counter["frames"] == 0:
+        raise DrumgenError(f"{run_dir}: the dumps hold no frame")
+
+    # -- the per-frame table --------------------------------------------------------------
+    table: pd.DataFrame | None = None
+    for n in run_names:
+        obs = done[n]
+        if not obs.series:
+            continue
+        df = obs.result
+        assert df is not None
+        if table is None:
+            table = df.copy()
+        else:
+            extra = df.drop(columns=["time_s"])
+            table = table.merge(extra, on="step", how="outer", validate="one_to_one")
+    if table is None:
+        # no per-frame observable: still one row per frame
+        steps, times = [], []
+        for f in _frames(dump_paths, {"frames": 0, "dropped": 0}):
+            steps.append(f.step)
+            times.append(f.time if getattr(f, "time", None) is not None else f.step * ctx.dt_s)
+        table = pd.DataFrame({"step": steps, "time_s": times})
+    table = table.sort_values("step").reset_index(drop=True)
+
+    files: list[str] = []
+    _write_csv(table, run_dir / OBSERVABLES_CSV)
+    files.append(OBSERVABLES_CSV)
+    summaries: dict[str, Any] = {}
+    for n in run_names:
+        obs = done[n]
+        summaries[n] = obs.summary()
+        if n in TABLE_FILES and obs.result is not None:
+            _write_csv(obs.result, run_dir / TABLE_FILES[n])
+            files.append(TABLE_FILES[n])
+        if n == "normal_forces":
+            _write_csv(obs.distribution(), run_dir / "normal_forces_distribution.csv")  # type: ignore[attr-defined]
+            files.append("normal_forces_distribution.csv")
+        for path in obs.plot(str(run_dir)):
+            files.append(Path(path).name)
+    if _plot_series(table, run_dir / "series.png"):
+        files.append("series.png")
+
+    t = table["time_s"].to_numpy(float)
+    steady = {}
+    for c in table.columns:
+        if c in ("step", "time_s") or not pd.api.types.is_numeric_dtype(table[c]):
+            continue
+        st = steady_mean(t, table[c].to_numpy(float))
+        steady[c] = {k: st[k] for k in ("mean", "se", "ci_low", "ci_high", "n_samples",
+                                         "n_blocks", "block_lag1_corr", "steady_from_s")}
+    summary = {
+        "run_dir": str(run_dir),
+        "engine": manifest.get("engine"),
+        "completed": manifest.get("completed"),
+        "scene": {"name": scene.name, "model": scene.grains.model,
+                  "omega_rad_per_s": scene.drum.omega, "drum_radius_m": scene.drum.radius,
+                  "froude": froude(scene), "contact_law": scene.contact.law},
+        "n_frames": int(len(table)),
+        "frames_dropped": counter["dropped"],
+        "steps": [int(table["step"].iloc[0]), int(table["step"].iloc[-1])],
+        "observables": run_names,
+        "skipped": skipped,
+        "steady": steady,
+        "steady_rule": "first quarter of the recorded time span discarded; 8 blocks, "
+                       "Student-t 95 % interval",
+        "results": summaries,
+        "files": files + [SUMMARY_JSON],
+    }
+    summary = _clean(summary)
+    from drumgen.atomic import write_text
+
+    write_text(run_dir / SUMMARY_JSON, json.dumps(summary, indent=2) + "\n")
+    return table, summary

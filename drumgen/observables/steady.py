@@ -1,0 +1,260 @@
+"""Steady means with confidence intervals (block averaging) and Θ against Ω: the fit
+Θ − Θ_c = A |Ω|^m (the paper's eq. 14).
+
+Spin-up rule (:func:`steady_slice`): the samples with t < t_0 + ``spinup_s`` are discarded; by
+default ``spinup_s`` = :data:`SPINUP_FRACTION` (one quarter) of the recorded time span
+t_end − t_0. A run whose transient is longer must pass ``spinup_s``.
+
+Block averaging (:func:`block_average`): the steady samples are cut into ``n_blocks``
+(default 8) equal consecutive blocks (the oldest remainder samples are dropped); the mean is
+the mean of all kept samples, its standard error s_b/√n_b from the block means' standard
+deviation s_b, and the confidence interval mean ± t_{(1+c)/2, n_b−1} · SE (Student t,
+default c = 0.95). Blocks must be longer than the correlation time: the lag-1
+autocorrelation of the block means is reported (``block_lag1_corr``; above ≈ 0.3 the interval
+is too narrow and the run too short).
+
+Fit (:func:`fit_power_law`): scipy.optimize.curve_fit of Θ = Θ_c + A |Ω|^m, weighted by the
+standard errors when all are finite and positive (``absolute_sigma=True``: parameter errors
+from the given errors), else unweighted (errors scaled by the residuals). Bounds: A ≥ 0,
+0.01 ≤ m ≤ 10. Uncertainties are the square roots of the covariance's diagonal; the 95 %
+intervals use Student t with n − 3 degrees of freedom. With fewer than 4 points or fewer
+than 3 distinct |Ω| the fit is ``underdetermined`` (the table is still returned; no error).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Iterable, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from scipy import stats
+from scipy.optimize import curve_fit
+
+from drumgen.observables.base import DrumgenError
+
+#: Default spin-up: the first quarter of the recorded time span is discarded.
+SPINUP_FRACTION = 0.25
+#: Default number of blocks of the block average.
+N_BLOCKS = 8
+
+
+def steady_slice(
+    time_s: np.ndarray, *, spinup_fraction: float | None = None, spinup_s: float | None = None
+) -> slice:
+    """The slice of samples after the spin-up (module docstring). ``time_s`` ascending."""
+    t = np.asarray(time_s, dtype=float)
+    if t.size == 0:
+        return slice(0, 0)
+    t0 = float(t[0])
+    if spinup_s is None:
+        frac = SPINUP_FRACTION if spinup_fraction is None else float(spinup_fraction)
+        if not 0 <= frac < 1:
+            raise DrumgenError(f"spinup_fraction = {frac} (allowed: 0 <= f < 1)")
+        spinup_s = frac * (float(t[-1]) - t0)
+    elif spinup_s < 0:
+        raise DrumgenError(f"spinup_s = {spinup_s} (allowed: >= 0 s)")
+    start = int(np.searchsorted(t, t0 + spinup_s - 1e-12 * max(abs(t0), 1.0), side="left"))
+    return slice(min(start, t.size - 1), t.size)
+
+
+def block_average(
+    x: np.ndarray, n_blocks: int = N_BLOCKS, confidence: float = 0.95
+) -> dict[str, float]:
+    """Mean, standard error and Student-t confidence interval of ``x`` by block averaging
+    (module docstring). NaN samples are dropped. With fewer samples than blocks each sample
+    is a block; with fewer than 2 samples the errors are NaN."""
+    f = np.asarray(x, dtype=float)
+    f = f[np.isfinite(f)]
+    out = {"mean": math.nan, "se": math.nan, "ci_low": math.nan, "ci_high": math.nan,
+           "n_samples": int(f.size), "n_blocks": 0, "block_len": 0,
+           "block_lag1_corr": math.nan}
+    if f.size == 0:
+        return out
+    out["mean"] = float(np.mean(f))
+    nb = min(int(n_blocks), f.size)
+    if nb < 2:
+        out["n_blocks"] = nb
+        return out
+    length = f.size // nb
+    kept = f[f.size - nb * length :]
+    means = kept.reshape(nb, length).mean(axis=1)
+    mean = float(np.mean(kept))
+    se = float(np.std(means, ddof=1) / math.sqrt(nb))
+    half = float(stats.t.ppf(0.5 + confidence / 2.0, nb - 1)) * se
+    lag1 = math.nan
+    if nb >= 3 and np.std(means) > 0:
+        d = means - means.mean()
+        lag1 = float(np.dot(d[:-1], d[1:]) / np.dot(d, d))
+    out.update(mean=mean, se=se, ci_low=mean - half, ci_high=mean + half, n_blocks=nb,
+               block_len=int(length), block_lag1_corr=lag1)
+    return out
+
+
+def steady_mean(
+    time_s: np.ndarray,
+    values: np.ndarray,
+    *,
+    spinup_fraction: float | None = None,
+    spinup_s: float | None = None,
+    n_blocks: int = N_BLOCKS,
+    confidence: float = 0.95,
+) -> dict[str, float]:
+    """:func:`block_average` of ``values`` after :func:`steady_slice`; adds ``steady_from_s``."""
+    t = np.asarray(time_s, dtype=float)
+    sl = steady_slice(t, spinup_fraction=spinup_fraction, spinup_s=spinup_s)
+    out = block_average(np.asarray(values, dtype=float)[sl], n_blocks, confidence)
+    out["steady_from_s"] = float(t[sl][0]) if t[sl].size else math.nan
+    return out
+
+
+def _power(omega: np.ndarray, theta_c: float, a: float, m: float) -> np.ndarray:
+    return theta_c + a * np.power(omega, m)
+
+
+def fit_power_law(
+    omega: Sequence[float] | np.ndarray,
+    theta_deg: Sequence[float] | np.ndarray,
+    se_deg: Sequence[float] | np.ndarray | None = None,
+) -> dict[str, Any]:
+    """Fit Θ = Θ_c + A |Ω|^m (module docstring). Returns ``status`` (``ok``,
+    ``underdetermined``, ``failed``), ``theta_c_deg``, ``A_deg``, ``m`` and their ``*_err``
+    (1 σ) and ``*_ci95`` half-widths, ``chi2_red``, ``n_points``, ``weighted``, ``message``.
+    ``A_deg`` has units deg/(rad/s)^m."""
+    w = np.abs(np.asarray(omega, dtype=float))
+    th = np.asarray(theta_deg, dtype=float)
+    se = None if se_deg is None else np.asarray(se_deg, dtype=float)
+    ok = np.isfinite(w) & np.isfinite(th) & (w > 0)
+    if se is not None:
+        ok &= np.isfinite(se) | np.isnan(se)
+    w, th = w[ok], th[ok]
+    se = None if se is None else se[ok]
+    out: dict[str, Any] = {"status": "underdetermined", "n_points": int(w.size),
+                           "weighted": False, "message": ""}
+    for key in ("theta_c_deg", "A_deg", "m"):
+        out[key] = out[key + "_err"] = out[key + "_ci95"] = math.nan
+    out["chi2_red"] = math.nan
+    n_distinct = np.unique(w).size
+    if w.size < 4 or n_distinct < 3:
+        out["message"] = (f"{w.size} points with {n_distinct} distinct |Omega|: a 3-parameter "
+                          "fit needs at least 4 points and 3 distinct |Omega|")
+        return out
+    weighted = se is not None and bool(np.all(np.isfinite(se) & (se > 0)))
+    sigma = se if weighted else None
+    # start: a straight line through the points (m = 1)
+    slope, intercept = np.polyfit(w, th, 1)
+    p0 = [float(intercept), max(float(slope), 1e-12), 1.0]
+    try:
+        popt, pcov = curve_fit(
+            _power, w, th, p0=p0, sigma=sigma, absolute_sigma=weighted,
+            bounds=([-np.inf, 0.0, 0.01], [np.inf, np.inf, 10.0]), maxfev=20000,
+        )
+    except (RuntimeError, ValueError) as exc:
+        out.update(status="failed", message=str(exc).splitlines()[0])
+        return out
+    err = np.sqrt(np.diag(pcov)) if np.all(np.isfinite(pcov)) else np.full(3, math.nan)
+    dof = w.size - 3
+    resid = th - _power(w, *popt)
+    chi2 = float(np.sum((resid / se) ** 2)) if weighted else float(np.sum(resid**2))
+    tq = float(stats.t.ppf(0.975, dof))
+    for k, key in enumerate(("theta_c_deg", "A_deg", "m")):
+        out[key] = float(popt[k])
+        out[key + "_err"] = float(err[k])
+        out[key + "_ci95"] = float(tq * err[k])
+    out.update(status="ok" if np.all(np.isfinite(err)) else "underdetermined",
+               chi2_red=chi2 / dof, weighted=weighted, dof=dof)
+    if out["status"] != "ok":
+        out["message"] = "covariance not finite (parameters not identifiable from these points)"
+    return out
+
+
+RunSeries = tuple[float, Sequence[float] | np.ndarray, Sequence[float] | np.ndarray]
+
+
+def theta_vs_omega(
+    runs: pd.DataFrame | Iterable[RunSeries | Mapping[str, Any]],
+    *,
+    spinup_fraction: float | None = None,
+    spinup_s: float | None = None,
+    n_blocks: int = N_BLOCKS,
+) -> tuple[pd.DataFrame, dict[str, Any]]:
+    """Steady Θ per run and the power-law fit.
+
+    ``runs``: a long DataFrame with ``omega_rad_per_s``, ``time_s``, ``theta_deg`` (and
+    ``run`` naming each run; without it each Ω is one run), or an iterable of
+    ``(omega, time_s, theta_deg)`` or mappings with those keys (and optional ``run``).
+    Returns (table, fit): one row per run with ``run``, ``omega_rad_per_s``,
+    ``theta_mean_deg``, ``theta_se_deg``, ``theta_ci_low_deg``, ``theta_ci_high_deg``,
+    ``n_samples``, ``n_blocks``, ``block_lag1_corr``, ``steady_from_s``, sorted by |Ω|; and
+    :func:`fit_power_law`'s dict."""
+    series: list[tuple[str, float, np.ndarray, np.ndarray]] = []
+    if isinstance(runs, pd.DataFrame):
+        need = {"omega_rad_per_s", "time_s", "theta_deg"}
+        missing = need - set(runs.columns)
+        if missing:
+            raise DrumgenError(f"theta_vs_omega: columns missing: {sorted(missing)}")
+        key = "run" if "run" in runs.columns else "omega_rad_per_s"
+        for name, grp in runs.groupby(key, sort=False):
+            g = grp.sort_values("time_s")
+            series.append((str(name), float(g["omega_rad_per_s"].iloc[0]),
+                           g["time_s"].to_numpy(float), g["theta_deg"].to_numpy(float)))
+    else:
+        for k, item in enumerate(runs):
+            if isinstance(item, Mapping):
+                om, t, th = item["omega_rad_per_s"], item["time_s"], item["theta_deg"]
+                name = str(item.get("run", k))
+            else:
+                om, t, th = item
+                name = str(k)
+            series.append((name, float(om), np.asarray(t, float), np.asarray(th, float)))
+    rows = []
+    for name, om, t, th in series:
+        st = steady_mean(t, th, spinup_fraction=spinup_fraction, spinup_s=spinup_s,
+                         n_blocks=n_blocks)
+        rows.append({
+            "run": name, "omega_rad_per_s": om, "theta_mean_deg": st["mean"],
+            "theta_se_deg": st["se"], "theta_ci_low_deg": st["ci_low"],
+            "theta_ci_high_deg": st["ci_high"], "n_samples": st["n_samples"],
+            "n_blocks": st["n_blocks"], "block_lag1_corr": st["block_lag1_corr"],
+            "steady_from_s": st["steady_from_s"],
+        })
+    cols = ["run", "omega_rad_per_s", "theta_mean_deg", "theta_se_deg", "theta_ci_low_deg",
+            "theta_ci_high_deg", "n_samples", "n_blocks", "block_lag1_corr", "steady_from_s"]
+    table = pd.DataFrame(rows, columns=cols)
+    if len(table):
+        table = table.iloc[np.argsort(np.abs(table["omega_rad_per_s"].to_numpy()),
+                                      kind="stable")].reset_index(drop=True)
+    fit = fit_power_law(table["omega_rad_per_s"], table["theta_mean_deg"], table["theta_se_deg"])
+    return table, fit
+
+
+def runs_from_dirs(run_dirs: Iterable[str | Path]) -> pd.DataFrame:
+    """The long table for :func:`theta_vs_omega` from run directories that ``observe`` has
+    processed: Ω from ``DIR/scene.toml``, Θ(t) from ``DIR/observables.csv``."""
+    from drumgen.scene import load_scene
+
+    parts = []
+    for d in run_dirs:
+        d = Path(d)
+        csv = d / "observables.csv"
+        if not csv.is_file():
+            raise DrumgenError(f"{csv}: missing (run `drumgen observe {d}` first)")
+        df = pd.read_csv(csv)
+        if "theta_deg" not in df.columns:
+            raise DrumgenError(f"{csv}: no theta_deg column (observe with theta)")
+        scene = load_scene(d / "scene.toml")
+        parts.append(pd.DataFrame({"run": str(d), "omega_rad_per_s": scene.drum.omega,
+                                   "time_s": df["time_s"], "theta_deg": df["theta_deg"]}))
+    if not parts:
+        return pd.DataFrame(columns=["run", "omega_rad_per_s", "time_s", "theta_deg"])
+    return pd.concat(parts, ignore_index=True)
+
+
+def fit_to_json(fit: Mapping[str, Any]) -> str:
+    """The fit dict as JSON with NaN written as null."""
+    clean = {k: (None if isinstance(v, float) and not math.isfinite(v) else v)
+             for k, v in fit.items()}
+    return json.dumps(clean, indent=2, sort_keys=True)
