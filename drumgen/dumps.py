@@ -20,12 +20,13 @@ The format (LAMMPS ``dump custom``, also written by LIGGGHTS and by drumgen's re
 
 Reading (:func:`read`): one pass over the file records, per frame, the byte offsets of its atom
 block and its header (step, time, atom count, box, column names); a frame is parsed only when it
-is asked for, with one ``pandas.read_csv`` call (C tokenizer, correctly rounded float parsing), so
-``traj[k]`` costs the same for every k. Values are float64 in SI units as written by the engine;
-atoms are sorted by ``id``; ``id``, ``type`` and ``mol`` come back as int64. Tolerated: trailing
-spaces (LIGGGHTS), 2D dumps without ``z``, atom counts that change between frames, gzip (detected
-from the file's first bytes, not its name), a truncated last frame (a killed run: skipped with a
-warning). Not supported: triclinic boxes, ``dump local`` files (both are reported as errors).
+is asked for, in one call to pandas' C reader (the tokenizer under ``read_csv``, with correctly
+rounded float parsing), so ``traj[k]`` costs the same for every k. Values are float64 in SI
+units as written by the engine; atoms are sorted by ``id``; ``id``, ``type`` and ``mol`` come
+back as int64. Tolerated: trailing spaces (LIGGGHTS), 2D dumps without ``z``, atom counts that
+change between frames, gzip (detected from the file's first bytes, not its name), a truncated
+last frame (a killed run: skipped with a warning). Not supported, and reported as errors:
+triclinic boxes and ``dump local`` files. A frame's atom block is checked when it is parsed.
 
 Writing (:class:`DumpWriter`, :func:`write`): integers for ``id``/``type``/``mol``, every other
 value with ``%.17g`` (17 significant digits, so float64 survives a round trip bitwise), one flush
@@ -41,6 +42,7 @@ import contextlib
 import gzip
 import io
 import math
+import mmap
 import os
 import warnings
 import zlib
@@ -78,9 +80,53 @@ _GZIP_MAGIC = b"\x1f\x8b"
 # pandas >= 3.1 parses floats with one correctly rounded converter; older versions need
 # float_precision="round_trip" for that (their default converter can be off by one ulp).
 _PD_VERSION = tuple(int(p) for p in pd.__version__.split(".")[:2] if p.isdigit())
+_FLOAT_PRECISION = None if _PD_VERSION >= (3, 1) else "round_trip"
 _CSV_KW: dict[str, Any] = {"header": None, "engine": "c", "dtype": np.float64}
-if _PD_VERSION < (3, 1):
-    _CSV_KW["float_precision"] = "round_trip"
+if _FLOAT_PRECISION is not None:
+    _CSV_KW["float_precision"] = _FLOAT_PRECISION
+
+# The C reader under pandas.read_csv, called directly: the same tokenizer and converter
+# without read_csv's per-call set-up (about 0.3 ms, a fifth of a 2400-atom frame). It is
+# pandas-internal, so any sign of a changed interface switches to read_csv for good.
+try:
+    from pandas._libs.parsers import STR_NA_VALUES as _NA_VALUES
+    from pandas._libs.parsers import TextReader as _TextReader
+except ImportError:  # pragma: no cover - depends on the pandas version
+    _TextReader = None
+_TEXT_READER_KW: dict[str, Any] = {
+    "delimiter": " ", "header": None, "dtype": np.dtype(np.float64), "na_filter": True,
+    "na_values": set(_NA_VALUES) if _TextReader is not None else set(), "na_fvalues": set(),
+    "keep_default_na": True, "skiprows": set(), "converters": {}, "usecols": None,
+    "skip_blank_lines": True, "float_precision": _FLOAT_PRECISION, "quoting": 0,
+    "quotechar": '"', "doublequote": True, "escapechar": None, "skipinitialspace": False,
+    "lineterminator": None, "decimal": ".", "thousands": None, "comment": None,
+    "true_values": None, "false_values": None, "allow_leading_cols": True,
+    "encoding_errors": "strict", "on_bad_lines": 0, "dtype_backend": "numpy",
+}
+
+
+def _columns_of(block: bytes, sep: str) -> list[np.ndarray]:
+    """The whitespace-separated table in ``block`` as float64 columns (pandas' C reader).
+    Raises ValueError / pandas ParserError for data it cannot convert."""
+    global _TextReader
+    if sep == " " and _TextReader is not None:
+        try:
+            reader = _TextReader(io.BytesIO(block), **_TEXT_READER_KW)
+            try:
+                table = reader.read()
+            finally:
+                reader.close()
+        except (ValueError, pd.errors.ParserError, pd.errors.EmptyDataError):
+            raise  # the data: not a table of numbers
+        except Exception:  # pandas changed its internals: use read_csv from now on
+            _TextReader = None
+        else:
+            cols = [np.asarray(table[k]) for k in sorted(table)]
+            if all(c.dtype == np.float64 for c in cols):
+                return cols
+            raise ValueError("not all columns are numbers")
+    df = pd.read_csv(io.BytesIO(block), sep=sep, **_CSV_KW)
+    return [df[c].to_numpy() for c in df.columns]
 
 
 class DumpFormatError(DrumgenError):
@@ -94,6 +140,8 @@ class DumpFormatError(DrumgenError):
         self.path = str(path)
         self.line = int(line)
         self.problem = problem
+        if not expected.startswith("expected"):
+            expected = f"expected {expected}"
         self.expected = expected
         super().__init__(f"{self.path}:{self.line}: {problem} ({expected})")
 
@@ -120,7 +168,7 @@ def _readonly(a: np.ndarray) -> np.ndarray:
 def _as_box(box: Any) -> np.ndarray:
     b = np.array(box, dtype=np.float64)
     if b.shape != (3, 2):
-        raise ValueError(
+        raise DrumgenError(
             f"box has shape {b.shape} (expected (3, 2): [[xlo, xhi], [ylo, yhi], [zlo, zhi]])"
         )
     return _readonly(b)
@@ -129,7 +177,7 @@ def _as_box(box: Any) -> np.ndarray:
 def _check_boundary(boundary: str) -> str:
     parts = str(boundary).split()
     if len(parts) != 3 or any(not p.isalnum() for p in parts):
-        raise ValueError(
+        raise DrumgenError(
             f"boundary {boundary!r} is not three LAMMPS boundary flags (expected e.g. 'ff ff pp')"
         )
     return " ".join(parts)
@@ -162,19 +210,21 @@ class Frame:
         names = tuple(str(c) for c in columns)
         for name in names:
             if not name or any(ch.isspace() for ch in name):
-                raise ValueError(f"column name {name!r} is empty or has spaces (expected a word)")
+                raise DrumgenError(f"column name {name!r} is empty or has spaces (expected a word)")
         arrays = [np.asarray(columns[name]) for name in columns]
         lengths = {a.shape for a in arrays}
         if len(lengths) > 1 or any(a.ndim != 1 for a in arrays):
             shapes = ", ".join(f"{n}: {a.shape}" for n, a in zip(names, arrays, strict=True))
-            raise ValueError(f"columns differ in shape ({shapes}) (expected 1-D, equal length)")
+            raise DrumgenError(f"columns differ in shape ({shapes}) (expected 1-D, equal length)")
         natoms = arrays[0].shape[0] if arrays else 0
         data: dict[str, np.ndarray] = {}
         for name, a in zip(names, arrays, strict=True):
             if name in INT_COLUMNS:
                 ints = a.astype(np.int64)
                 if a.dtype.kind not in "iub" and not np.array_equal(ints, a):
-                    raise ValueError(f"column {name!r} has non-integer values (expected integers)")
+                    raise DrumgenError(
+                        f"column {name!r} has non-integer values (expected integers)"
+                    )
                 data[name] = ints
             else:
                 data[name] = a.astype(np.float64)  # a copy, also when a is float64
@@ -185,7 +235,9 @@ class Frame:
                 sorted_ids = ids[order]
                 dup = np.flatnonzero(sorted_ids[1:] == sorted_ids[:-1])
                 if dup.size:
-                    raise ValueError(f"atom id {sorted_ids[dup[0]]} appears twice (ids are unique)")
+                    raise DrumgenError(
+                        f"atom id {sorted_ids[dup[0]]} appears twice (expected unique ids)"
+                    )
                 data = {name: a[order] for name, a in data.items()}
         for a in data.values():
             _readonly(a)
@@ -267,41 +319,92 @@ class _Entry:
     box: np.ndarray
     boundary: str
     columns: tuple[str, ...]
+    header_offset: int  # byte offset of the frame's first ITEM line
     data_offset: int  # byte offset of the first atom line
     data_end: int  # byte offset just past the atom block
-    data_line: int  # line number of the first atom line
-    header_line: int  # line number of the frame's first ITEM line
+
+
+def _open(path: Path) -> IO[bytes]:
+    """The file's uncompressed bytes as a binary stream (gzip detected by its magic bytes)."""
+    with open(path, "rb") as f:
+        head = f.read(2)
+    if head == _GZIP_MAGIC:
+        return gzip.open(path, "rb")
+    return open(path, "rb", buffering=_CHUNK)
+
+
+def _line_at(path: str | Path, offset: int) -> int:
+    """1-based line number of the (uncompressed) byte ``offset``: only for error messages."""
+    count = 0
+    with _open(Path(path)) as f:
+        left = offset
+        while left > 0:
+            try:
+                chunk = f.read1(min(_CHUNK, left))  # type: ignore[attr-defined]
+            except (EOFError, OSError, zlib.error):
+                break
+            if not chunk:
+                break
+            count += chunk.count(b"\n")
+            left -= len(chunk)
+    return count + 1
 
 
 class _Lines:
-    """A buffered reader over a binary stream that knows byte offsets and line numbers."""
+    """Line access to the uncompressed bytes of a dump, by byte offset.
 
-    def __init__(self, stream: IO[bytes], path: str) -> None:
-        self._stream = stream
-        self._path = path
-        self._buf = b""
+    A plain file is memory-mapped whole, so skipping an atom block is one ``find`` over the
+    map (no copies); a gzip file is decompressed in chunks. Lines must end in ``\\n``: a last
+    line without one counts as cut (a killed run).
+    """
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        self._stream: IO[bytes] | None = None
+        self._map: mmap.mmap | None = None
+        self._buf: bytes | mmap.mmap = b""
         self._pos = 0  # index of the current position in _buf
         self._base = 0  # file offset of _buf[0]
         self.eof = False
         self.gzip_cut = False  # a gzip stream that ends before its end-of-stream marker
-        self.lineno = 1  # line number at the current position
+        with open(path, "rb") as f:
+            if f.read(2) == _GZIP_MAGIC:
+                self._stream = gzip.open(path, "rb")  # noqa: SIM115 - closed in close()
+            else:
+                if os.fstat(f.fileno()).st_size:
+                    self._map = mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ)
+                    self._buf = self._map
+                self.eof = True  # the whole file is in _buf
+
+    def close(self) -> None:
+        if self._map is not None:
+            self._map.close()
+            self._map = None
+        if self._stream is not None:
+            self._stream.close()
+            self._stream = None
 
     @property
     def offset(self) -> int:
         return self._base + self._pos
 
+    def error(self, offset: int, problem: str, expected: str) -> DumpFormatError:
+        return DumpFormatError(self.path, _line_at(self.path, offset), problem, expected)
+
     def _more(self) -> bool:
-        if self.eof:
+        """Append the next chunk of a stream to the buffer (dropping what was consumed)."""
+        if self.eof or self._stream is None:
             return False
         try:
-            data = self._stream.read(_CHUNK)
+            # read1: one decompression step at a time, so that the EOFError of a cut stream
+            # does not swallow the data decompressed before it (as read(n) does)
+            data = self._stream.read1(_CHUNK)  # type: ignore[attr-defined]
         except EOFError:  # gzip: the compressed stream was cut (a killed run)
             data = b""
             self.gzip_cut = True
         except (OSError, zlib.error) as err:
-            raise DumpFormatError(
-                self._path, self.lineno, f"unreadable gzip data ({err})", "a valid gzip stream"
-            ) from None
+            raise self.error(self.offset, f"unreadable gzip data ({err})",
+                             "a valid gzip stream") from None
         if not data:
             self.eof = True
             return False
@@ -311,55 +414,69 @@ class _Lines:
         return True
 
     def readline(self) -> bytes | None:
-        """The next complete line without its newline, or None at the end of the file (a last
-        line without a newline is not returned: it counts as cut)."""
+        """The next complete line without its newline, or None at the end of the data (a last
+        line without a newline is not returned)."""
         while True:
             j = self._buf.find(b"\n", self._pos)
             if j >= 0:
                 line = self._buf[self._pos : j]
                 self._pos = j + 1
-                self.lineno += 1
-                return line
+                return bytes(line)
             if not self._more():
                 return None
 
+    def head(self, n: int) -> bytes:
+        """The first ``n`` bytes of the data (fewer if it is shorter); call before reading."""
+        while len(self._buf) < n and self._more():
+            pass
+        return bytes(self._buf[:n])
+
     def rest_is_partial(self) -> bool:
-        """At the end of the file: is there a last line without a newline?"""
+        """At the end of the data: is there a last line without a newline?"""
         return self._pos < len(self._buf)
 
+    def _drop_lines_before(self, end: int) -> int:
+        """Stream mode: consume the complete lines in _buf[_pos:end]; return their count."""
+        last_nl = self._buf.rfind(b"\n", self._pos, end)
+        if last_nl < 0:
+            return 0
+        n = self._buf.count(b"\n", self._pos, last_nl + 1)
+        self._pos = last_nl + 1
+        return n
+
     def skip_block(self) -> tuple[int, bool]:
-        """Advance past whole lines up to the next line that starts with ``ITEM:`` (or to the
-        end of the file). Returns (complete lines passed, whether an ``ITEM:`` line follows)."""
-        n = 0
+        """Advance to the next line that starts with ``ITEM:``, or to the end of the data.
+
+        Returns (lines passed, or -1 when an ITEM line follows and they were not counted;
+        whether an ITEM line follows). Lines are counted only for the last block, whose
+        completeness decides whether the run was cut; the other blocks are checked when they
+        are parsed. ``ITEM:`` is found by its first byte (``memchr``), which numbers never
+        contain."""
+        counted = 0
         while True:
-            j = self._buf.find(b"ITEM:", self._pos)
-            if j >= 0:
-                if j > 0 and self._buf[j - 1] != 0x0A:
-                    line = self.lineno + self._buf.count(b"\n", self._pos, j)
-                    raise DumpFormatError(
-                        self._path, line, "'ITEM:' in the middle of a line", "one item per line"
-                    )
-                k = self._buf.count(b"\n", self._pos, j)
-                n += k
-                self.lineno += k
-                self._pos = j
-                return n, True
-            # keep the last 4 bytes: they may be the start of a split 'ITEM:'
-            keep = max(self._pos, len(self._buf) - 4)
-            k = self._buf.count(b"\n", self._pos, keep)
-            if k:
-                # move only to just past the last newline so that a cut line stays visible
-                last_nl = self._buf.rfind(b"\n", self._pos, keep)
-                n += k
-                self.lineno += k
-                self._pos = last_nl + 1
-            if not self._more():
-                k = self._buf.count(b"\n", self._pos)
-                n += k
-                self.lineno += k
-                if k:
-                    self._pos = self._buf.rfind(b"\n") + 1
-                return n, False
+            buf = self._buf
+            j = buf.find(b"I", self._pos)
+            cut_item = False
+            while j >= 0:
+                if j + 5 > len(buf) and not self.eof:
+                    cut_item = True  # maybe 'ITEM:' split across two chunks
+                    break
+                if buf[j : j + 5] == b"ITEM:":
+                    if j > 0 and buf[j - 1] != 0x0A:
+                        raise self.error(self._base + j, "'ITEM:' in the middle of a line",
+                                         "one item per line")
+                    self._pos = j
+                    return -1, True
+                j = buf.find(b"I", j + 1)
+            if self.eof:
+                end = len(buf)
+                last_nl = buf.rfind(b"\n", self._pos, end)
+                if last_nl >= 0:
+                    counted += bytes(buf[self._pos : last_nl + 1]).count(b"\n")
+                    self._pos = last_nl + 1
+                return counted, False
+            counted += self._drop_lines_before(j if cut_item else len(buf))
+            self._more()
 
 
 def _item(line: bytes) -> str | None:
@@ -370,37 +487,54 @@ def _item(line: bytes) -> str | None:
 
 
 class _Truncated(Exception):
-    """The file ended inside a frame."""
+    """The data ended inside a frame header."""
 
 
-def _scan(stream: IO[bytes], path: str) -> tuple[list[_Entry], str | None, str | None]:
+def _scan(lines: _Lines) -> tuple[list[_Entry], str | None, str | None]:
     """One pass over a dump: the frames' entries, a truncation note (or None) and the units.
 
     Raises DumpFormatError for anything that is not the dump layout."""
-    lines = _Lines(stream, path)
     entries: list[_Entry] = []
     units: str | None = None
     truncation: str | None = None
 
-    def value_line(what: str, expected: str) -> tuple[bytes, int]:
-        lineno = lines.lineno
+    def next_line() -> tuple[bytes, int]:
+        off = lines.offset
         raw = lines.readline()
         if raw is None:
-            raise _Truncated(what)
-        if _item(raw) is not None:
-            raise DumpFormatError(path, lineno, f"{_show(raw)} where the {what} belongs", expected)
-        return raw, lineno
+            raise _Truncated
+        return raw, off
 
-    def number(raw: bytes, lineno: int, kind: type, what: str, expected: str) -> Any:
+    def value_line(what: str, expected: str) -> tuple[bytes, int]:
+        raw, off = next_line()
+        if _item(raw) is not None:
+            raise lines.error(off, f"{_show(raw)} where the {what} belongs", expected)
+        return raw, off
+
+    def number(raw: bytes, off: int, kind: type, what: str, expected: str) -> Any:
         try:
             return kind(raw)
         except ValueError:
-            raise DumpFormatError(
-                path, lineno, f"{what} {_show(raw)} is not a number", expected
-            ) from None
+            raise lines.error(off, f"{what} {_show(raw)} is not a number", expected) from None
 
+    def header_item(name: str, after: str) -> tuple[str, bytes, int]:
+        raw, off = next_line()
+        item = _item(raw) or ""
+        if item.split()[: len(name.split())] != name.split():
+            raise lines.error(
+                off, f"unknown header item {_show(raw)}", f"expected 'ITEM: {name}' {after}"
+            )
+        return item, raw, off
+
+    head = lines.head(200)
+    if head and not b"ITEM:".startswith(head[:5]):  # not even a cut first item: say so early
+        first_line = head.split(b"\n")[0]
+        raise lines.error(
+            0, f"not a LAMMPS text dump: first line is {_show(first_line)}",
+            "expected 'ITEM: TIMESTEP', 'ITEM: TIME' or 'ITEM: UNITS'",
+        )
     while True:
-        header_line = lines.lineno
+        header_offset = lines.offset
         raw = lines.readline()
         if raw is None:
             if lines.rest_is_partial() or lines.gzip_cut:
@@ -409,121 +543,85 @@ def _scan(stream: IO[bytes], path: str) -> tuple[list[_Entry], str | None, str |
         try:
             item = _item(raw)
             if item is None:
-                if not entries and header_line == 1:
-                    raise DumpFormatError(
-                        path, header_line, f"not a LAMMPS text dump: first line is {_show(raw)}",
+                if not entries and header_offset == 0:
+                    raise lines.error(
+                        0, f"not a LAMMPS text dump: first line is {_show(raw)}",
                         "expected 'ITEM: TIMESTEP', 'ITEM: TIME' or 'ITEM: UNITS'",
                     )
-                raise DumpFormatError(
-                    path, header_line, f"{_show(raw)} where a frame header belongs",
+                raise lines.error(
+                    header_offset, f"{_show(raw)} where a frame header belongs",
                     "expected 'ITEM: TIMESTEP'",
                 )
             time: float | None = None
-            lineno = header_line
+            off = header_offset
             while item in ("UNITS", "TIME"):
                 if item == "UNITS":
                     u, _ = value_line("units", "a LAMMPS unit style such as 'si'")
                     units = u.decode("utf-8", "replace").strip()
                 else:
-                    t, tl = value_line("time", "the simulated time, a float")
-                    time = number(t, tl, float, "time", "a float")
-                lineno = lines.lineno
-                raw = lines.readline()
-                if raw is None:
-                    raise _Truncated("header")
+                    t, toff = value_line("time", "the simulated time, a float")
+                    time = number(t, toff, float, "time", "a float")
+                raw, off = next_line()
                 item = _item(raw)
             if item != "TIMESTEP":
-                raise DumpFormatError(
-                    path, lineno, f"unknown header item {_show(raw)}",
+                raise lines.error(
+                    off, f"unknown header item {_show(raw)}",
                     "expected 'ITEM: TIMESTEP' (optionally after 'ITEM: TIME'/'ITEM: UNITS')",
                 )
-            t, tl = value_line("timestep", "an integer")
-            step = number(t, tl, int, "timestep", "an integer")
-
-            lineno = lines.lineno
-            raw = lines.readline()
-            if raw is None:
-                raise _Truncated("header")
-            if _item(raw) != "NUMBER OF ATOMS":
-                raise DumpFormatError(
-                    path, lineno, f"unknown header item {_show(raw)}",
-                    "expected 'ITEM: NUMBER OF ATOMS' after the timestep; 'dump local' files "
-                    "are not atom dumps",
-                )
-            t, tl = value_line("atom count", "an integer")
-            natoms = number(t, tl, int, "atom count", "a non-negative integer")
+            t, toff = value_line("timestep", "an integer")
+            step = number(t, toff, int, "timestep", "an integer")
+            header_item("NUMBER OF ATOMS", "after the timestep; 'dump local' files are not "
+                        "atom dumps")
+            t, toff = value_line("atom count", "an integer")
+            natoms = number(t, toff, int, "atom count", "a non-negative integer")
             if natoms < 0:
-                raise DumpFormatError(path, tl, f"atom count {natoms}", "a non-negative integer")
-
-            lineno = lines.lineno
-            raw = lines.readline()
-            if raw is None:
-                raise _Truncated("header")
-            item = _item(raw) or ""
-            if not item.startswith("BOX BOUNDS"):
-                raise DumpFormatError(
-                    path, lineno, f"unknown header item {_show(raw)}",
-                    "expected 'ITEM: BOX BOUNDS' after the atom count",
-                )
+                raise lines.error(toff, f"atom count {natoms}", "a non-negative integer")
+            item, raw, off = header_item("BOX BOUNDS", "after the atom count")
             flags = item[len("BOX BOUNDS") :].split()
             if len(flags) != 3:
-                raise DumpFormatError(
-                    path, lineno, f"box header {_show(raw)} is not an orthogonal box",
+                raise lines.error(
+                    off, f"box header {_show(raw)} is not an orthogonal box",
                     "expected 'ITEM: BOX BOUNDS' and three boundary flags such as 'ff ff pp'; "
                     "triclinic boxes are not supported",
                 )
             box = np.empty((3, 2))
             for d in range(3):
-                b, bl = value_line("box bounds", "two floats: lo hi")
+                b, boff = value_line("box bounds", "two floats: lo hi")
                 parts = b.split()
                 if len(parts) != 2:
-                    raise DumpFormatError(
-                        path, bl, f"box bounds {_show(b)} have {len(parts)} values",
+                    raise lines.error(
+                        boff, f"box bounds {_show(b)} have {len(parts)} values",
                         "two floats: lo hi",
                     )
-                box[d] = [number(p, bl, float, "box bound", "a float") for p in parts]
-
-            lineno = lines.lineno
-            raw = lines.readline()
-            if raw is None:
-                raise _Truncated("header")
-            item = _item(raw) or ""
-            if item.split()[:1] != ["ATOMS"]:
-                raise DumpFormatError(
-                    path, lineno, f"unknown header item {_show(raw)}",
-                    "expected 'ITEM: ATOMS' and the column names after the box bounds",
-                )
+                box[d] = [number(p, boff, float, "box bound", "a float") for p in parts]
+            item, raw, off = header_item("ATOMS", "and the column names after the box bounds")
             columns = tuple(item.split()[1:])
             if not columns:
-                raise DumpFormatError(path, lineno, "no column names", "'ITEM: ATOMS id type ...'")
+                raise lines.error(off, "no column names", "'ITEM: ATOMS id type ...'")
             if len(set(columns)) != len(columns):
-                raise DumpFormatError(
-                    path, lineno, f"repeated column names in {_show(raw)}", "unique names"
-                )
+                raise lines.error(off, f"repeated column names in {_show(raw)}", "unique names")
         except _Truncated:
             truncation = f"the file ends inside the header of frame {len(entries)}"
             break
 
-        data_offset, data_line = lines.offset, lines.lineno
+        data_offset = lines.offset
         n, more = lines.skip_block()
         data_end = lines.offset
-        partial = (not more) and lines.rest_is_partial()
-        if n != natoms:
-            if not more and n < natoms:
-                truncation = (
-                    f"frame {len(entries)} (step {step}) has {n} of {natoms} atom lines"
-                )
+        if not more:  # the last block: complete, cut, or too long
+            if n < natoms:
+                truncation = f"frame {len(entries)} (step {step}) has {n} of {natoms} atom lines"
                 break
-            raise DumpFormatError(
-                path, data_line, f"frame at step {step} has {n} atom lines",
-                f"expected {natoms} from 'ITEM: NUMBER OF ATOMS' at line {header_line + 3}",
-            )
+            if n > natoms:
+                raise lines.error(
+                    data_offset, f"frame at step {step} has {n} atom lines",
+                    f"expected {natoms} from 'ITEM: NUMBER OF ATOMS'",
+                )
         entries.append(_Entry(
             step=step, time=time, natoms=natoms, box=_readonly(box), boundary=" ".join(flags),
-            columns=columns, data_offset=data_offset, data_end=data_end, data_line=data_line,
-            header_line=header_line,
+            columns=columns, header_offset=header_offset, data_offset=data_offset,
+            data_end=data_end,
         ))
-        if partial or lines.gzip_cut:
+        if not more and (lines.rest_is_partial() or lines.gzip_cut):
             truncation = "the file ends in a cut line after the last complete frame"
             break
     return entries, truncation, units
@@ -535,31 +633,37 @@ def _scan(stream: IO[bytes], path: str) -> tuple[list[_Entry], str | None, str |
 
 
 def _parse_block(block: bytes, entry: _Entry, path: str) -> np.ndarray:
-    """The atom block as an (natoms, ncol) float64 array; DumpFormatError names the bad line.
+    """The atom block as a C-contiguous (ncol, natoms) float64 array (one row per column);
+    DumpFormatError names the bad line.
 
     Fast path: pandas' C tokenizer on single spaces (LAMMPS and LIGGGHTS separate fields by one
     space; a trailing space adds an all-empty last column that is dropped). A NaN in the result
-    is either a literal ``nan`` or a missing field, so it sends the block to the checked path.
+    is either a literal ``nan`` or a missing field, so it sends the block on to the whitespace
+    tokenizer plus a token count, and any mismatch to the line-by-line check.
     """
     natoms, ncol = entry.natoms, len(entry.columns)
     if natoms == 0:
-        return np.empty((0, ncol))
+        if block.strip():
+            return _parse_checked(block, entry, path)
+        return np.empty((ncol, 0))
+    if block.count(b"\n") != natoms:  # pandas skips blank lines, so count the lines
+        return _parse_checked(block, entry, path)
     for sep in (" ", r"\s+"):
         try:
-            arr = pd.read_csv(io.BytesIO(block), sep=sep, **_CSV_KW).to_numpy()
-        except (ValueError, pd.errors.ParserError):
+            cols = _columns_of(block, sep)
+        except (ValueError, pd.errors.ParserError, pd.errors.EmptyDataError):
             continue
-        if arr.shape[0] != natoms:
+        if len(cols) == ncol + 1 and sep == " " and np.isnan(cols[-1]).all():
+            cols.pop()
+        if len(cols) != ncol or cols[0].shape[0] != natoms:
             continue
-        if arr.shape[1] == ncol + 1 and sep == " " and np.isnan(arr[:, -1]).all():
-            arr = arr[:, :ncol]
-        if arr.shape[1] != ncol:
-            continue
+        arr = np.stack(cols)
         if not np.isnan(arr).any():
             return arr
+        # NaN: a literal 'nan', or a line with fewer fields (pandas fills it). No line has
+        # more fields (pandas rejects that), so a full token count rules the second out.
         if sep != " " and len(block.split()) == natoms * ncol:
-            return arr  # literal NaNs: no line can have more fields (pandas rejects that) ...
-        # ... and the token count rules out a line with fewer fields
+            return arr
     return _parse_checked(block, entry, path)
 
 
@@ -569,46 +673,45 @@ def _parse_checked(block: bytes, entry: _Entry, path: str) -> np.ndarray:
     lines = block.split(b"\n")
     if lines and lines[-1] == b"":
         lines.pop()
+
+    def error(i: int, problem: str, expected: str) -> DumpFormatError:
+        return DumpFormatError(path, _line_at(path, entry.data_offset) + i, problem, expected)
+
     out = np.empty((len(lines), ncol))
     for i, line in enumerate(lines):
         fields = line.split()
-        lineno = entry.data_line + i
         if len(fields) != ncol:
-            raise DumpFormatError(
-                path, lineno, f"atom line has {len(fields)} fields",
-                f"expected {ncol}: {' '.join(entry.columns)}",
-            )
+            raise error(i, f"atom line has {len(fields)} fields",
+                        f"expected {ncol}: {' '.join(entry.columns)}")
         for j, field in enumerate(fields):
             try:
                 out[i, j] = float(field)
             except ValueError:
-                raise DumpFormatError(
-                    path, lineno, f"column {entry.columns[j]!r}: {_show(field)} is not a number",
-                    "expected a float or an integer",
-                ) from None
+                raise error(i, f"column {entry.columns[j]!r}: {_show(field)} is not a number",
+                            "expected a float or an integer") from None
     if len(lines) != entry.natoms:
-        raise DumpFormatError(
-            path, entry.data_line, f"atom block has {len(lines)} lines",
-            f"expected {entry.natoms}",
-        )
-    return out
+        raise error(0, f"the frame at step {entry.step} has {len(lines)} atom lines",
+                    f"expected {entry.natoms} from its 'ITEM: NUMBER OF ATOMS'")
+    return np.ascontiguousarray(out.T)
 
 
-def _frame_from_block(arr: np.ndarray, entry: _Entry, path: str) -> Frame:
-    """Type, sort and wrap a parsed block (rows = atoms in file order)."""
-    cols = np.ascontiguousarray(arr.T)  # one contiguous row per column
+def _frame_from_block(cols: np.ndarray, entry: _Entry, path: str) -> Frame:
+    """Type, sort and wrap a parsed block ((ncol, natoms), atoms in file order)."""
     names = entry.columns
     index = {name: j for j, name in enumerate(names)}
+
+    def line_of(row: int) -> int:
+        return _line_at(path, entry.data_offset) + row
+
     ints: dict[str, np.ndarray] = {}
     for name in INT_COLUMNS.intersection(names):
         values = cols[index[name]]
         as_int = values.astype(np.int64)
         bad = np.flatnonzero(as_int != values)
         if bad.size:
-            raise DumpFormatError(
-                path, entry.data_line + int(bad[0]),
-                f"column {name!r}: {values[bad[0]]!r} is not an integer", "an integer",
-            )
+            raise DumpFormatError(path, line_of(int(bad[0])),
+                                  f"column {name!r}: {float(values[bad[0]])!r} is not an integer",
+                                  "expected an integer")
         ints[name] = as_int
     if "id" in ints and entry.natoms > 1:
         ids = ints["id"]
@@ -619,9 +722,9 @@ def _frame_from_block(arr: np.ndarray, entry: _Entry, path: str) -> Frame:
             if dup.size:
                 first = np.flatnonzero(ids == sorted_ids[dup[0]])
                 raise DumpFormatError(
-                    path, entry.data_line + int(first[1]),
+                    path, line_of(int(first[1])),
                     f"atom id {sorted_ids[dup[0]]} appears again (first at line "
-                    f"{entry.data_line + int(first[0])})", "unique atom ids",
+                    f"{line_of(int(first[0]))})", "unique atom ids",
                 )
             cols = cols[:, order]
             ints = {name: a[order] for name, a in ints.items()}
@@ -637,17 +740,6 @@ def _frame_from_block(arr: np.ndarray, entry: _Entry, path: str) -> Frame:
 # --------------------------------------------------------------------------------------------
 
 
-def _open(path: Path) -> IO[bytes]:
-    f = open(path, "rb")  # noqa: SIM115 - closed by the caller
-    try:
-        head = f.read(2)
-    finally:
-        f.close()
-    if head == _GZIP_MAGIC:
-        return gzip.open(path, "rb")
-    return open(path, "rb", buffering=_CHUNK)
-
-
 class Trajectory:
     """The frames of a dump (or of frames in memory), in file order.
 
@@ -656,7 +748,11 @@ class Trajectory:
     ``traj.frame_at_step(step)``. A file-backed trajectory holds an open file handle while it
     is used; ``close()`` releases it (idempotent) and a later access reopens the file, using the
     offsets found by the first scan. Random access to a gzip file decompresses from the start
-    of the file to the frame (sequential iteration does not).
+    of the file to the frame (sequential iteration does not). ``traj[k]`` parses frame k each
+    time it is asked for (no cache: keep the Frame if you need it twice). Also:
+    ``traj.natoms`` and ``traj.times`` per frame, ``traj.units`` (``ITEM: UNITS``),
+    ``traj.truncated`` (None, or why the last frame was skipped). One Trajectory is not meant
+    to be shared between threads; it pickles (without its file handle) for worker processes.
     """
 
     def __init__(
@@ -669,7 +765,7 @@ class Trajectory:
         truncated: str | None = None,
     ) -> None:
         if (entries is None) == (frames is None):
-            raise ValueError("a Trajectory holds either file entries or frames (use read())")
+            raise DrumgenError("a Trajectory holds either file entries or frames (use read())")
         self.path = path
         self.units = units
         #: None, or why the file's last frame was skipped (a killed run)
@@ -745,41 +841,48 @@ class Trajectory:
         radii = np.asarray(atoms.radii, dtype=np.float64) if hasattr(atoms, "radii") else None
         frames: list[Frame] = []
         skip = {"step", "time", "dt", "origin", "box", "dump_time"}
-        for k, ts in enumerate(reader):
-            data = ts.data
-            if "box" in data and origin is None:
-                box = np.asarray(data["box"], dtype=np.float64)
-                o = box[:, 0]
-            else:
-                o = origins[k]
-                if boxes is not None:
-                    box = boxes[k]
+        with warnings.catch_warnings():
+            # MDAnalysis's LAMMPSDUMP reader makes up ts.time from a dt it does not have;
+            # the time is not taken from it here
+            warnings.filterwarnings("ignore", message="Reader has no dt information")
+            for k, ts in enumerate(reader):
+                data = ts.data
+                if "box" in data and origin is None:
+                    box = np.asarray(data["box"], dtype=np.float64)
+                    o = box[:, 0]
                 else:
-                    dims = np.asarray(ts.dimensions if ts.dimensions is not None else [0, 0, 0],
-                                      dtype=np.float64)[:3]
-                    box = np.stack([o, o + dims], axis=1)
-            pos = np.asarray(ts.positions, dtype=np.float64)
-            cols: dict[str, np.ndarray] = {"id": ids}
-            if types is not None:
-                cols["type"] = types
-            cols["x"], cols["y"], cols["z"] = pos[:, 0] + o[0], pos[:, 1] + o[1], pos[:, 2] + o[2]
-            if ts.has_velocities:
-                v = np.asarray(ts.velocities, dtype=np.float64)
-                cols["vx"], cols["vy"], cols["vz"] = v[:, 0], v[:, 1], v[:, 2]
-            if ts.has_forces:
-                f = np.asarray(ts.forces, dtype=np.float64)
-                cols["fx"], cols["fy"], cols["fz"] = f[:, 0], f[:, 1], f[:, 2]
-            for key, value in data.items():
-                if key in skip or key in cols:
-                    continue
-                arr = np.asarray(value)
-                if arr.shape == (n,) and arr.dtype.kind in "iuf":
-                    cols[key] = arr
-            if radii is not None and "radius" not in cols:
-                cols["radius"] = radii
-            step = int(data["step"]) if "step" in data else int(ts.frame)
-            time = data.get("dump_time")
-            frames.append(Frame(step, cols, box, time=None if time is None else float(time)))
+                    o = origins[k]
+                    if boxes is not None:
+                        box = boxes[k]
+                    else:
+                        dims = (np.zeros(3) if ts.dimensions is None
+                                else np.asarray(ts.dimensions[:3], dtype=np.float64))
+                        box = np.stack([o, o + dims], axis=1)
+                pos = np.asarray(ts.positions, dtype=np.float64)
+                cols: dict[str, np.ndarray] = {"id": ids}
+                if types is not None:
+                    cols["type"] = types
+                for d, name in enumerate(("x", "y", "z")):
+                    cols[name] = pos[:, d] + o[d]
+                if ts.has_velocities:
+                    v = np.asarray(ts.velocities, dtype=np.float64)
+                    cols["vx"], cols["vy"], cols["vz"] = v[:, 0], v[:, 1], v[:, 2]
+                if ts.has_forces:
+                    f = np.asarray(ts.forces, dtype=np.float64)
+                    cols["fx"], cols["fy"], cols["fz"] = f[:, 0], f[:, 1], f[:, 2]
+                for key, value in data.items():
+                    if key in skip or key in cols:
+                        continue
+                    arr = np.asarray(value)
+                    if arr.shape == (n,) and arr.dtype.kind in "iuf":
+                        cols[key] = arr
+                if radii is not None and "radius" not in cols:
+                    cols["radius"] = radii
+                step = int(data["step"]) if "step" in data else int(ts.frame)
+                time = data.get("dump_time")
+                # Frame copies every array, so MDAnalysis may reuse its buffers
+                frames.append(Frame(step, cols, box,
+                                    time=None if time is None else float(time)))
         return cls(frames=frames)
 
     # -- sequence face ------------------------------------------------------------------------
@@ -854,12 +957,14 @@ class Trajectory:
             block = fh.read(size)
         except (EOFError, OSError, zlib.error) as err:
             raise DumpFormatError(
-                self.path, entry.data_line, f"cannot read the frame at step {entry.step} ({err})",
+                self.path, _line_at(self.path, entry.data_offset),
+                f"cannot read the frame at step {entry.step} ({err})",
                 "the file as it was when read() scanned it",
             ) from None
         if len(block) != size:
             raise DumpFormatError(
-                self.path, entry.data_line, f"the frame at step {entry.step} is cut short",
+                self.path, _line_at(self.path, entry.data_offset),
+                f"the frame at step {entry.step} is cut short",
                 "the file as it was when read() scanned it",
             )
         return _frame_from_block(_parse_block(block, entry, str(self.path)), entry,
@@ -902,7 +1007,9 @@ class Trajectory:
         as 0; **every other column in** ``ts.data[name]`` (float64, ``id``/``type``/``mol``
         int64), e.g. ``ts.data["radius"]``, ``ts.data["omegaz"]``; ``ts.data["step"]``;
         ``ts.data["box"]`` the (3, 2) box (m) and ``ts.data["origin"]`` its low corner;
-        ``ts.data["dump_time"]`` the dump's time (s) when it has one.
+        ``ts.data["dump_time"]`` the dump's time (s) when it has one. ``ts.time`` (what
+        MDAnalysis analyses record) is that time in s, else the timestep number; MDAnalysis
+        calls the unit ps, nothing is converted.
 
         As MDAnalysis's own LAMMPSDUMP reader does, positions are shifted so the box starts at
         0 (subtract ``ts.data["origin"]``); lengths are taken as they are (m), not converted.
@@ -911,16 +1018,16 @@ class Trajectory:
         import MDAnalysis as mda
 
         if len(self) == 0:
-            raise ValueError("to_universe: the trajectory has no frames")
+            raise DrumgenError("to_universe: the trajectory has no frames")
         counts = np.unique(self._natoms)
         if counts.size != 1:
-            raise ValueError(
+            raise DrumgenError(
                 f"to_universe: the atom count changes ({counts.min()}..{counts.max()} atoms); "
                 "MDAnalysis needs one count: take a slice of frames with a constant count"
             )
         first = self[0]
         if "x" not in first and "xu" not in first:
-            raise ValueError(f"to_universe: no x/xu column (columns: {' '.join(first.columns)})")
+            raise DrumgenError(f"to_universe: no x/xu column (columns: {' '.join(first.columns)})")
         n = first.natoms
         u = mda.Universe.empty(n, trajectory=False)
         u.add_TopologyAttr("ids", first["id"] if "id" in first else np.arange(1, n + 1))
@@ -1001,7 +1108,7 @@ def _universe_reader_class() -> type:
         def _read_frame(self, frame: int) -> Any:
             fr = self._traj[frame]
             if self._ids is not None and not np.array_equal(fr.get("id"), self._ids):
-                raise ValueError(
+                raise DrumgenError(
                     f"frame {frame} (step {fr.step}) has other atom ids than frame 0 "
                     "(MDAnalysis needs the same atoms in every frame)"
                 )
@@ -1027,6 +1134,7 @@ def _universe_reader_class() -> type:
                 ts.data["dump_time"] = fr.time
             else:
                 ts.data.pop("dump_time", None)
+            ts.data["time"] = float(fr.step) if fr.time is None else fr.time
             taken = set(self._pos)
             if self._has_v:
                 taken.update(_VELOCITY_NAMES)
@@ -1036,6 +1144,17 @@ def _universe_reader_class() -> type:
                 if name not in taken:
                     ts.data[name] = np.array(fr[name])
             return ts
+
+        def _get_dt(self) -> float:
+            """Time between the first two frames: from ITEM: TIME (s) if every frame has it,
+            else in timesteps; 1.0 for a single frame."""
+            traj = self._traj
+            if len(traj) < 2:
+                return 1.0
+            times = traj.times
+            if not np.isnan(times).any():
+                return float(times[1] - times[0])
+            return float(traj.steps[1] - traj.steps[0])
 
         def _read_next_timestep(self, ts: Any = None) -> Any:
             nxt = self.ts.frame + 1
@@ -1067,14 +1186,12 @@ def read(path: str | os.PathLike[str], *, warn: bool = True) -> Trajectory:
     else that is not the dump layout, FileNotFoundError for a missing file.
     """
     p = Path(path)
-    fh = _open(p)
+    lines = _Lines(p)
     try:
-        entries, truncated, units = _scan(fh, str(p))
-    except BaseException:
-        fh.close()
-        raise
+        entries, truncated, units = _scan(lines)
+    finally:
+        lines.close()
     traj = Trajectory(path=p, entries=entries, units=units, truncated=truncated)
-    traj._fh = fh
     if warn and truncated is not None:
         warnings.warn(
             f"{p}: {truncated}; kept the {len(entries)} complete frames (a killed run?)",
@@ -1126,12 +1243,12 @@ class DumpWriter:
         self.path = Path(path)
         self.columns = tuple(str(c) for c in columns)
         if not self.columns:
-            raise ValueError("DumpWriter needs at least one column (expected e.g. id type x y z)")
+            raise DrumgenError("DumpWriter needs at least one column (expected e.g. id type x y z)")
         for name in self.columns:
             if not name or any(ch.isspace() for ch in name):
-                raise ValueError(f"column name {name!r} is empty or has spaces (expected a word)")
+                raise DrumgenError(f"column name {name!r} is empty or has spaces (expected a word)")
         if len(set(self.columns)) != len(self.columns):
-            raise ValueError(f"repeated column names in {self.columns} (expected unique names)")
+            raise DrumgenError(f"repeated column names in {self.columns} (expected unique names)")
         self.boundary = _check_boundary(boundary)
         self.units = units
         self.compress = self.path.name.endswith(".gz") if compress is None else bool(compress)
@@ -1156,17 +1273,17 @@ class DumpWriter:
         """Append one frame: ``arrays`` must hold every column of the writer (extra keys are
         ignored), 1-D and of equal length; ``box`` (3, 2) in m; ``time`` in s or None."""
         if self._fh is None:
-            raise ValueError(f"{self.path}: write_frame on a closed DumpWriter")
+            raise DrumgenError(f"{self.path}: write_frame on a closed DumpWriter")
         missing = [c for c in self.columns if c not in arrays]
         if missing:
-            raise ValueError(
+            raise DrumgenError(
                 f"write_frame: columns {missing} missing (writer columns: {' '.join(self.columns)})"
             )
         cols = [np.asarray(arrays[c]) for c in self.columns]
         n = cols[0].shape[0] if cols[0].ndim == 1 else -1
         for c, a in zip(self.columns, cols, strict=True):
             if a.ndim != 1 or a.shape[0] != n:
-                raise ValueError(
+                raise DrumgenError(
                     f"write_frame: column {c!r} has shape {a.shape} (expected ({max(n, 0)},), "
                     "the length of the first column)"
                 )
@@ -1177,7 +1294,9 @@ class DumpWriter:
             if c in INT_COLUMNS:
                 ints = a.astype(np.int64)
                 if a.dtype.kind not in "iub" and not np.array_equal(ints, a):
-                    raise ValueError(f"write_frame: column {c!r} has non-integer values")
+                    raise DrumgenError(
+                        f"write_frame: column {c!r} has non-integer values (expected integers)"
+                    )
                 typed.append(ints)
             else:
                 typed.append(a.astype(np.float64, copy=False))
@@ -1231,7 +1350,7 @@ def write(
     it = iter(frames)
     first = next(it, None)
     if first is None and columns is None:
-        raise ValueError(f"{p}: no frames and no columns to write (expected at least one)")
+        raise DrumgenError(f"{p}: no frames and no columns to write (expected at least one)")
     cols = tuple(columns) if columns is not None else first.columns  # type: ignore[union-attr]
     with atomic_path(p) as tmp, DumpWriter(
         tmp, cols, compress=p.name.endswith(".gz"),

@@ -52,6 +52,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, fields
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -111,7 +112,11 @@ def _any_positive(*values: Any) -> bool:
 
 
 class _Params:
-    """Common validation: every numeric field is finite and >= 0; ``floor`` is known."""
+    """Common validation: every numeric field is finite and >= 0; ``floor`` is known.
+
+    ``tangential`` and ``damping`` (is any coefficient of that part positive?) are computed once
+    per object (``cached_property``), so the laws skip inactive parts at no per-call cost.
+    """
 
     def __post_init__(self) -> None:
         for f in fields(self):  # type: ignore[arg-type]
@@ -136,11 +141,11 @@ class PaperParams(_Params):
     mu: Any
     floor: str = "none"
 
-    @property
+    @cached_property
     def tangential(self) -> bool:
         return _any_positive(self.gamma_s, self.mu)
 
-    @property
+    @cached_property
     def damping(self) -> bool:
         return _any_positive(self.gamma_n)
 
@@ -163,11 +168,11 @@ class LammpsParams(_Params):
     mu: Any
     floor: str = "none"
 
-    @property
+    @cached_property
     def tangential(self) -> bool:
         return _any_positive(self.x_t, self.eta, self.mu)
 
-    @property
+    @cached_property
     def damping(self) -> bool:
         return _any_positive(self.eta)
 
@@ -179,9 +184,9 @@ class LiggghtsParams(_Params):
         F_n   = kn s ξ - gamman s m_eff vnnr,          s = sqrt(R* ξ)
         F_t   = -min(mu |F_n|, gammat s m_eff |v_t|) sign(v_t)
 
-    ``kn`` (N/m^2), ``gamman`` and ``gammat`` (1/(s m^0.5)... i.e. 1/s after the sqrt(R* ξ)
-    factor, per unit effective mass), ``mu`` (``coefficientFriction``). Contact radius R - ξ/2 in v_t
-    and in the torque arm (pairs and walls); for a wall R* = R_i and m_eff = m_i.
+    ``kn`` (N/m^2), ``gamman`` and ``gammat`` (1/(s m): the dashpots are gamman s m_eff and
+    gammat s m_eff in kg/s), ``mu`` (``coefficientFriction``). Contact radius R - ξ/2 in v_t and in
+    the torque arm (pairs and walls); for a wall R* = R_i and m_eff = m_i.
     ``floor="zero"`` is ``limitForce on``.
     """
 
@@ -191,11 +196,11 @@ class LiggghtsParams(_Params):
     mu: Any
     floor: str = "none"
 
-    @property
+    @cached_property
     def tangential(self) -> bool:
         return _any_positive(self.gammat, self.mu)
 
-    @property
+    @cached_property
     def damping(self) -> bool:
         return _any_positive(self.gamman)
 
@@ -212,11 +217,11 @@ class LinearParams(_Params):
     gamma_n: Any
     floor: str = "none"
 
-    @property
+    @cached_property
     def tangential(self) -> bool:
         return False
 
-    @property
+    @cached_property
     def damping(self) -> bool:
         return _any_positive(self.gamma_n)
 
@@ -434,9 +439,8 @@ def liggghts(
     v_t = v_ij · t - (c_i ω_i + c_j ω_j),
     F_t = -sign(v_t) min(mu |F_n|, gammat s m_eff |v_t|),  τ_i = -c_i F_t,  τ_j = -c_j F_t.
 
-    Units: kn N/m^2, gamman and gammat 1/(s·m^0.5)·m^0.5 = 1/s after multiplying by s/…, i.e. the
-    dashpot coefficients are gamman s m_eff (kg/s). Source: LIGGGHTS-PUBLIC 3.8
-    ``normal_model_hertz_stiffness.h``, ``tangential_model_no_history.h``,
+    Units: kn N/m^2, gamman and gammat 1/(s m) (dashpot coefficients gamman s m_eff in kg/s).
+    Source: LIGGGHTS-PUBLIC 3.8 ``normal_model_hertz_stiffness.h``, ``tangential_model_no_history.h``,
     ``surface_model_default.h`` (contact radius). Wall: R* = R_i (pass ``R_eff = R_i``),
     m_eff = m_i. Conserves total angular momentum (pairs).
     """

@@ -1,17 +1,19 @@
 """Avalanches (stick-slip) from Θ(t) and v̄(t), their statistics and the intermittency figure.
 
 Events (:func:`detect_avalanches`): an avalanche is a maximal run of frames in which the mean
-surface speed v̄ is above the onset threshold v_on, continued while it stays above
-``release`` · v_on (hysteresis, default ``release`` = 0.5). Default threshold
-v_on = median(v̄) + k · 1.4826 · MAD(v̄) (k = 3; 1.4826 MAD is the standard deviation of a
-Gaussian, robust to the avalanches themselves); a fixed ``threshold`` (m/s) overrides it.
+surface speed v̄ is above the onset threshold v_on, continued while it stays above the release
+level v_off = b + ``release`` · (v_on − b), b = median(v̄) the baseline (hysteresis, default
+``release`` = 0.5). Default threshold v_on = b + k · 1.4826 · MAD(v̄) (k = 3; 1.4826 MAD is the
+standard deviation of a Gaussian, robust to the avalanches themselves); a fixed ``threshold``
+(m/s) overrides it.
 For an event spanning frames i0..i1:
 
 * onset: t[i0] (the first frame above v_on); end: t[i1 + 1], the first frame back below the
   release level (t[i1] if the series ends inside the event, then ``complete`` is False);
 * duration = end − onset (s);
 * size ΔΘ = Θ_before − min Θ over i0..i1+1 (deg), Θ_before = max(Θ[i0 − 1], Θ[i0]): the drop
-  of the inclination. Events with ΔΘ < ``min_drop_deg`` (default 0) are discarded.
+  of the inclination. Only events with ΔΘ > ``min_drop_deg`` (default 0: Θ must drop) are
+  kept; a speed excursion while Θ keeps rising is not an avalanche.
 
 Intermittency (:func:`intermittency`): the coefficient of variation CV = std(v̄)/mean(v̄) over
 the steady part (after the spin-up rule of :mod:`drumgen.observables.steady`). Steady flow
@@ -68,7 +70,9 @@ def detect_avalanches(
     n = v.size
     if not math.isfinite(v_on) or n == 0:
         return pd.DataFrame(rows, columns=EVENT_COLUMNS)
-    v_off = release * v_on
+    finite = v[np.isfinite(v)]
+    base = float(np.median(finite)) if finite.size else 0.0
+    v_off = base + release * (v_on - base)
     vf = np.where(np.isfinite(v), v, -np.inf)
     i = 0
     while i < n:
@@ -84,7 +88,7 @@ def detect_avalanches(
         before = np.nanmax(th[max(i0 - 1, 0) : i0 + 1])
         low = np.nanmin(th[i0 : i_end + 1])
         size = float(before - low)
-        if size >= min_drop_deg:
+        if size > min_drop_deg:
             rows.append({
                 "onset_s": float(t[i0]),
                 "end_s": float(t[i_end]),

@@ -153,6 +153,8 @@ class FrameData:
     gmass: np.ndarray
     gsize: np.ndarray
     extra: dict[str, np.ndarray] = field(default_factory=dict)
+    #: per-frame results shared between observables (surface, contacts), keyed by parameters
+    cache: dict[Any, Any] = field(default_factory=dict, repr=False, compare=False)
 
     @property
     def natoms(self) -> int:

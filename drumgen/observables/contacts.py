@@ -52,7 +52,15 @@ class Contacts:
 
 
 def find_contacts(fd: FrameData, tolerance: float = 0.0) -> Contacts:
-    """All overlapping sphere pairs of different grains (ξ > −``tolerance``), via a k-d tree."""
+    """All overlapping sphere pairs of different grains (ξ > −``tolerance``), via a k-d tree
+    (computed once per frame and tolerance)."""
+    key = ("contacts", float(tolerance))
+    if key not in fd.cache:
+        fd.cache[key] = _find_contacts(fd, float(tolerance))
+    return fd.cache[key]
+
+
+def _find_contacts(fd: FrameData, tolerance: float) -> Contacts:
     empty = np.zeros(0, dtype=np.int64)
     if fd.natoms < 2:
         z = np.zeros(0)
@@ -83,14 +91,17 @@ def coordination(fd: FrameData, contacts: Contacts) -> tuple[float, int, int]:
 
 
 def normal_forces(fd: FrameData, contacts: Contacts, ctx: Context) -> np.ndarray:
-    """F_n (N) of every contact by the scene's law (module docstring); elastic part only
-    when the frame has no velocities."""
+    """F_n (N) of every contact by the scene's law (module docstring). The dashpot needs
+    ``vx``, ``vy`` (an error without them unless γ_N = 0)."""
     if ctx.youngs is None:
         raise DrumgenError("context: youngs missing (needed for contact forces)")
     xi = np.maximum(contacts.overlap, 0.0)
     power = 1.0 if ctx.contact_law == "linear" else 1.5
     f = ctx.youngs * xi**power
-    if fd.vx is not None and fd.vy is not None and ctx.gamma_n_per_s:
+    if ctx.gamma_n_per_s:
+        if fd.vx is None or fd.vy is None:
+            raise DrumgenError(
+                f"frame at step {fd.step}: no vx/vy columns for the normal dashpot")
         i, j = contacts.i, contacts.j
         m_eff = fd.mass[i] * fd.mass[j] / (fd.mass[i] + fd.mass[j])
         vn = (fd.vx[i] - fd.vx[j]) * contacts.nx + (fd.vy[i] - fd.vy[j]) * contacts.ny
@@ -102,18 +113,18 @@ def normal_forces(fd: FrameData, contacts: Contacts, ctx: Context) -> np.ndarray
 
 def tangential_slip(fd: FrameData, contacts: Contacts, ctx: Context) -> np.ndarray:
     """v_t (m/s) of every contact: (v_i − v_j)·t − (a_i ω_i + a_j ω_j), t = ẑ × n; arm a = R
-    (paper) or R − ξ/2 (lammps, liggghts). Spins are 0 when ``omegaz`` is not dumped."""
+    (paper) or R − ξ/2 (lammps, liggghts). Needs ``vx``, ``vy`` and ``omegaz``."""
     if fd.vx is None or fd.vy is None:
         raise DrumgenError(f"frame at step {fd.step}: no vx/vy columns for contact slip")
     i, j = contacts.i, contacts.j
     tx, ty = -contacts.ny, contacts.nx
     vt = (fd.vx[i] - fd.vx[j]) * tx + (fd.vy[i] - fd.vy[j]) * ty
-    if fd.omegaz is not None:
-        half = 0.5 * contacts.overlap if ctx.contact_law in ("lammps", "liggghts") else 0.0
-        a_i = fd.radius[i] - half
-        a_j = fd.radius[j] - half
-        vt = vt - (a_i * fd.omegaz[i] + a_j * fd.omegaz[j])
-    return vt
+    if fd.omegaz is None:
+        raise DrumgenError(f"frame at step {fd.step}: no omegaz column for contact slip")
+    half = 0.5 * contacts.overlap if ctx.contact_law in ("lammps", "liggghts") else 0.0
+    a_i = fd.radius[i] - half
+    a_j = fd.radius[j] - half
+    return vt - (a_i * fd.omegaz[i] + a_j * fd.omegaz[j])
 
 
 def sliding_mask(fd: FrameData, contacts: Contacts, ctx: Context) -> np.ndarray | None:

@@ -18,7 +18,9 @@ cells per time window.
    ∇²ψ = −ω_z of the field's divergence-free part.
 4. Cells: local extrema of ψ inside the mask over a (2k+1)×(2k+1) neighbourhood
    (``neighbourhood`` k = 2 cells) with |ψ| ≥ ``threshold_fraction`` (0.2) × max|ψ| of the
-   window. A maximum of ψ is a counter-clockwise cell, a minimum a clockwise one
+   window, and |ψ| above a round-off floor of 1e-9 |Ω| R_drum² (the stream function of the
+   drum's rigid rotation is of order |Ω| R_drum²; without the floor a field at rest counts
+   its round-off). A maximum of ψ is a counter-clockwise cell, a minimum a clockwise one
    (ψ = −Ω r²/2 + c is a counter-clockwise rigid rotation).
 """
 
@@ -35,6 +37,9 @@ from scipy.ndimage import maximum_filter
 from scipy.sparse.linalg import spsolve
 
 from drumgen.observables.base import Context, DrumgenError, FrameData, Observable
+
+#: Round-off floor of |ψ| for a cell, in units of |Ω| R_drum² (module docstring, step 4).
+PSI_FLOOR = 1e-9
 
 
 @dataclass(frozen=True)
@@ -153,9 +158,10 @@ def count_cells(
     *,
     threshold_fraction: float = 0.2,
     neighbourhood: int = 2,
+    floor: float = 0.0,
 ) -> tuple[int, int, list[tuple[int, int, int]]]:
     """(counter-clockwise cells, clockwise cells, [(row, col, ±1)]) by the extremum rule of
-    the module docstring."""
+    the module docstring; extrema with |ψ| ≤ ``floor`` (m²/s) are not cells."""
     if not mask.any():
         return 0, 0, []
     filled = np.where(mask, psi, 0.0)
@@ -163,7 +169,7 @@ def count_cells(
     if peak == 0:
         return 0, 0, []
     size = 2 * neighbourhood + 1
-    thr = threshold_fraction * peak
+    thr = max(threshold_fraction * peak, floor * (1.0 + 1e-12))
     found: list[tuple[int, int, int]] = []
     for sign in (1, -1):
         f = sign * filled
@@ -220,13 +226,16 @@ class Convection(Observable):
         occ = float(self.params.get("min_occupancy_fraction", 0.25))
         thr = float(self.params.get("threshold_fraction", 0.2))
         k = int(self.params.get("neighbourhood", 2))
+        ctx = self._require_ctx()
+        floor = PSI_FLOOR * abs(ctx.omega_rad_per_s) * ctx.drum_radius_m**2
         for w, sl in enumerate(self.windows()):
             chunk = self._rows[sl]
             sums = np.sum([c[2] for c in chunk], axis=0)
             u, v, mask = mean_field(sums, occ)
             assert self.grid is not None
             psi = stream_function(u, v, mask, self.grid.h)
-            n_ccw, n_cw, where = count_cells(psi, mask, threshold_fraction=thr, neighbourhood=k)
+            n_ccw, n_cw, where = count_cells(psi, mask, threshold_fraction=thr, neighbourhood=k,
+                                             floor=floor)
             out.append({
                 "window": w, "step_start": chunk[0][0], "step_end": chunk[-1][0],
                 "time_start_s": chunk[0][1], "time_end_s": chunk[-1][1], "n_frames": len(chunk),

@@ -78,9 +78,14 @@ def plot_traces(df: pd.DataFrame, drum_radius: float, path: str) -> None:
 
 
 def plot_spacetime(t: np.ndarray, s: np.ndarray, v: np.ndarray, path: str) -> None:
-    """Speed along the surface (x) against time (y), colour = speed (the paper's fig. 7)."""
+    """Speed along the surface (x) against time (y), colour = speed (the paper's fig. 7; blue
+    slow, red fast). The colour scale ends at the 99th percentile so that a few fast grains
+    do not wash out the rest; empty bins are white."""
     fig, ax = plt.subplots(figsize=(6.0, 7.0))
-    mesh = ax.pcolormesh(s, t, np.ma.masked_invalid(v), shading="nearest", cmap="jet")
+    finite = v[np.isfinite(v)]
+    vmax = float(np.percentile(finite, 99)) if finite.size else None
+    mesh = ax.pcolormesh(s, t, np.ma.masked_invalid(v), shading="nearest", cmap="jet",
+                         vmin=0.0, vmax=vmax)
     fig.colorbar(mesh, ax=ax, label="speed (m/s)")
     ax.set_xlabel("position along the surface s (m, uphill positive)")
     ax.set_ylabel("time (s)")
@@ -110,10 +115,11 @@ def plot_stream(centres: np.ndarray, fields: dict[str, Any], drum_radius: float,
     psi = np.ma.masked_invalid(fields["psi"])
     xx, yy = np.meshgrid(centres, centres)
     if psi.count() > 3:
-        cs = ax.contourf(xx, yy, psi, levels=20, cmap="RdBu_r")
-        fig.colorbar(cs, ax=ax, label="ψ (m²/s)")
-    ax.quiver(xx, yy, np.nan_to_num(fields["u"]), np.nan_to_num(fields["v"]), scale=None,
-              width=0.002)
+        top = float(np.max(np.abs(psi))) or 1.0
+        cs = ax.contourf(xx, yy, psi, levels=np.linspace(-top, top, 21), cmap="RdBu_r")
+        fig.colorbar(cs, ax=ax, label="ψ (m²/s; > 0 counter-clockwise)")
+    mask = fields["mask"]
+    ax.quiver(xx[mask], yy[mask], fields["u"][mask], fields["v"][mask], width=0.002)
     for r, c, sign in fields.get("cells", []):
         ax.plot(centres[c], centres[r], "k+" if sign > 0 else "kx", ms=12, mew=2)
     _drum(ax, drum_radius)

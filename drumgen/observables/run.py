@@ -19,7 +19,8 @@ frames, and writes, each to a temporary path moved into place:
   each observable's own summary, and the files written.
 
 Frames are taken from the dumps in the manifest's order; a frame whose step is not above the
-previous one (a restart that rewrote steps) is dropped and counted in the summary. An
+previous one (a restart that rewrote steps) is dropped and counted in the summary, as are
+dumps whose truncated last frame (a killed run) the reader skipped. An
 observable named explicitly whose dump columns are missing is an error; with ``all_`` it is
 skipped and the reason recorded.
 """
@@ -75,7 +76,9 @@ def _frames(paths: Sequence[Path], counter: dict[str, int]) -> Iterator[Any]:
 
     last = None
     for p in paths:
-        traj = dumps.read(p)
+        traj = dumps.read(p, warn=False)
+        if getattr(traj, "truncated", None):
+            counter["truncated"] += 1
         try:
             for frame in traj:
                 if last is not None and frame.step <= last:
@@ -185,7 +188,7 @@ def observe_run(
         else:
             run_names.append(n)
 
-    counter = {"frames": 0, "dropped": 0}
+    counter = {"frames": 0, "dropped": 0, "truncated": 0}
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN slices of empty frames
         done = compute(_frames(dump_paths, counter), ctx, run_names, params)
@@ -208,7 +211,7 @@ def observe_run(
     if table is None:
         # no per-frame observable: still one row per frame
         steps, times = [], []
-        for f in _frames(dump_paths, {"frames": 0, "dropped": 0}):
+        for f in _frames(dump_paths, {"frames": 0, "dropped": 0, "truncated": 0}):
             steps.append(f.step)
             times.append(f.time if getattr(f, "time", None) is not None else f.step * ctx.dt_s)
         table = pd.DataFrame({"step": steps, "time_s": times})
@@ -247,8 +250,9 @@ def observe_run(
         "scene": {"name": scene.name, "model": scene.grains.model,
                   "omega_rad_per_s": scene.drum.omega, "drum_radius_m": scene.drum.radius,
                   "froude": froude(scene), "contact_law": scene.contact.law},
-        "n_frames": int(len(table)),
+        "n_frames": len(table),
         "frames_dropped": counter["dropped"],
+        "dumps_truncated": counter["truncated"],
         "steps": [int(table["step"].iloc[0]), int(table["step"].iloc[-1])],
         "observables": run_names,
         "skipped": skipped,
@@ -256,7 +260,7 @@ def observe_run(
         "steady_rule": "first quarter of the recorded time span discarded; 8 blocks, "
                        "Student-t 95 % interval",
         "results": summaries,
-        "files": files + [SUMMARY_JSON],
+        "files": [*files, SUMMARY_JSON],
     }
     summary = _clean(summary)
     from drumgen.atomic import write_text

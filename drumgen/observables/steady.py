@@ -122,18 +122,17 @@ def fit_power_law(
 ) -> dict[str, Any]:
     """Fit Θ = Θ_c + A |Ω|^m (module docstring). Returns ``status`` (``ok``,
     ``underdetermined``, ``failed``), ``theta_c_deg``, ``A_deg``, ``m`` and their ``*_err``
-    (1 σ) and ``*_ci95`` half-widths, ``chi2_red``, ``n_points``, ``weighted``, ``message``.
+    (1 σ) and ``*_ci95`` half-widths, ``chi2_red``, ``n_points``, ``dof``, ``weighted``,
+    ``message``. Points with a non-finite Θ or Ω = 0 are left out.
     ``A_deg`` has units deg/(rad/s)^m."""
     w = np.abs(np.asarray(omega, dtype=float))
     th = np.asarray(theta_deg, dtype=float)
     se = None if se_deg is None else np.asarray(se_deg, dtype=float)
     ok = np.isfinite(w) & np.isfinite(th) & (w > 0)
-    if se is not None:
-        ok &= np.isfinite(se) | np.isnan(se)
     w, th = w[ok], th[ok]
     se = None if se is None else se[ok]
     out: dict[str, Any] = {"status": "underdetermined", "n_points": int(w.size),
-                           "weighted": False, "message": ""}
+                           "dof": max(int(w.size) - 3, 0), "weighted": False, "message": ""}
     for key in ("theta_c_deg", "A_deg", "m"):
         out[key] = out[key + "_err"] = out[key + "_ci95"] = math.nan
     out["chi2_red"] = math.nan

@@ -15,7 +15,8 @@ the surface is a single-valued height over the tilted axis, i.e. does not overha
 3. Columns of width ``column_width`` (default d̄, the mean grain diameter) along s; in each,
    the top edge E = max(h_i + r_i) of its spheres. Columns whose top sphere reaches within
    ``wall_margin`` (default d̄) of the drum wall (|r_i| + r_i > R_drum − margin) are the ends
-   of the surface where it meets the wall, and are dropped.
+   of the surface where it meets the wall, and are dropped; so are such spheres in the kept
+   columns.
 4. Surface spheres: those with h_i + r_i ≥ E − ``depth`` (default 0.5 d̄: the top layer);
    surface grains are the grains they belong to (a clump counts once).
 
@@ -120,6 +121,13 @@ def find_surface(
         )
     if not math.isfinite(theta):
         return None
+    key = ("surface", p, float(theta), ctx.omega_rad_per_s, ctx.drum_radius_m)
+    if key not in fd.cache:
+        fd.cache[key] = _find_surface(fd, ctx, p, float(theta))
+    return fd.cache[key]
+
+
+def _find_surface(fd: FrameData, ctx: Context, p: SurfaceParams, theta: float) -> Surface:
     d_bar = fd.mean_grain_diameter()
     r_bar = float(np.mean(fd.radius))
     width = p.column_width if p.column_width is not None else d_bar
@@ -154,6 +162,7 @@ def find_surface(
     # surface spheres: eligible, in a kept column, within `depth` of its top edge
     e_col = np.array([top_of_col.get(c, math.inf) for c in col[idx].tolist()])
     sel = idx[top_edge[idx] >= e_col - depth]
+    sel = sel[np.hypot(fd.x[sel], fd.y[sel]) + fd.radius[sel] <= big_r - margin]
     grains = np.unique(fd.grain[sel])
     return Surface(
         theta_rad=theta,

@@ -1,0 +1,219 @@
+"""From a scene and a packing to a LAMMPS deck folder: the template context (only what the scene's
+active effects call for) and the rendered files.
+
+Files of a deck folder: ``in.drum`` (entry; ``in.settle`` when settling, ``in.resume`` when
+continuing from a restart file), ``contact.in`` (pair style and coefficients), ``bonds.in``
+(clumps), ``data.drum`` (the start state, :mod:`drumgen.engines.lammps_data`),
+``fidelity.json``. Decks name files only relative to their folder: LAMMPS runs with the folder as
+working directory, so no user path (spaces, quotes) ever appears in a deck.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+from drumgen import derived
+from drumgen.atomic import write_json, write_text
+from drumgen.contact import fidelity_table
+from drumgen.contact import lammps as catalogue
+from drumgen.engines._deck import Deck
+from drumgen.engines.lammps_data import EXTRAS_SECTION, bond_table, write_data
+from drumgen.packing import Packing, n_grain_types, wall_type
+from drumgen.physics import active_effects
+from drumgen.scene import ALWAYS_COLUMNS, EXTRA_COLUMNS, Scene
+from drumgen.templating import render as render_template
+
+ENTRY = "in.drum"
+SETTLE_ENTRY = "in.settle"
+RESUME_ENTRY = "in.resume"
+DATA_FILE = "data.drum"
+DUMP_FILE = "dump.drum"
+SETTLED_FILE = "settled.dump"
+FIDELITY_FILE = "fidelity.json"
+RESTART_FILES = ("restart.a.drum", "restart.b.drum")
+
+#: Columns of the settled state written by the settling deck (the packing's dump columns that
+#: LAMMPS knows; ``fixed`` is restored from the packing).
+SETTLED_COLUMNS_SPHERES = ("id", "type", "radius", "mass", "x", "y", "z", "vx", "vy", "vz",
+                           "omegaz")
+
+#: Steps between load-balancing checks (fix balance) on more than one rank.
+BALANCE_EVERY = 1000
+
+#: Largest thermo interval (steps) when the scene does not set one: progress at least this often.
+MAX_THERMO_EVERY = 5000
+
+
+def _required_columns(names: list[str]) -> set[str]:
+    """Dump columns the scene's observables need (``drumgen.observables.REQUIRED_COLUMNS``)."""
+    from drumgen.observables import REQUIRED_COLUMNS
+
+    out: set[str] = set()
+    for n in names:
+        out |= set(REQUIRED_COLUMNS[n])
+    return out
+
+
+def dump_columns(scene: Scene) -> list[str]:
+    """``id type [mol] radius mass x y z`` + the observables' columns + ``outputs.columns``, in
+    the order of :data:`drumgen.scene.EXTRA_COLUMNS`."""
+    base = list(ALWAYS_COLUMNS)
+    if scene.grains.model == "clumps":
+        base.insert(2, "mol")
+    want = _required_columns(list(scene.outputs.observables)) | set(scene.outputs.columns)
+    unknown = want - set(EXTRA_COLUMNS) - set(ALWAYS_COLUMNS) - {"mol"}
+    if unknown:
+        from drumgen.errors import DrumgenError
+
+        raise DrumgenError(f"outputs: dump columns {sorted(unknown)} have no LAMMPS dump keyword "
+                           f"(allowed: {', '.join(EXTRA_COLUMNS)})")
+    return base + [c for c in EXTRA_COLUMNS if c in want]
+
+
+def _thermo_every(scene: Scene, n_steps: int) -> int:
+    if scene.outputs.thermo_every is not None:
+        return scene.outputs.thermo_every
+    return max(1, min(MAX_THERMO_EVERY, n_steps // 100))
+
+
+def _law_summary(scene: Scene, coeffs: dict[str, Any]) -> str:
+    law = scene.contact.law
+    if law == "linear":
+        return "The clumps' linear law Y xi + gamma_n m_eff v_n, no tangential force (exact)."
+    what = {"paper": "the paper's law (Hertz + normal dashpot + viscous shear capped by Coulomb)",
+            "lammps": "LAMMPS's own granular law"}[law]
+    how = ("one atom type per radius level, K per type pair (exact)" if coeffs["radius_levels"]
+           else "one K for two mean grains")
+    return f"Scene law: {what}; {how}. Verdicts per term: fidelity.json."
+
+
+def context(scene: Scene, packing: Packing, *, phase: str = "run", resume: bool = False,
+            restart_file: str | None = None) -> dict[str, Any]:
+    """The template context of a deck. ``phase``: "run" (the drum turns as the scene says) or
+    "settle" (drum at rest, settle dt and duration, write the settled state)."""
+    eff = active_effects(scene)
+    coeffs = catalogue.coefficients(scene, packing)
+    clumps = scene.grains.model == "clumps"
+    wt = wall_type(scene)
+    settle = phase == "settle"
+    if settle:
+        assert scene.settle is not None
+        dt = scene.settle.dt or scene.run.dt
+        n_steps = max(1, round(scene.settle.duration / dt))
+    else:
+        dt = scene.run.dt
+        n_steps = scene.run.n_steps
+    rotating = "drum_rotation" in eff and not settle
+    omega = scene.drum.omega
+    r_bar = scene.grains.mean_radius()
+    skin = scene.run.skin if scene.run.skin is not None else 0.2 * r_bar
+    grain = packing.grain_mask
+    fixed_ids = [int(i) for i in packing.id[grain & packing.fixed]]
+    comm_cutoff = None
+    if clumps:
+        # Bonds reach across an edge of the largest grain: ghost atoms must cover 1.5 bond
+        # lengths + skin (LAMMPS's own estimate for bonded systems, else it warns) and the
+        # pair cutoff (largest pair + skin).
+        side_max = float(packing.radius[packing.type == 1].max()) * scene.grains.side_to_radius  # type: ignore[operator]
+        comm_cutoff = max(1.5 * side_max, 2.0 * float(packing.radius.max())) + 1.01 * skin
+    includes = ["contact.in"] + (["bonds.in"] if clumps else [])
+    bonds = None
+    if clumps:
+        table = bond_table(scene, packing)
+        bonds = {"alpha": table.alpha, "gamma": table.gamma, "kind": table.kind}
+    ctx: dict[str, Any] = {
+        "scene_name": scene.name,
+        "sha": scene.sha256(),
+        "purpose": ("Settling: the drum at rest, gravity on, until the bed is still; writes the "
+                    "settled state." if settle else
+                    ("Run, continued from a restart file." if resume else
+                     "Run: the drum turning, from the shared start state.")),
+        "includes": includes,
+        "phase": phase,
+        "resume": resume,
+        "restart_file": restart_file or RESTART_FILES[0],
+        "clumps": clumps,
+        "data_file": DATA_FILE,
+        "extras_section": EXTRAS_SECTION,
+        "n_atoms": packing.n,
+        "n_grains": scene.grains.n_grains(),
+        "n_wall": int((~grain).sum()),
+        "n_grain_types": n_grain_types(scene),
+        "wall_type": wt,
+        "fixed_ids": fixed_ids,
+        "mass_rule": ("disc: m = pi r^2 t rho" if scene.grains.shape_2d == "disc"
+                      else "sphere: m = 4/3 pi r^3 rho"),
+        "contact": coeffs,
+        "law_summary": _law_summary(scene, coeffs),
+        "comm_cutoff": comm_cutoff,
+        "bonds": bonds,
+        "skin": skin,
+        "wall": scene.drum.wall,
+        "rotating": rotating,
+        "omega": omega,
+        "drum_radius": scene.drum.radius,
+        "rotate_axis": 1 if omega > 0 else -1,
+        "rotate_period": 2.0 * math.pi / abs(omega) if omega != 0 else 0.0,
+        "gravity": scene.gravity if "gravity" in eff else 0.0,
+        "dt": dt,
+        "rotation": "rotation" in eff,
+        "disc": scene.grains.shape_2d == "disc",
+        "inertia_factor": derived.inertia_factor(scene),
+        "inertia_rule": "m r^2 / 2 (disc)" if scene.grains.shape_2d == "disc" else "2/5 m r^2 (sphere)",
+        "balance": scene.engines.lammps.balance,
+        "balance_every": BALANCE_EVERY,
+        "thermo_every": _thermo_every(scene, n_steps),
+        "dump_file": None if settle else DUMP_FILE,
+        "dump_every": scene.outputs.dump_every,
+        "dump_columns": dump_columns(scene),
+        "checkpoint_every": None if settle else (scene.run.checkpoint_every
+                                                 or scene.outputs.dump_every),
+        "n_steps": n_steps,
+    }
+    if settle:
+        assert scene.settle is not None
+        # Do not stop before the highest grain could have fallen to the bottom of the drum.
+        height = float(packing.y[grain].max()) + scene.drum.radius if grain.any() else 0.0
+        g = scene.gravity if scene.gravity > 0 else 9.81
+        ctx.update(
+            ke_per_grain=scene.settle.ke_per_grain,
+            halt_every=ctx["thermo_every"],
+            halt_after=min(n_steps, math.ceil(math.sqrt(2.0 * height / g) / dt)),
+            settled_file=SETTLED_FILE,
+            settled_columns=(list(SETTLED_COLUMNS_SPHERES[:2]) + (["mol"] if clumps else [])
+                             + list(SETTLED_COLUMNS_SPHERES[2:])),
+        )
+    return ctx
+
+
+def render_deck(scene: Scene, out: Path, packing: Packing, *, phase: str = "run",
+                templates: Path | None = None, resume: bool = False,
+                restart_file: str | None = None, write_data_file: bool = True) -> Deck:
+    """Render a deck folder at ``out`` for ``packing``: entry, include files, data file and
+    ``fidelity.json``. Returns the :class:`Deck`."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    ctx = context(scene, packing, phase=phase, resume=resume, restart_file=restart_file)
+    if phase == "settle":
+        template, entry = "lammps/settle.j2", SETTLE_ENTRY
+    else:
+        template, entry = "lammps/in.drum.j2", RESUME_ENTRY if resume else ENTRY
+    write_text(out / entry, render_template(template, ctx, templates))
+    write_text(out / "contact.in", render_template("lammps/contact.in.j2", ctx, templates))
+    if ctx["clumps"]:
+        write_text(out / "bonds.in", render_template("lammps/bonds.in.j2", ctx, templates))
+    data = ()
+    if write_data_file and not resume:
+        table = bond_table(scene, packing) if ctx["clumps"] else None
+        write_data(out / DATA_FILE, scene, packing, n_types=ctx["contact"]["n_types"], bonds=table,
+                   zero_wall_velocity=phase == "settle")
+        data = (DATA_FILE,)
+    rows = tuple(catalogue.fidelity(scene, packing))
+    write_json(out / FIDELITY_FILE, {"engine": "lammps", "law": scene.contact.law,
+                                     "terms": [r.as_dict() for r in rows]})
+    return Deck(dir=out, entry=out / entry, includes=tuple(ctx["includes"]), data=data,
+                fidelity=rows, fidelity_table=fidelity_table(list(rows)),
+                extra={"n_steps": ctx["n_steps"], "n_atoms": packing.n, "dump_columns": ctx["dump_columns"],
+                       "checkpoint_every": ctx["checkpoint_every"]})

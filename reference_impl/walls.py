@@ -1,0 +1,227 @@
+"""Wall geometry: overlap, normal and wall velocity at the contact, so one law serves pairs and walls.
+
+Three walls:
+
+* :class:`SmoothDrum` - the inside of a cylinder of radius ``R`` (m) about ``centre``, turning at
+  ``omega`` (rad/s about +z, positive = counter-clockwise). Three conventions for the wall velocity:
+
+  ``"exact"``        v_w = Ω ẑ × (x_c - centre) at the contact point x_c (Ω × contact point);
+  ``"lammps"``       what ``region cylinder ... side in rotate v_theta`` + ``fix wall/gran/region``
+                     compute: the grain is rotated into the region frame by -θ(t), the contact is
+                     found there and rotated back (``Region::surface``), and the region's angular
+                     velocity is the finite difference (θ_n - θ_{n-1}) / dt of θ_n = Ω (n dt)
+                     (``Region::set_velocity``) - zero at every setup force evaluation (``run 0``
+                     and the start of each ``run``), since then θ_{n-1} is θ_n;
+  ``"liggghts_primitive"``  ``fix wall/gran ... primitive zcylinder ... shear``: v_w = Ω ẑ × (x - centre)
+                     at the grain CENTRE (1.25 % slow at r/R_drum = 1/80).
+
+  The contact: ξ = R_i - (R - |x - centre|), n = (centre - x)/|x - centre| (into the grain,
+  towards the axis). ``R_wall`` is the signed radius LAMMPS gives the concave wall, -2 R, which
+  enters its R_eff (``laws.wall_effective_radius``).
+
+* rough wall - a ring of wall spheres that move rigidly with the drum: they are ordinary particles
+  with prescribed motion; :func:`ring_positions` builds the ring and :class:`RigidRotation`
+  gives their x, v and ω at time t exactly as LAMMPS's ``fix move rotate`` computes them.
+
+* no wall - pass ``None``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import require
+
+CONVENTIONS = ("exact", "lammps", "liggghts_primitive")
+
+
+@dataclass(frozen=True)
+class WallContacts:
+    """Contacts of the candidates with the wall (arrays of shape ``(k,)`` / ``(k, 2)``).
+
+    ``index``: positions of the touching grains in the candidate array passed in; ``xi``: overlap
+    (m); ``n``: unit normal into the grain ``(k, 2)``; ``v_wall``: wall velocity at the contact
+    ``(k, 2)`` (m/s); ``gap``: distance from the grain centre to the wall surface (m).
+    """
+
+    index: np.ndarray
+    xi: np.ndarray
+    n: np.ndarray
+    v_wall: np.ndarray
+    gap: np.ndarray
+
+
+def _rotate(px: float, py: float, x: np.ndarray, y: np.ndarray, sine: float, cosine: float):
+    """``Region::rotate`` / ``FixMove`` rotation about (px, py) about +z, in LAMMPS's order.
+
+    a = d = x - p (the axial part is 0 in 2D), b = z × a = (-a_y, a_x),
+    x' = p + (a cos + b sin).
+    """
+    ax = x - px
+    ay = y - py
+    return px + (ax * cosine + (-ay) * sine), py + (ay * cosine + ax * sine)
+
+
+@dataclass(frozen=True)
+class SmoothDrum:
+    """The smooth rotating cylinder (see the module docstring).
+
+    ``R`` (m) drum radius; ``omega`` (rad/s, +z, counter-clockwise positive); ``centre`` (m);
+    ``convention`` one of ``"exact"``, ``"lammps"``, ``"liggghts_primitive"``.
+    """
+
+    R: float
+    omega: float = 0.0
+    centre: tuple[float, float] = (0.0, 0.0)
+    convention: str = "exact"
+
+    def __post_init__(self) -> None:
+        require(np.isfinite(self.R) and self.R > 0.0, "SmoothDrum.R", self.R, "must be > 0 (m)")
+        require(np.isfinite(self.omega), "SmoothDrum.omega", self.omega, "must be finite (rad/s)")
+        require(
+            self.convention in CONVENTIONS,
+            "SmoothDrum.convention",
+            self.convention,
+            f"allowed: {', '.join(CONVENTIONS)}",
+        )
+
+    @property
+    def R_wall(self) -> float:
+        """The signed wall radius LAMMPS uses for the concave drum (``-2 R``)."""
+        return -2.0 * self.R
+
+    def gap(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Distance from centres (x, y) to the wall surface, R - |x - centre| (m)."""
+        return self.R - np.sqrt((x - self.centre[0]) ** 2 + (y - self.centre[1]) ** 2)
+
+    def angle(self, step: int, dt: float) -> float:
+        """θ_n = Ω (n dt) (rad), LAMMPS's ``variable theta equal ${Ω}*time`` at step n."""
+        return self.omega * (step * dt)
+
+    def angular_velocity(self, step: int, dt: float, setup: bool) -> float:
+        """The wall's angular velocity used at step n (rad/s).
+
+        ``lammps``: (θ_n - θ_{n-1}) / dt, and 0 during setup; otherwise Ω.
+        """
+        if self.convention != "lammps":
+            return self.omega
+        if setup or step <= 0:
+            return 0.0
+        return (self.angle(step, dt) - self.angle(step - 1, dt)) / dt
+
+    def contacts(
+        self,
+        x: np.ndarray,
+        y: np.ndarray,
+        radius: np.ndarray,
+        *,
+        step: int = 0,
+        dt: float = 0.0,
+        setup: bool = False,
+    ) -> WallContacts:
+        """Contacts of grains at (x, y) (m) with radii ``radius`` (m), at step ``step``.
+
+        A grain touches when its centre is inside the drum and its gap is below its radius.
+        """
+        cx, cy = self.centre
+        if self.convention == "lammps":
+            theta = self.angle(step, dt)
+            # inverse transform into the region frame (Region::surface), surface_interior there
+            s, c = math.sin(-theta), math.cos(-theta)
+            xr, yr = _rotate(cx, cy, x, y, s, c)
+            d1 = xr - cx
+            d2 = yr - cy
+        else:
+            d1 = x - cx
+            d2 = y - cy
+        r = np.sqrt(d1 * d1 + d2 * d2)
+        gap = self.R - r
+        touch = (gap < radius) & (r > 0.0) & (r <= self.R)
+        index = np.flatnonzero(touch)
+        r = r[index]
+        gap = gap[index]
+        d1 = d1[index]
+        d2 = d2[index]
+        scale = 1.0 - self.R / r
+        delx = d1 * scale  # vector from the surface point to the centre
+        dely = d2 * scale
+        xg = x[index]
+        yg = y[index]
+        if self.convention == "lammps":
+            # forward transform of the surface point, delx = xorig - xs (Region::surface)
+            xs = xr[index] - delx
+            ys = yr[index] - dely
+            xs, ys = _rotate(cx, cy, xs, ys, math.sin(theta), math.cos(theta))
+            delx = xg - xs
+            dely = yg - ys
+        rinv = 1.0 / gap
+        n = np.empty((index.size, 2))
+        n[:, 0] = delx * rinv
+        n[:, 1] = dely * rinv
+        xi = radius[index] - gap
+        w = self.angular_velocity(step, dt, setup)
+        vw = np.zeros((index.size, 2))
+        if w != 0.0:
+            if self.convention == "liggghts_primitive":
+                px = xg - cx
+                py = yg - cy
+            else:  # contact point x_c = x - del, relative to the axis
+                px = (xg - delx) - cx
+                py = (yg - dely) - cy
+            vw[:, 0] = -(w * py)
+            vw[:, 1] = w * px
+        return WallContacts(index, xi, n, vw, gap)
+
+
+def ring_positions(
+    R_drum: float, r_wall: float, count: int, centre: tuple[float, float] = (0.0, 0.0)
+) -> np.ndarray:
+    """Centres (m) of ``count`` wall spheres of radius ``r_wall`` whose inner edges touch R_drum.
+
+    The centres lie on the circle of radius R_drum + r_wall, evenly spaced, the first on +x.
+    Neighbours overlap when 2 (R_drum + r_wall) sin(π/count) < 2 r_wall (a closed rough wall).
+    """
+    require(count >= 3, "count", count, "must be >= 3")
+    require(r_wall > 0.0, "r_wall", r_wall, "must be > 0 (m)")
+    phi = 2.0 * np.pi * np.arange(count) / count
+    rc = R_drum + r_wall
+    return np.column_stack([centre[0] + rc * np.cos(phi), centre[1] + rc * np.sin(phi)])
+
+
+@dataclass(frozen=True)
+class RigidRotation:
+    """Prescribed rigid rotation of some particles about ``centre`` at ``omega`` (rad/s, +z).
+
+    At time t = n dt (``FixMove::initial_integrate``, style rotate, LAMMPS's operation order):
+    arg = Ω t, d = x0 - P, x = P + (d cos(arg) + (z × d) sin(arg)), v = Ω z × (x - P), ω = Ω.
+    ``x0`` (k, 2) are the positions at t = 0. In LAMMPS Ω = 2π/period (``fix move rotate``'s
+    period argument), so pass ``omega = 2 * math.pi / period`` to match it bit for bit.
+    """
+
+    index: np.ndarray
+    x0: np.ndarray
+    omega: float
+    centre: tuple[float, float] = (0.0, 0.0)
+
+    def __post_init__(self) -> None:
+        require(np.isfinite(self.omega), "RigidRotation.omega", self.omega, "must be finite")
+        require(
+            np.asarray(self.x0).shape == (np.asarray(self.index).size, 2),
+            "RigidRotation.x0.shape",
+            np.asarray(self.x0).shape,
+            "must be (len(index), 2)",
+        )
+
+    def at(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]:
+        """(x, y, vx, vy, ω) of the particles at time t (m, m/s, rad/s)."""
+        arg = self.omega * t
+        s, c = math.sin(arg), math.cos(arg)
+        px, py = self.centre
+        ax = self.x0[:, 0] - px
+        ay = self.x0[:, 1] - py
+        dx = ax * c + (-ay) * s
+        dy = ay * c + ax * s
+        return px + dx, py + dy, self.omega * (-dy), self.omega * dx, self.omega

@@ -1,0 +1,66 @@
+"""Snapshot and traces on a rigidly rotating bed: speeds Ω r per sphere's grain, paths on
+circles about the drum centre; the PNGs are written."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from drumgen.observables import compute
+
+
+def turning_frames(synth, omega=0.5, n=12, dt_frame=0.05):
+    """A bed turning rigidly with the drum, one frame per dt_frame seconds."""
+    x, y = synth.hex_bed(-0.01)
+    frames = []
+    for k in range(n):
+        xr, yr = synth.rotate(x, y, omega * k * dt_frame)
+        frames.append(synth.make_frame(k, xr, yr, vx=-omega * yr, vy=omega * xr,
+                                       time=k * dt_frame))
+    return frames, x, y
+
+
+def test_snapshot_and_traces(synth, tmp_path):
+    omega = 0.5
+    frames, *_ = turning_frames(synth, omega)
+    done = compute(frames, synth.context(omega), ["snapshot", "traces"],
+                   params={"traces": {"window_frames": 5}, "snapshot": {"step": 3}})
+    snap = done["snapshot"].result
+    assert done["snapshot"].summary()["step"] == 3
+    np.testing.assert_allclose(snap["speed_m_per_s"], omega * np.hypot(snap["x_m"], snap["y_m"]),
+                               rtol=1e-12)
+    tr = done["traces"].result
+    assert sorted(set(tr["step"])) == [7, 8, 9, 10, 11]  # the last 5 frames
+    # every path keeps its distance from the centre (rigid rotation), to round-off
+    radius = np.hypot(tr["x_m"], tr["y_m"]).groupby(tr["grain"])
+    assert float((radius.max() - radius.min()).max()) < 1e-15  # m
+    for name in ("snapshot", "traces"):
+        (path,) = done[name].plot(str(tmp_path))
+        assert path.endswith(f"{name}.png")
+        assert (tmp_path / f"{name}.png").stat().st_size > 1000
+
+
+def test_snapshot_of_a_missing_step_is_empty(synth, tmp_path):
+    frames, *_ = turning_frames(synth, n=2)
+    done = compute(frames, synth.context(), ["snapshot"], params={"snapshot": {"step": 99}})
+    assert done["snapshot"].result.empty
+    assert done["snapshot"].plot(str(tmp_path)) == []
+
+
+def test_theta_omega_plot(tmp_path):
+    import pandas as pd
+
+    from drumgen.observables import plots
+    from drumgen.observables.steady import fit_power_law
+
+    w = np.array([0.01, 0.03, 0.1, 0.3, 1.0])
+    th = 8 + 20 * w**0.8
+    table = pd.DataFrame({"omega_rad_per_s": w, "theta_mean_deg": th,
+                          "theta_ci_low_deg": th - 0.5, "theta_ci_high_deg": th + 0.5})
+    fit = fit_power_law(w, th, np.full(w.size, 0.25))
+    assert fit["m"] == pytest.approx(0.8, rel=1e-6)  # noise-free: optimiser tolerance
+    plots.plot_theta_omega(table, fit, str(tmp_path / "theta_omega.png"))
+    assert (tmp_path / "theta_omega.png").stat().st_size > 1000
+    assert math.isfinite(fit["m_err"])
