@@ -76,15 +76,25 @@ def _regime_name(fr: float) -> str:
 
 
 def _dt_block(scene: Scene, packing_path: str | Path | None) -> str:
+    from drumgen.settle import cached_settled
+
     packing = None
-    source = "pair rates x largest coordination number (no packing given)"
-    if packing_path is not None:
+    source = "a dense hexagonal model bed of the smallest grains (no settled packing yet)"
+    cached = cached_settled(scene) if packing_path is None else None
+    if cached is not None:
+        packing_path = cached
+    if packing_path is None:
+        packing = physics.reference_bed(scene)
+    else:
         from drumgen.packing import Packing, wall_type
 
         wt = wall_type(scene)
         packing = Packing.read(packing_path, [wt] if wt else [])
         source = f"assembled matrices of {packing_path}"
     out = [f"time-step limits ({source}); run.dt = {scene.run.dt:g} s:"]
+    bound = physics.critical_time_step(scene, None)
+    out.append(f"  (upper bound without any packing, pair rate x largest coordination: "
+               f"dt_crit {bound.dt_crit:.4g} s for {bound.integrator}, {bound.binding.effect})")
     header = f"  {'integrator':<10} {'dt_crit (s)':<12} {'binding effect':<24} per effect"
     out.append(header)
     for method in physics.INTEGRATORS:

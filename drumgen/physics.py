@@ -163,12 +163,23 @@ INTEGRATORS = ("verlet", "gear4", "gear5", "gear6")
 
 
 @functools.cache
-def stability_interval(method: str, kind: str) -> float:
-    """c of ``method`` for ``kind`` = "damping" (λ dt ≤ c on x'' = −λ x') or "spring"
-    (ω dt ≤ c on x'' = −ω² x), from the integrator's own step (reference_impl)."""
-    from reference_impl.integrators import stability_limit
+def stability_interval(method: str, kind: str, rotation_values: int = 4,
+                       inertia_ratio: float = 2.5) -> float:
+    """c of ``method`` (``verlet``, ``gear4``, ``gear5``, ``gear6``) for ``kind``: "damping"
+    (λ dt ≤ c on x'' = −λ x'), "spring" (ω dt ≤ c on x'' = −ω² x) or "tangential" (a disc
+    sliding on a wall, translation and rotation coupled, λ_t dt ≤ c with the rotation integrated
+    by a Gear of ``rotation_values`` stored values; ``inertia_ratio`` = m R²/I), from the
+    integrator's own step
+    (:func:`reference_impl.stability.stability_limit`)."""
+    from reference_impl.stability import stability_limit
 
-    return float(stability_limit(method, kind))
+    name = "verlet" if method == "verlet" else f"gear-{method[-1]}"
+    opts: dict[str, Any] = {}
+    if kind == "tangential":
+        opts["inertia_ratio"] = inertia_ratio
+        if method != "verlet":
+            opts["q_rot"] = rotation_values
+    return float(stability_limit(name, kind, **opts))
 
 
 def integrator_key(scene: Scene) -> str:
@@ -319,94 +330,152 @@ def _clump_rates(scene: Scene, eff: Effects) -> list[Rate]:
 
 
 def packing_rates(scene: Scene, packing: Packing, *, contact_gap: float = 0.0) -> list[Rate]:
-    """Rates from the assembled, mass-normalised matrices of an actual packing: contacts are
-    pairs with overlap > −``contact_gap``; stiffness linearised at the larger of the contact's
-    overlap and the largest expected overlap; damping and tangential matrices include the
-    rotational degrees of freedom. Largest eigenvalues by power iteration."""
+    """Rates from the assembled, mass-normalised matrices of an actual packing.
+
+    Contacts are pairs with overlap > −``contact_gap`` (grains of one clump excluded: their
+    springs are the bond rates) and, for a smooth wall, grains within ``contact_gap`` of the
+    drum circle (a wall contact has m_eff = m_i and the wall's own coefficients). Stiffness is
+    linearised at the larger of the contact's overlap and the largest expected overlap; the
+    tangential matrix couples translation and rotation (v_t = (v_i − v_j)·t − R_i ω_i − R_j ω_j).
+    Wall spheres of a rough wall are infinitely heavy (inverse mass 0). Largest eigenvalues by
+    power iteration (:func:`_power_iteration`)."""
     from scipy.sparse import coo_matrix
 
     eff = active_effects(scene)
     g = packing.grain_mask
     x, y, r, m = packing.x, packing.y, packing.radius, packing.mass
     n = packing.n
-    k_i = derived.inertia_factor(scene)
-    inertia = k_i * m * r**2
+    inertia = derived.inertia_factor(scene) * m * r**2
     pairs = _contact_pairs(x, y, r, contact_gap)
-    # drop pairs inside a clump (bonds handled separately) and wall-wall pairs
-    keep = ~((packing.mol[pairs[:, 0]] == packing.mol[pairs[:, 1]]) & (packing.mol[pairs[:, 0]] > 0))
-    keep &= g[pairs[:, 0]] | g[pairs[:, 1]]
-    pairs = pairs[keep]
-    rates: list[Rate] = []
-    if pairs.size == 0:
-        return pair_rates(scene)
+    same_clump = (packing.mol[pairs[:, 0]] == packing.mol[pairs[:, 1]]) & (packing.mol[pairs[:, 0]] > 0)
+    pairs = pairs[~same_clump & (g[pairs[:, 0]] | g[pairs[:, 1]])]
     i, j = pairs[:, 0], pairs[:, 1]
     d = np.column_stack([x[i] - x[j], y[i] - y[j]])
     dist = np.hypot(d[:, 0], d[:, 1])
     nvec = d / dist[:, None]
-    tvec = np.column_stack([-nvec[:, 1], nvec[:, 0]])
     xi_geo = np.maximum(r[i] + r[j] - dist, 0.0)
-    m_eff = m[i] * m[j] / (m[i] + m[j])
-    # Wall spheres are infinitely heavy for the grains: m_eff -> m_grain, inverse mass 0.
+    # Wall spheres have inverse mass 0; a grain against one has m_eff = m_grain.
     inv_m = np.where(g, 1.0 / m, 0.0)
     inv_i = np.where(g, 1.0 / inertia, 0.0)
-    wall_pair = ~(g[i] & g[j])
-    m_eff = np.where(wall_pair, np.where(g[i], m[i], m[j]), m_eff)
-    law = scene.contact.law
-    xi_exp = largest_expected_overlap(scene, float(np.median(m_eff)), scene.contact.youngs)
-    xi_use = np.maximum(xi_geo, xi_exp)
-    k = 1.5 * scene.contact.youngs * np.sqrt(xi_use) if law != "linear" else np.full(
-        xi_use.size, scene.contact.youngs)
+    m_eff = np.where(g[i] & g[j], m[i] * m[j] / (m[i] + m[j]), np.where(g[i], m[i], m[j]))
+    c = scene.contact
+    # Smooth-wall contacts: grain k against the circle, normal pointing inwards (−x̂_k).
+    wall_rows = np.zeros(0, np.int64)
+    wc = scene.drum.wall_contact
+    if eff.has("smooth_wall") and wc is not None:
+        rad = np.hypot(x, y)
+        wall_rows = np.nonzero(g & (rad + r > scene.drum.radius - contact_gap))[0]
+    w_n = -np.column_stack([x[wall_rows], y[wall_rows]]) / np.maximum(
+        np.hypot(x[wall_rows], y[wall_rows]), 1e-300)[:, None]
+    if pairs.size == 0 and wall_rows.size == 0:
+        return pair_rates(scene)
+    law = c.law
 
-    def assemble(coef: np.ndarray, vec_i: np.ndarray, vec_j: np.ndarray, ndof: int):  # type: ignore[no-untyped-def]
-        """coef * (u·vec) (u·vec)^T with u the generalised velocity of the pair's dofs."""
+    def stiffness(youngs: float, xi: np.ndarray, me: np.ndarray) -> np.ndarray:
+        xi_exp = largest_expected_overlap(scene, float(np.median(me)) if me.size else 1.0, youngs)
+        if law == "linear":
+            return np.full(xi.size, youngs)
+        return 1.5 * youngs * np.sqrt(np.maximum(xi, xi_exp))
+
+    sq_m, sq_i = np.sqrt(inv_m), np.sqrt(inv_i)
+    rot = eff.has("rotation")
+    ndof = 3 * n if rot else 2 * n
+
+    def assemble(blocks: list[tuple[np.ndarray, np.ndarray, np.ndarray]]):  # type: ignore[no-untyped-def]
+        """Σ coef (u·a)(u·a)ᵀ over rank-one terms; each term: coef (k,), dofs (k, p), vec (k, p)."""
         rows, cols, vals = [], [], []
-        for dofs_a, va in ((vec_i[0], vec_i[1]), (vec_j[0], vec_j[1])):
-            for dofs_b, vb in ((vec_i[0], vec_i[1]), (vec_j[0], vec_j[1])):
-                for ca in range(va.shape[1]):
-                    for cb in range(vb.shape[1]):
-                        rows.append(dofs_a[:, ca])
-                        cols.append(dofs_b[:, cb])
-                        vals.append(coef * va[:, ca] * vb[:, cb])
-        mat = coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-                         shape=(ndof, ndof)).tocsr()
-        return mat
+        for coef, dofs, vec in blocks:
+            for ca in range(dofs.shape[1]):
+                for cb in range(dofs.shape[1]):
+                    rows.append(dofs[:, ca])
+                    cols.append(dofs[:, cb])
+                    vals.append(coef * vec[:, ca] * vec[:, cb])
+        if not rows:
+            return None
+        return coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                          shape=(ndof, ndof)).tocsr()
 
-    sq_m = np.sqrt(inv_m)
-    sq_i = np.sqrt(inv_i)
-    # normal direction, translational dofs 0..2n-1 (mass-normalised: multiply by 1/sqrt(m))
-    ndof_t = 2 * n
-    dof_i = np.column_stack([2 * i, 2 * i + 1])
-    dof_j = np.column_stack([2 * j, 2 * j + 1])
-    vn_i = nvec * sq_m[i][:, None]
-    vn_j = -nvec * sq_m[j][:, None]
-    kmat = assemble(k, (dof_i, vn_i), (dof_j, vn_j), ndof_t)
-    w2 = _power_iteration(kmat)
+    # normal direction: u·a = (v_i − v_j)·n in mass-normalised coordinates
+    pair_dofs = np.column_stack([2 * i, 2 * i + 1, 2 * j, 2 * j + 1])
+    pair_vec = np.column_stack([nvec * sq_m[i][:, None], -nvec * sq_m[j][:, None]])
+    wk = wall_rows
+    wall_dofs = np.column_stack([2 * wk, 2 * wk + 1])
+    wall_vec = w_n * sq_m[wk][:, None]
+    m_w = m[wk]
+
+    def normal_blocks(coef_pair: np.ndarray, coef_wall: np.ndarray | None):  # type: ignore[no-untyped-def]
+        out = [(coef_pair, pair_dofs, pair_vec)]
+        if coef_wall is not None and wk.size:
+            out.append((coef_wall, wall_dofs, wall_vec))
+        return out
+
+    rates: list[Rate] = []
+    k_pair = stiffness(c.youngs, xi_geo, m_eff)
+    k_wall = None
+    if wk.size and wc is not None:
+        xi_w = np.maximum(np.hypot(x[wk], y[wk]) + r[wk] - scene.drum.radius, 0.0)
+        k_wall = stiffness(wc.youngs, xi_w, m_w)
+    count = f"{pairs.shape[0]} contacts + {wk.size} wall contacts"
+    w2 = _power_iteration(assemble(normal_blocks(k_pair, k_wall)))
     rates.append(Rate("normal_elastic", "spring", math.sqrt(max(w2, 0.0)),
-                      f"assembled stiffness of {pairs.shape[0]} contacts (power iteration)"))
+                      f"assembled stiffness, {count} (power iteration)"))
     if eff.has("normal_damping"):
-        cmat = assemble(scene.contact.gamma_n * m_eff, (dof_i, vn_i), (dof_j, vn_j), ndof_t)
-        rates.append(Rate("normal_damping", "damping", _power_iteration(cmat),
-                          "assembled normal damping (power iteration)"))
-    if eff.has("tangential_force"):
-        rot = eff.has("rotation")
-        ndof = 3 * n if rot else 2 * n
+        cw = None if wc is None else np.full(wk.size, wc.gamma_n) * m_w
+        lam = _power_iteration(assemble(normal_blocks(c.gamma_n * m_eff, cw)))
+        rates.append(Rate("normal_damping", "damping", lam,
+                          f"assembled normal damping, {count} (power iteration)"))
+    if eff.has("tangential_force") or eff.has("wall_tangential_force"):
+        tvec = np.column_stack([-nvec[:, 1], nvec[:, 0]])
+        t_w = np.column_stack([-w_n[:, 1], w_n[:, 0]])
         if rot:
-            # v_t = (v_i - v_j).t + R_i w_i + R_j w_j ; arm R (the paper's) bounds R - xi/2
-            dof_i3 = np.column_stack([2 * i, 2 * i + 1, 2 * n + i])
-            dof_j3 = np.column_stack([2 * j, 2 * j + 1, 2 * n + j])
-            vt_i = np.column_stack([tvec * sq_m[i][:, None], r[i] * sq_i[i]])
-            vt_j = np.column_stack([-tvec * sq_m[j][:, None], r[j] * sq_i[j]])
-            cmat = assemble(scene.contact.gamma_s * m_eff, (dof_i3, vt_i), (dof_j3, vt_j), ndof)
+            t_dofs = np.column_stack([pair_dofs, 2 * n + i, 2 * n + j])
+            t_vec = np.column_stack([tvec * sq_m[i][:, None],
+                                     -tvec * sq_m[j][:, None], -r[i] * sq_i[i], -r[j] * sq_i[j]])
+            tw_dofs = np.column_stack([wall_dofs, 2 * n + wk])
+            tw_vec = np.column_stack([t_w * sq_m[wk][:, None], -r[wk] * sq_i[wk]])
         else:
-            cmat = assemble(scene.contact.gamma_s * m_eff, (dof_i, tvec * sq_m[i][:, None]),
-                            (dof_j, -tvec * sq_m[j][:, None]), ndof)
-        rates.append(Rate("tangential_force", "damping", _power_iteration(cmat),
-                          "assembled tangential damping incl. rotation (power iteration)"))
-    # The wall: a grain at the wall gets the wall's own rate on top (Gershgorin-style).
-    for rate in pair_rates(scene):
-        if rate.effect.startswith("wall") or rate.effect.startswith("bond"):
-            rates.append(rate)
+            t_dofs, t_vec = pair_dofs, np.column_stack([tvec * sq_m[i][:, None],
+                                                        -tvec * sq_m[j][:, None]])
+            tw_dofs, tw_vec = wall_dofs, t_w * sq_m[wk][:, None]
+        blocks = []
+        if eff.has("tangential_force"):
+            blocks.append((c.gamma_s * m_eff, t_dofs, t_vec))
+        if eff.has("wall_tangential_force") and wc is not None and wk.size:
+            blocks.append((np.full(wk.size, wc.gamma_s) * m_w, tw_dofs, tw_vec))
+        mat = assemble(blocks)
+        if mat is not None:
+            rates.append(Rate("tangential_force", "damping", _power_iteration(mat),
+                              f"assembled tangential damping incl. rotation, {count}"))
+    if eff.has("bonds"):
+        rates.extend(_clump_rates(scene, eff))
     return rates
+
+
+def reference_bed(scene: Scene) -> Packing:
+    """A dense model bed for the dt guard without a settled packing: monodisperse grains of
+    the smallest radius on a touching hexagonal lattice (coordination 6) in the lower half of
+    the drum, the lowest row against the wall. Its assembled rates are what a settled bed of
+    the scene reaches, up to polydispersity."""
+    from drumgen.packing import Packing
+
+    r_lo, _ = _radius_range(scene)
+    pitch = 2.0 * r_lo * (1.0 - 1e-6)
+    big = scene.drum.radius - r_lo * (1.0 - 1e-6)
+    nx = int(2 * big / pitch) + 1
+    rows = int(big / (pitch * math.sqrt(3) / 2)) + 1
+    jj, ii = np.meshgrid(np.arange(rows), np.arange(nx), indexing="ij")
+    ys = -big + jj * pitch * math.sqrt(3) / 2
+    xs = -big + ii * pitch + 0.5 * pitch * (jj % 2)
+    xs, ys = xs.ravel(), ys.ravel()
+    keep = (np.hypot(xs, ys) <= big) & (ys <= 0)
+    xs, ys = xs[keep], ys[keep]
+    k = xs.size
+    rad = np.full(k, r_lo)
+    mass = np.array([derived.mass(scene, r_lo)] * k)
+    zero = np.zeros(k)
+    return Packing(id=np.arange(1, k + 1), type=np.ones(k, np.int64), mol=np.zeros(k, np.int64),
+                   radius=rad, mass=mass, x=xs, y=ys, vx=zero, vy=zero, omegaz=zero,
+                   fixed=np.zeros(k, bool), wall_types=[], box=np.zeros((3, 2)))
 
 
 def _contact_pairs(x: np.ndarray, y: np.ndarray, r: np.ndarray, gap: float) -> np.ndarray:
@@ -501,12 +570,13 @@ def critical_time_step(scene: Scene, packing: Packing | None = None,
     method = integrator or integrator_key(scene)
     rates = packing_rates(scene, packing) if packing is not None else pair_rates(scene)
     limits = []
+    rotation = active_effects(scene).has("rotation")
     for rate in rates:
-        c = stability_interval(method, rate.kind)
-        if scene.run.integrator == "gear" and integrator is None and rate.effect in (
-                "tangential_force", "wall_tangential_force"):
-            # rotation uses its own Gear order
-            c = min(c, stability_interval(f"gear{scene.run.gear_rotation_values}", rate.kind))
+        kind = rate.kind
+        if rotation and rate.effect in ("tangential_force", "wall_tangential_force"):
+            kind = "tangential"  # translation and rotation coupled through the contact
+        c = stability_interval(method, kind, scene.run.gear_rotation_values,
+                               1.0 / derived.inertia_factor(scene))
         dt = c / rate.value if rate.value > 0 else math.inf
         limits.append(Limit(rate.effect, rate.kind, rate.value, c, dt, rate.how))
     return TimeStepReport(method, tuple(limits))

@@ -46,6 +46,14 @@ def wall_types_of(scene: Scene) -> list[int]:
     return [wt] if wt else []
 
 
+def cached_settled(scene: Scene, engine: str = DEFAULT_SETTLER) -> Path | None:
+    """The cached settled state of ``scene`` if it exists (no computation)."""
+    if scene.settle is None:
+        return None
+    path = cache_dir() / "settled" / f"{settle_key(scene, engine)}.dump"
+    return path if path.exists() else None
+
+
 def settle(scene: Scene, *, scene_path: Path | None = None, out: Path | None = None,
            engine: str = DEFAULT_SETTLER, force: bool = False) -> Path:
     """Settle the scene's packing (or reuse the cached result) and return the dump's path.

@@ -32,6 +32,8 @@ DATA_FILE = "data.drum"
 DUMP_FILE = "dump.drum"
 SETTLED_FILE = "settled.dump"
 FIDELITY_FILE = "fidelity.json"
+FORCES_ENTRY = "in.forces"
+FORCES_FILE = "forces.dump"
 RESTART_FILES = ("restart.a.drum", "restart.b.drum")
 
 #: Columns of the settled state written by the settling deck (the packing's dump columns that
@@ -91,8 +93,9 @@ def _law_summary(scene: Scene, coeffs: dict[str, Any]) -> str:
 
 def context(scene: Scene, packing: Packing, *, phase: str = "run", resume: bool = False,
             restart_file: str | None = None) -> dict[str, Any]:
-    """The template context of a deck. ``phase``: "run" (the drum turns as the scene says) or
-    "settle" (drum at rest, settle dt and duration, write the settled state)."""
+    """The template context of a deck. ``phase``: "run" (the drum turns as the scene says),
+    "settle" (drum at rest, settle dt and duration, write the settled state) or "forces" (the run
+    deck with ``run 0`` and a force dump: tier-1 cross-validation)."""
     eff = active_effects(scene)
     coeffs = catalogue.coefficients(scene, packing)
     clumps = scene.grains.model == "clumps"
@@ -128,6 +131,8 @@ def context(scene: Scene, packing: Packing, *, phase: str = "run", resume: bool 
         "sha": scene.sha256(),
         "purpose": ("Settling: the drum at rest, gravity on, until the bed is still; writes the "
                     "settled state." if settle else
+                    "Forces: one force evaluation of the run deck (tier-1 cross-validation)."
+                    if phase == "forces" else
                     ("Run, continued from a restart file." if resume else
                      "Run: the drum turning, from the shared start state.")),
         "includes": includes,
@@ -172,6 +177,8 @@ def context(scene: Scene, packing: Packing, *, phase: str = "run", resume: bool 
                                                  or scene.outputs.dump_every),
         "n_steps": n_steps,
     }
+    if phase == "forces":
+        ctx.update(forces_file=FORCES_FILE, dump_file=None, checkpoint_every=None, n_steps=0)
     if settle:
         assert scene.settle is not None
         # Do not stop before the highest grain could have fallen to the bottom of the drum.
@@ -198,6 +205,8 @@ def render_deck(scene: Scene, out: Path, packing: Packing, *, phase: str = "run"
     ctx = context(scene, packing, phase=phase, resume=resume, restart_file=restart_file)
     if phase == "settle":
         template, entry = "lammps/settle.j2", SETTLE_ENTRY
+    elif phase == "forces":
+        template, entry = "lammps/forces.j2", FORCES_ENTRY
     else:
         template, entry = "lammps/in.drum.j2", RESUME_ENTRY if resume else ENTRY
     write_text(out / entry, render_template(template, ctx, templates))

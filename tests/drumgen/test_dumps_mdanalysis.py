@@ -160,4 +160,25 @@ def test_explicit_origin_for_other_readers() -> None:
         u = ours.to_universe()
         shifted = Trajectory.from_universe(u, origin=[1.0, 2.0, 3.0])
         np.testing.assert_allclose(shifted[0]["y"], ours[0]["y"] - ours[0].box[1, 0] + 2.0,
-                                   rtol=0, atol=POS_TOL * 0.02)
+                                   rtol=0, atol=POS_TOL * 0.02)  # box 0.02 m tall
+
+
+@pytest.mark.filterwarnings("error")  # no "no dt information" warnings from our reader
+@pytest.mark.parametrize("name", ["lammps_default_time_units.dump", "lammps_sorted_17g.dump"])
+def test_mdanalysis_analysis_over_to_universe(name: str) -> None:
+    """An MDAnalysis analysis runs over the Universe: per-frame positions, the radius as a
+    topology attribute, and ts.time from the dump (its time in s, else the step)."""
+    from MDAnalysis.analysis.base import AnalysisFromFunction
+
+    with dumps.read(DATA / name) as traj:
+        u = traj.to_universe()
+        mean_y = AnalysisFromFunction(lambda ag: ag.positions[:, 1].mean(), u.atoms).run()
+        area = AnalysisFromFunction(lambda ag: np.pi * np.sum(ag.radii**2), u.atoms).run()
+        for k, frame in enumerate(traj):
+            ylo, yhi = frame.box[1]
+            expected = np.mean(frame["y"] - ylo)
+            assert abs(mean_y.results.timeseries[k] - expected) <= POS_TOL * (yhi - ylo)
+            assert area.results.timeseries[k] == pytest.approx(np.pi * np.sum(frame["radius"]**2),
+                                                               rel=1e-15)  # float64 round-off
+        expected_times = traj.times if not np.isnan(traj.times).any() else traj.steps
+        np.testing.assert_array_equal(mean_y.times, expected_times)

@@ -95,6 +95,17 @@ def test_packing_rates_below_the_gershgorin_bound(small_dict) -> None:  # type: 
         assert 0 < rates[key] <= bound[key] * (1 + 1e-9), key
 
 
+def test_dense_bed_rates_between_pair_rate_and_bound(small_dict) -> None:  # type: ignore[no-untyped-def]
+    """A coordination-6 bed relaxes faster than one pair but no faster than the bound."""
+    scene = scene_from_dict(small_dict)
+    bed = physics.reference_bed(scene)
+    dense = {r.effect: r.value for r in physics.packing_rates(scene, bed, contact_gap=1e-9)}
+    bound = {r.effect: r.value for r in physics.pair_rates(scene)}
+    pair_t = 3.5 * 3e4  # one pair: gamma_s (1 + m R^2/I), sphere inertia (ENGINES.md)
+    assert pair_t < dense["tangential_force"] <= bound["wall_tangential_force"]
+    assert 1.5e4 < dense["normal_damping"] <= bound["normal_damping"]
+
+
 def test_guard_refuses_warns_accepts(small_dict, write_scene, capsys) -> None:  # type: ignore[no-untyped-def]
     scene = scene_from_dict(small_dict)
     rep = physics.critical_time_step(scene)
@@ -120,16 +131,23 @@ def test_presets_pass_without_warning() -> None:
 
     for name in NAMES:
         scene = load_scene(str(preset_path(name)))
-        _, warn = physics.check_time_step(scene)
+        _, warn = physics.check_time_step(scene, physics.reference_bed(scene))
         assert warn is None, (name, warn)
 
 
 def test_gear6_needs_a_smaller_step_than_verlet(small_dict) -> None:  # type: ignore[no-untyped-def]
     scene = scene_from_dict(small_dict)
-    v = physics.critical_time_step(scene, integrator="verlet").dt_crit
-    g6 = physics.critical_time_step(scene, integrator="gear6").dt_crit
-    # ENGINES.md: damping intervals 2.0 (Verlet) and 0.164 (Gear-6): ratio ~12
-    assert 10 < v / g6 < 14
+    v = physics.critical_time_step(scene, integrator="verlet")
+    g6 = physics.critical_time_step(scene, integrator="gear6")
+    # Both are bound by the tangential dashpot coupled to rotation; the ratio of the dt limits
+    # is then exactly the ratio of the integrators' stability intervals on that test problem
+    # (Gear-6 translation + Gear-4 rotation: 0.327 vs Verlet's 2.0; damping alone, ENGINES.md's
+    # 0.164, would give 12x).
+    assert v.binding.effect == g6.binding.effect == "wall_tangential_force"
+    ratio = physics.stability_interval("verlet", "tangential") / physics.stability_interval(
+        "gear6", "tangential", 4)
+    assert v.dt_crit / g6.dt_crit == pytest.approx(ratio, rel=1e-12)  # float64 round-off
+    assert ratio > 5
 
 
 def test_explain_prints_limits(small_dict, write_scene, capsys) -> None:  # type: ignore[no-untyped-def]

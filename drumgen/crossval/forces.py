@@ -1,0 +1,349 @@
+"""Tier 1 of the cross-validation: per-grain forces and torques of one force evaluation, the
+reference against an engine, on the same packing with seeded random velocities.
+
+The reference runs the engine's own law with the deck's very coefficients (for LAMMPS:
+:func:`drumgen.contact.lammps.coefficients`, K per atom-type pair, the wall's own K, m_eff = m_grain
+for frozen wall spheres, the region's zero wall velocity at setup), through
+:class:`reference_impl.system.System`; the engine runs its deck with ``run 0``.
+
+The bound (issue 6): per grain
+
+    |ΔF| ≤ 8 ε Σ|F_term|,   |Δτ| ≤ 8 ε Σ|τ_term|,
+
+ε = float64 epsilon, Σ over the terms summed into that grain's force (each contact's force
+vector, each bond's, the wall's, gravity), because the net force of a bed grain nearly cancels:
+a bound relative to the net force means nothing. Each term is computed with a few roundings in
+both codes (≈ 2-4 ε relative) and summed in a different order (≤ (k-1) ε Σ|terms| for k terms in
+the worst case, far less in practice); 8 ε is what is left for a correct implementation. A force
+law with one coefficient wrong by even 1e-12 relative fails it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from drumgen.errors import DrumgenError
+from drumgen.packing import Packing
+from drumgen.scene import Scene
+
+EPS = float(np.finfo(float).eps)
+
+#: The per-grain bound factor of issue 6: |ΔF| ≤ BOUND_FACTOR ε Σ|F_term|.
+BOUND_FACTOR = 8.0
+
+#: Speeds of the random state (m/s): log-uniform between these (issue 6).
+SPEED_RANGE = (1e-3, 1e-1)
+
+#: Least fraction of contacts in each Coulomb branch (sliding, viscous) for a meaningful check.
+MIN_BRANCH_FRACTION = 0.2
+
+
+@dataclass(frozen=True)
+class ForceCheck:
+    """Result of one tier-1 comparison.
+
+    ``grains``: grains compared; ``contacts``: grain-grain contacts; ``wall_contacts``;
+    ``sliding`` / ``viscous``: contacts (pairs and wall) in each Coulomb branch (0 without a
+    tangential force); ``bonds``; ``worst_force`` / ``worst_torque``: max over grains of
+    |ΔF| / (ε Σ|F_term|) (the check passes when ≤ ``factor``); ``worst_force_id`` /
+    ``worst_torque_id``: where; ``max_abs_dforce_N`` / ``max_abs_dtorque_Nm``: the largest
+    differences; ``factor``; ``passed``; ``branches_ok``: both Coulomb branches hold ≥ 20 %
+    of the tangential contacts."""
+
+    grains: int
+    contacts: int
+    wall_contacts: int
+    sliding: int
+    viscous: int
+    bonds: int
+    worst_force: float
+    worst_force_id: int
+    worst_torque: float
+    worst_torque_id: int
+    max_abs_dforce_N: float
+    max_abs_dtorque_Nm: float
+    factor: float
+    passed: bool
+    branches_ok: bool
+
+    def as_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+    def summary(self) -> str:
+        return (f"tier 1: {self.grains} grains, {self.contacts} contacts + {self.wall_contacts} "
+                f"wall contacts ({self.sliding} sliding, {self.viscous} viscous), {self.bonds} "
+                f"bonds; worst |dF| = {self.worst_force:.3g} eps sum|F| (id {self.worst_force_id}),"
+                f" worst |dtau| = {self.worst_torque:.3g} eps sum|tau| (id "
+                f"{self.worst_torque_id}); bound {self.factor:g}: "
+                f"{'passed' if self.passed else 'FAILED'}")
+
+
+# --------------------------------------------------------------------------------------
+# The state
+# --------------------------------------------------------------------------------------
+
+
+def random_state(packing: Packing, seed: int, *, speeds: tuple[float, float] = SPEED_RANGE,
+                 rotation: bool = True) -> Packing:
+    """``packing`` with seeded random grain velocities: speeds log-uniform in ``speeds`` (m/s)
+    in uniform random directions, and ω = ±u/R with u log-uniform in the same range (rad/s;
+    0 without ``rotation``). Clumps get one velocity per sphere (the bonds then stretch). Wall
+    spheres keep their prescribed motion."""
+    rng = np.random.default_rng(seed)
+    g = packing.grain_mask
+    n = int(g.sum())
+    lo, hi = math.log(speeds[0]), math.log(speeds[1])
+    speed = np.exp(rng.uniform(lo, hi, n))
+    phi = rng.uniform(0.0, 2.0 * math.pi, n)
+    spin = np.exp(rng.uniform(lo, hi, n)) * rng.choice([-1.0, 1.0], n) / packing.radius[g]
+    vx, vy, w = packing.vx.copy(), packing.vy.copy(), packing.omegaz.copy()
+    vx[g] = speed * np.cos(phi)
+    vy[g] = speed * np.sin(phi)
+    w[g] = spin if rotation else 0.0
+    return replace(packing, vx=vx, vy=vy, omegaz=w)
+
+
+# --------------------------------------------------------------------------------------
+# The reference with the LAMMPS deck's coefficients
+# --------------------------------------------------------------------------------------
+
+
+def _lammps_tables(coeffs: dict[str, Any]) -> tuple[dict, Any]:
+    from drumgen.contact.lammps import lammps_params
+
+    pair_table = {}
+    for p in coeffs["pairs"]:
+        pair_table[(p.i, p.j)] = _single(lammps_params(coeffs, np.array([p.i]), np.array([p.j])))
+    wall_table = None
+    if coeffs["walls"]:
+        if len(coeffs["walls"]) == 1 and coeffs["walls"][0].grain_type is None:
+            wall_table = _single(lammps_params(coeffs, np.array([1])))
+        else:
+            wall_table = {w.grain_type: _single(lammps_params(coeffs, np.array([w.grain_type])))
+                          for w in coeffs["walls"]}
+    return pair_table, wall_table
+
+
+def _single(params: Any) -> Any:
+    """A params object with scalar fields from one with length-1 arrays."""
+    from dataclasses import fields
+
+    kw = {f.name: (float(getattr(params, f.name)[0]) if f.name != "floor"
+                   else getattr(params, f.name)) for f in fields(params)}
+    return type(params)(**kw)
+
+
+@dataclass(frozen=True)
+class ReferenceForces:
+    """Reference forces on every atom (arrays by packing order): ``fx``, ``fy`` (N), ``tqz``
+    (N m; zeros without rotation), the scales ``sum_abs_f`` (N) and ``sum_abs_tq`` (N m) (Σ of
+    the magnitudes of the terms summed into each atom), and contact counts."""
+
+    fx: np.ndarray
+    fy: np.ndarray
+    tqz: np.ndarray
+    sum_abs_f: np.ndarray
+    sum_abs_tq: np.ndarray
+    contacts: int
+    wall_contacts: int
+    sliding: int
+    viscous: int
+    bonds: int
+
+
+def lammps_reference_forces(scene: Scene, packing: Packing) -> ReferenceForces:
+    """One setup force evaluation of the reference with exactly the LAMMPS deck's law and
+    coefficients (step 0, region wall velocity 0 as LAMMPS has it at setup), plus the per-atom
+    scales of the bound."""
+    from reference_impl import laws as L
+    from reference_impl.bonds import Bonds
+    from reference_impl.neighbours import cell_list_pairs
+    from reference_impl.system import FREE, PRESCRIBED, Particles, System
+    from reference_impl.walls import RigidRotation, SmoothDrum
+
+    from drumgen import derived
+    from drumgen.contact.lammps import coefficients, lammps_params
+    from drumgen.engines.lammps_data import bond_table, rest_shape
+    from drumgen.physics import active_effects
+
+    eff = active_effects(scene)
+    coeffs = coefficients(scene, packing)
+    pair_table, wall_table = _lammps_tables(coeffs)
+    g = packing.grain_mask
+    wall = ~g
+    mass = np.where(wall, np.inf, packing.mass)  # fix freeze: infinitely heavy wall spheres
+    motion = np.where(wall, PRESCRIBED, FREE).astype(np.int8)
+    rotation = "rotation" in eff
+    x = np.column_stack([packing.x, packing.y])
+    v = np.column_stack([packing.vx, packing.vy])
+    omega = packing.omegaz if rotation else None
+    parts = Particles(x=x, radius=packing.radius, mass=mass, v=v, omega=omega,
+                      type=packing.type, mol=packing.mol, motion=motion,
+                      inertia_factor=derived.inertia_factor(scene))
+    drum = None
+    if scene.drum.wall == "smooth":
+        drum = SmoothDrum(R=scene.drum.radius, omega=scene.drum.omega, convention="lammps")
+    prescribed = None
+    if wall.any():
+        idx = np.flatnonzero(wall)
+        omega_w = (math.copysign(2.0 * math.pi / (2.0 * math.pi / abs(scene.drum.omega)),
+                                 scene.drum.omega) if scene.drum.omega != 0.0 else 0.0)
+        prescribed = RigidRotation(index=idx, x0=x[idx], omega=omega_w)
+    bonds = None
+    table = None
+    if scene.grains.model == "clumps":
+        table = bond_table(scene, packing)
+        pos = {int(a): k for k, a in enumerate(packing.id)}
+        bi = np.array([pos[int(a)] for a in table.rows[:, 0]])
+        bj = np.array([pos[int(b)] for b in table.rows[:, 1]])
+        xr, yr = rest_shape(scene, packing)
+        rest = np.hypot(xr[bi] - xr[bj], yr[bi] - yr[bj])
+        gam = np.array(table.gamma)[table.rows[:, 2] - 1]
+        bonds = Bonds.create(bi, bj, rest, table.alpha, gam)
+    gravity = (0.0, -scene.gravity) if "gravity" in eff else None
+    system = System(parts, contact=pair_table, wall=drum, wall_contact=wall_table,
+                    gravity=gravity, bonds=bonds, prescribed=prescribed,
+                    skin=0.2 * scene.grains.mean_radius(), rotation=rotation,
+                    order=("pair", "bonds", "wall", "gravity"))
+    st = system.initial_state()
+    system.compute_forces(st, scene.run.dt, setup=True)
+    fx, fy = st.F[0].copy(), st.F[1].copy()
+    tq = st.T.copy() if st.T is not None else np.zeros(packing.n)
+
+    # --- the scales: Σ|term| per atom, and the contact counts ---------------------------
+    n = packing.n
+    sf = np.zeros(n)
+    st_ = np.zeros(n)
+    i, j = cell_list_pairs(x, packing.radius, 0.0, exclude_group=wall)
+    d = np.hypot(x[i, 0] - x[j, 0], x[i, 1] - x[j, 1])
+    touch = d < packing.radius[i] + packing.radius[j]
+    i, j, d = i[touch], j[touch], d[touch]
+    sliding = viscous = 0
+    law = L.LAWS["linear" if coeffs["model"] == "hooke" else "lammps"]
+    if i.size:
+        nvec = (x[i] - x[j]) / d[:, None]
+        res = law(packing.radius[i] + packing.radius[j] - d, nvec, v[i] - v[j],
+                  omega[i] if omega is not None else None,
+                  omega[j] if omega is not None else None, packing.radius[i], packing.radius[j],
+                  L.effective_mass(mass[i], mass[j]),
+                  L.effective_radius(packing.radius[i], packing.radius[j]),
+                  lammps_params(coeffs, packing.type[i], packing.type[j]))
+        mag = np.hypot(res.F_n, res.F_t if res.F_t is not None else 0.0)
+        sf += np.bincount(i, mag, n) + np.bincount(j, mag, n)
+        if res.torque_i is not None:
+            st_ += np.bincount(i, np.abs(res.torque_i), n) + np.bincount(j, np.abs(res.torque_j), n)
+            sliding += int(res.sliding.sum())
+            viscous += int((~res.sliding).sum())
+    n_wall = int(wall.any() and i.size and (wall[i] | wall[j]).sum())
+    n_pairs = int(i.size) - n_wall
+    if drum is not None:
+        gi = np.flatnonzero(g)
+        wc = drum.contacts(packing.x[gi], packing.y[gi], packing.radius[gi], step=0,
+                           dt=scene.run.dt, setup=True)
+        k = gi[wc.index]
+        if k.size:
+            r = packing.radius[k]
+            res = law(wc.xi, wc.n, v[k] - wc.v_wall, omega[k] if omega is not None else None,
+                      None, r, drum.R_wall, mass[k],
+                      L.wall_effective_radius("lammps", r, drum.R_wall),
+                      lammps_params(coeffs, packing.type[k]), wall=True)
+            mag = np.hypot(res.F_n, res.F_t if res.F_t is not None else 0.0)
+            np.add.at(sf, k, mag)
+            if res.torque_i is not None:
+                np.add.at(st_, k, np.abs(res.torque_i))
+                sliding += int(res.sliding.sum())
+                viscous += int((~res.sliding).sum())
+        n_wall += int(k.size)
+    if bonds is not None:
+        fb, dx, dy = bonds.forces(st.X, st.V)
+        mag = np.abs(fb) * np.hypot(dx, dy)
+        sf += np.bincount(bonds.i, mag, n) + np.bincount(bonds.j, mag, n)
+    if gravity is not None:
+        sf += np.where(g, packing.mass * scene.gravity, 0.0)
+    return ReferenceForces(fx, fy, tq, sf, st_, n_pairs, n_wall, sliding, viscous,
+                           0 if bonds is None else int(bonds.i.size))
+
+
+# --------------------------------------------------------------------------------------
+# LAMMPS run 0
+# --------------------------------------------------------------------------------------
+
+
+def lammps_forces(scene: Scene, packing: Packing, work: Path, *,
+                  templates: Path | None = None) -> dict[str, np.ndarray]:
+    """Forces and torques of the LAMMPS deck at its setup (``run 0``), by atom id order:
+    columns ``id type x y vx vy omegaz fx fy fz tqz`` of the force dump."""
+    from drumgen import dumps
+    from drumgen.engines.lammps import execute, failure_message
+    from drumgen.engines.lammps_deck import FORCES_ENTRY, FORCES_FILE, render_deck
+
+    deck = render_deck(scene, Path(work), packing, phase="forces", templates=templates)
+    out, rc, _ = execute(deck, entry=FORCES_ENTRY, progress=False)
+    failure = failure_message(out, deck, rc)
+    if failure or not out.completed:
+        from drumgen.errors import EngineError
+
+        raise EngineError(failure or f"LAMMPS force evaluation incomplete (deck {work})")
+    with dumps.read(Path(work) / FORCES_FILE) as traj:
+        frame = traj[0]
+        return {c: np.array(frame[c]) for c in frame.columns}
+
+
+# --------------------------------------------------------------------------------------
+# The comparison
+# --------------------------------------------------------------------------------------
+
+
+def compare(ref: ReferenceForces, packing: Packing, engine: dict[str, np.ndarray], *,
+            factor: float = BOUND_FACTOR) -> ForceCheck:
+    """Compare the reference with the engine's forces per grain (wall spheres are not compared:
+    their motion is prescribed)."""
+    ids = np.asarray(engine["id"], dtype=np.int64)
+    order = np.argsort(packing.id)
+    if not np.array_equal(ids, packing.id[order]):
+        raise DrumgenError("tier 1: the engine's force dump has other atom ids than the packing")
+    g = packing.grain_mask[order]
+    dfx = np.asarray(engine["fx"]) - ref.fx[order]
+    dfy = np.asarray(engine["fy"]) - ref.fy[order]
+    dtq = np.asarray(engine["tqz"]) - ref.tqz[order]
+    sf = ref.sum_abs_f[order]
+    stq = ref.sum_abs_tq[order]
+    df = np.hypot(dfx, dfy)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rf = np.where(df == 0.0, 0.0, df / (EPS * sf))
+        rt = np.where(dtq == 0.0, 0.0, np.abs(dtq) / (EPS * stq))
+    rf = np.where(g, rf, 0.0)
+    rt = np.where(g, rt, 0.0)
+    kf, kt = int(np.argmax(rf)), int(np.argmax(rt))
+    tangential = ref.sliding + ref.viscous
+    branches_ok = tangential == 0 or (
+        min(ref.sliding, ref.viscous) >= MIN_BRANCH_FRACTION * tangential)
+    return ForceCheck(
+        grains=int(g.sum()), contacts=ref.contacts, wall_contacts=ref.wall_contacts,
+        sliding=ref.sliding, viscous=ref.viscous, bonds=ref.bonds,
+        worst_force=float(rf[kf]), worst_force_id=int(ids[kf]),
+        worst_torque=float(rt[kt]), worst_torque_id=int(ids[kt]),
+        max_abs_dforce_N=float(df[g].max()) if g.any() else 0.0,
+        max_abs_dtorque_Nm=float(np.abs(dtq[g]).max()) if g.any() else 0.0,
+        factor=factor, passed=bool(rf.max() <= factor and rt.max() <= factor),
+        branches_ok=bool(branches_ok),
+    )
+
+
+def lammps_tier1(scene: Scene, packing: Packing, work: Path, *, seed: int = 0,
+                 speeds: tuple[float, float] = SPEED_RANGE,
+                 templates: Path | None = None) -> ForceCheck:
+    """Tier 1 for LAMMPS: the packing with seeded random v and ω, LAMMPS ``run 0`` against the
+    reference with the deck's law and coefficients."""
+    from drumgen.physics import active_effects
+
+    state = random_state(packing, seed, speeds=speeds,
+                         rotation="rotation" in active_effects(scene))
+    engine = lammps_forces(scene, state, work, templates=templates)
+    ref = lammps_reference_forces(scene, state)
+    return compare(ref, state, engine)
