@@ -69,8 +69,8 @@ def cmd_scene_explain(args: argparse.Namespace) -> int:
 
 
 def cmd_settle(args: argparse.Namespace) -> int:
-    from drumgen.settle import settle
     from drumgen.scene import load_scene
+    from drumgen.settle import settle
 
     scene = load_scene(args.scene)
     path = settle(scene, scene_path=Path(args.scene), out=Path(args.out) if args.out else None,

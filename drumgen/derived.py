@@ -130,7 +130,8 @@ def max_impact_speed(scene: Scene) -> float:
     """Largest expected impact speed (m/s): the wall speed plus a free fall across the drum,
     |Ω| R_drum + √(2 g · 2 R_drum), or the fastest explicit grain."""
     g = scene.grains
-    v = abs(scene.drum.omega) * scene.drum.radius + math.sqrt(2 * scene.gravity * 2 * scene.drum.radius)
+    big_r = scene.drum.radius
+    v = abs(scene.drum.omega) * big_r + math.sqrt(2 * scene.gravity * 2 * big_r)
     if g.explicit:
         v = max(v, 2.0 * max(math.hypot(e.vx, e.vy) for e in g.explicit))
     return v

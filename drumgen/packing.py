@@ -199,7 +199,8 @@ def _sphere_grains(scene: Scene, rng: np.random.Generator, label: str) -> dict[s
         out["fixed"] = np.array([e.fixed for e in g.explicit], bool)
         n = out["x"].size
     else:
-        assert g.count is not None and g.radius_mean is not None
+        assert g.count is not None
+        assert g.radius_mean is not None
         n = g.count
         radii = truncated_gaussian(rng, n, g.radius_mean, g.radius_sd, g.radius_truncate_sd)
         reach = g.radius_mean + g.radius_truncate_sd * g.radius_sd
@@ -262,7 +263,8 @@ def _clump_grains(scene: Scene, rng: np.random.Generator, label: str) -> dict[st
         vel = np.array([[e.vx, e.vy, e.omega] for e in g.explicit], float)
         fixed = np.array([e.fixed for e in g.explicit], bool)
     else:
-        assert g.count is not None and g.side_mean is not None
+        assert g.count is not None
+        assert g.side_mean is not None
         n = g.count
         sides = truncated_gaussian(rng, n, g.side_mean, g.side_sd, g.side_truncate_sd)
         largest = g.side_mean + g.side_truncate_sd * g.side_sd

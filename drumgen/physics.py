@@ -75,7 +75,7 @@ EFFECT_NAMES = (
 
 @dataclass(frozen=True)
 class Effects:
-    """The active effects of a scene; ``effects.has("gravity")``, iteration, ``effects["bonds"]``."""
+    """The active effects of a scene: ``effects.has("gravity")``, iteration, ``effects[name]``."""
 
     items: tuple[Effect, ...]
 
@@ -205,7 +205,7 @@ class Rate:
 def max_coordination(r_large: float, r_small: float) -> int:
     """Most discs of radius ``r_small`` that can touch a disc of radius ``r_large`` in 2D:
     ⌊π / asin(r_small / (r_large + r_small))⌋ (6 for equal discs)."""
-    return int(math.floor(math.pi / math.asin(r_small / (r_large + r_small)) + 1e-9))
+    return math.floor(math.pi / math.asin(r_small / (r_large + r_small)) + 1e-9)
 
 
 def _radius_range(scene: Scene) -> tuple[float, float]:
@@ -222,7 +222,8 @@ def _radius_range(scene: Scene) -> tuple[float, float]:
         t = g.radius_truncate_sd * g.radius_sd
         return g.radius_mean - t, g.radius_mean + t
     else:
-        assert g.side_mean is not None and g.side_to_radius is not None
+        assert g.side_mean is not None
+        assert g.side_to_radius is not None
         t = g.side_truncate_sd * g.side_sd
         lo, hi = g.side_mean - t, g.side_mean + t
     r_lo, r_hi = lo / g.side_to_radius, hi / g.side_to_radius
@@ -297,7 +298,8 @@ def _clump_rates(scene: Scene, eff: Effects) -> list[Rate]:
     from drumgen.packing import CLUMP_BONDS, clump_layout
 
     g = scene.grains
-    assert g.side_to_radius is not None and scene.bonds is not None
+    assert g.side_to_radius is not None
+    assert scene.bonds is not None
     r_lo, _ = _radius_range(scene)
     side = r_lo * g.side_to_radius
     offs, radii = clump_layout(side, g.side_to_radius, 0.0)
@@ -347,7 +349,8 @@ def packing_rates(scene: Scene, packing: Packing, *, contact_gap: float = 0.0) -
     n = packing.n
     inertia = derived.inertia_factor(scene) * m * r**2
     pairs = _contact_pairs(x, y, r, contact_gap)
-    same_clump = (packing.mol[pairs[:, 0]] == packing.mol[pairs[:, 1]]) & (packing.mol[pairs[:, 0]] > 0)
+    mol_a, mol_b = packing.mol[pairs[:, 0]], packing.mol[pairs[:, 1]]
+    same_clump = (mol_a == mol_b) & (mol_a > 0)
     pairs = pairs[~same_clump & (g[pairs[:, 0]] | g[pairs[:, 1]])]
     i, j = pairs[:, 0], pairs[:, 1]
     d = np.column_stack([x[i] - x[j], y[i] - y[j]])

@@ -173,7 +173,8 @@ class Grains(_Strict):
             raise _FieldError("thickness", "only allowed with shape_2d = 'disc' (remove it)")
         if self.explicit is not None:
             if self.count is not None:
-                raise _FieldError("count", "given together with explicit grains (allowed: one of them)")
+                raise _FieldError(
+                    "count", "given together with explicit grains (allowed: one of them)")
             for k, g in enumerate(self.explicit):
                 size = g.radius if self.model == "spheres" else g.side
                 key = "radius" if self.model == "spheres" else "side"
@@ -226,7 +227,8 @@ def _need_size(mean: float | None, sd: float, trunc: float, what: str) -> None:
     if mean is None:
         raise _FieldError(f"{what}_mean", "missing (a length > 0 in m)")
     if sd >= mean:
-        raise _FieldError(f"{what}_sd", f"{sd} is not below {what}_mean = {mean} (allowed: sd < mean)")
+        raise _FieldError(
+            f"{what}_sd", f"{sd} is not below {what}_mean = {mean} (allowed: sd < mean)")
     if mean - trunc * sd <= 0:
         raise _FieldError(
             f"{what}_truncate_sd",
@@ -409,7 +411,8 @@ def _check_fits(scene: Scene) -> None:
         mean_area = math.pi * (g.radius_mean**2 + g.radius_sd**2)
         largest = g.radius_mean + g.radius_truncate_sd * g.radius_sd
     else:
-        assert g.side_mean is not None and g.side_to_radius is not None
+        assert g.side_mean is not None
+        assert g.side_to_radius is not None
         # A clump covers at most its bounding circle of radius L/sqrt2 + r.
         lmean = g.side_mean
         largest_l = g.side_mean + g.side_truncate_sd * g.side_sd
@@ -436,7 +439,8 @@ def _check_explicit(scene: Scene) -> None:
             assert grain.radius is not None
             reach = grain.radius
         else:
-            assert grain.side is not None and g.side_to_radius is not None
+            assert grain.side is not None
+            assert g.side_to_radius is not None
             reach = grain.side / math.sqrt(2) + grain.side / g.side_to_radius
         if scene.drum.wall != "none":
             dist = math.hypot(grain.x, grain.y)

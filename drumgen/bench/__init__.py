@@ -31,10 +31,7 @@ def run_bench(what: str, out: Path, *, full: bool = False) -> int:
         raise
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    if what == "dumps":
-        result = module.run(out)
-    else:
-        result = module.run(out, full=full)
+    result = module.run(out) if what == "dumps" else module.run(out, full=full)
     print(json.dumps(_summary(result), indent=2, default=str))
     if isinstance(result, dict) and result.get("passed") is False:
         return 1

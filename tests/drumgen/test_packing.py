@@ -89,7 +89,8 @@ def test_radius_levels_snap_and_type(small_dict) -> None:  # type: ignore[no-unt
     scene = scene_from_dict(small_dict)
     pk = make_packing(scene)
     levels = radius_levels(scene)
-    assert levels is not None and levels.size == 4
+    assert levels is not None
+    assert levels.size == 4
     assert set(np.unique(pk.radius)) <= set(levels)
     np.testing.assert_array_equal(levels[pk.type - 1], pk.radius)
     assert check_packing(pk, scene.drum.radius) == []

@@ -46,7 +46,8 @@ def test_nothing_inactive_appears(small_dict, combo) -> None:  # type: ignore[no
     assert ("gravity" in names) == (gravity > 0)
     assert ("drum_rotation" in names) == (omega != 0 and wall != "none")
     assert ("smooth_wall" in names) == (wall == "smooth")
-    assert "rough_wall" not in names and "bonds" not in names
+    assert "rough_wall" not in names
+    assert "bonds" not in names
     assert ("normal_force_floor" in names) == (floor == "zero")
     assert "normal_elastic" in names
 
@@ -57,7 +58,8 @@ def test_switches_turn_effects_off(small_dict) -> None:  # type: ignore[no-untyp
     assert not {"tangential_force", "rotation", "gravity", "normal_damping"} & set(names)
     small_dict["effects"] = {"rotation": False}
     names = physics.active_effects(scene_from_dict(small_dict)).names()
-    assert "tangential_force" in names and "rotation" not in names
+    assert "tangential_force" in names
+    assert "rotation" not in names
 
 
 def test_clumps_effects() -> None:
@@ -67,7 +69,8 @@ def test_clumps_effects() -> None:
     scene = load_scene(str(preset_path("poeschel1995-clumps")))
     names = physics.active_effects(scene).names()
     assert {"bonds", "bond_damping", "rough_wall", "normal_elastic", "normal_damping"} <= set(names)
-    assert "tangential_force" not in names and "rotation" not in names
+    assert "tangential_force" not in names
+    assert "rotation" not in names
 
 
 def test_max_coordination() -> None:
@@ -114,12 +117,14 @@ def test_guard_refuses_warns_accepts(small_dict, write_scene, capsys) -> None:  
     small_dict["run"]["dt"] = 1.1 * dt_crit
     with pytest.raises(DtGuardError) as info:
         physics.check_time_step(scene_from_dict(small_dict))
-    assert "largest allowed dt" in str(info.value) and rep.binding.effect in str(info.value)
+    assert "largest allowed dt" in str(info.value)
+    assert rep.binding.effect in str(info.value)
     _, warn = physics.check_time_step(scene_from_dict(small_dict), allow_unstable=True)
     assert warn is not None
     small_dict["run"]["dt"] = 0.7 * dt_crit
     _, warn = physics.check_time_step(scene_from_dict(small_dict))
-    assert warn is not None and "inaccurate" in warn
+    assert warn is not None
+    assert "inaccurate" in warn
     small_dict["run"]["dt"] = 0.4 * dt_crit
     _, warn = physics.check_time_step(scene_from_dict(small_dict))
     assert warn is None

@@ -130,13 +130,15 @@ def test_unreadable_files(tmp_path: Path, capsys, content: bytes, what: str) -> 
     path.write_bytes(content)
     assert main(["scene", "validate", str(path)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and what in err[0], err
+    assert len(err) == 1, err
+    assert what in err[0], err
 
 
 def test_missing_file(tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
     assert main(["scene", "validate", str(tmp_path / "nope.toml")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "cannot read" in err[0]
+    assert len(err) == 1
+    assert "cannot read" in err[0]
 
 
 def test_no_traceback_in_a_real_process(small_dict, write_scene) -> None:  # type: ignore[no-untyped-def]
@@ -146,7 +148,8 @@ def test_no_traceback_in_a_real_process(small_dict, write_scene) -> None:  # typ
                           capture_output=True, text=True, check=False)
     assert proc.returncode == 2
     assert "Traceback" not in proc.stderr
-    assert proc.stderr.count("\n") == 1 and "run.dt" in proc.stderr
+    assert proc.stderr.count("\n") == 1
+    assert "run.dt" in proc.stderr
 
 
 def test_scene_error_type(small_dict) -> None:  # type: ignore[no-untyped-def]
@@ -177,4 +180,5 @@ def test_explicit_grains_with_no_wall(small_dict, write_scene) -> None:  # type:
     small_dict["gravity"] = 0.0
     scene = load_scene(write_scene(small_dict))
     assert scene.grains.n_grains() == 2
-    assert scene.grains.explicit is not None and scene.grains.explicit[1].fixed
+    assert scene.grains.explicit is not None
+    assert scene.grains.explicit[1].fixed

@@ -32,8 +32,9 @@ def wheel_venv(tmp_path_factory: pytest.TempPathFactory) -> Path:
     env_dir = work / "venv"
     venv.EnvBuilder(with_pip=False).create(env_dir)
     py = env_dir / "bin" / "python"
-    site = subprocess.run([str(py), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
-                          check=True, capture_output=True, text=True).stdout.strip()
+    query = "import sysconfig; print(sysconfig.get_paths()['purelib'])"
+    site = subprocess.run([str(py), "-c", query], check=True, capture_output=True,
+                          text=True).stdout.strip()
     deps = sysconfig.get_paths()["purelib"]
     Path(site, "project_deps.pth").write_text(deps + "\n")
     subprocess.run(
