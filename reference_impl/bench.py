@@ -78,9 +78,7 @@ def paper_system(
 ) -> System:
     """The paper's spheres model in the ``lammps`` law (see the module docstring)."""
     n = radius.size
-    R_drum = drum_radius(n) if x is None else None
     mass = 4.0 / 3.0 * np.pi * radius**3 * RHO
-    R_drum = float(np.max(np.hypot(x[:, 0], x[:, 1]) + radius)) if R_drum is None else R_drum
     R_drum = drum_radius(n)
     Reff = float(effective_radius(R_MEAN, R_MEAN))
     Reff_w = float(wall_effective_radius("lammps", np.array(R_MEAN), -2.0 * R_drum))
@@ -89,13 +87,22 @@ def paper_system(
     pair = LammpsParams(K=Y / np.sqrt(Reff), eta=GAMMA_N, x_t=x_t, mu=mu)
     wallp = LammpsParams(K=Y / np.sqrt(Reff_w), eta=GAMMA_N, x_t=x_t, mu=mu)
     parts = Particles(x=x, radius=radius, mass=mass, v=v, omega=w, inertia_factor=0.4)
-    return System(parts, contact=pair, wall=SmoothDrum(R_drum, omega=omega, convention="exact"),
-                  wall_contact=wallp, gravity=(0.0, -G), skin=SKIN, track_energy=track_energy)
+    return System(
+        parts,
+        contact=pair,
+        wall=SmoothDrum(R_drum, omega=omega, convention="exact"),
+        wall_contact=wallp,
+        gravity=(0.0, -G),
+        skin=SKIN,
+        track_energy=track_energy,
+    )
 
 
 def _cache_dir(cache_dir: str | os.PathLike | None) -> Path:
     if cache_dir is None:
-        cache_dir = os.environ.get("REFERENCE_IMPL_CACHE", Path.home() / ".cache" / "reference_impl")
+        cache_dir = os.environ.get(
+            "REFERENCE_IMPL_CACHE", Path.home() / ".cache" / "reference_impl"
+        )
     p = Path(cache_dir)
     p.mkdir(parents=True, exist_ok=True)
     return p
@@ -105,11 +112,16 @@ def settled_bed(
     n: int,
     *,
     seed: int = 0,
-    settle_time: float = 0.02,
+    settle_time: float = 0.16,
     dt: float = 4e-6,
     cache_dir: str | os.PathLike | None = None,
 ) -> dict[str, np.ndarray]:
-    """x (n, 2), v, omega, radius of a bed settled for ``settle_time`` s (cached)."""
+    """x (n, 2), v, omega, radius of a bed settled for ``settle_time`` s (cached as .npz).
+
+    From the lattice (spacing 2 R_max, no contacts) the grains fall and compact; after 0.16 s
+    (4e4 steps of 4e-6 s) a 2400-grain bed has ~2 contacts per grain and a kinetic energy of
+    ~1e-8 J per grain (measured), which is what the throughput depends on.
+    """
     path = _cache_dir(cache_dir) / f"bed_n{n}_seed{seed}_t{settle_time:g}_dt{dt:g}.npz"
     if path.exists():
         with np.load(path) as d:
@@ -118,7 +130,7 @@ def settled_bed(
     x = lattice(n, r, drum_radius(n))
     system = paper_system(x, r)
     sim = Simulation(system, make_integrator("verlet", dt))
-    sim.run(int(round(settle_time / dt)))
+    sim.run(round(settle_time / dt))
     st = sim.state
     out = {"x": st.x.copy(), "v": st.v.copy(), "omega": st.W.copy(), "radius": r}
     np.savez(path, **out)

@@ -35,16 +35,24 @@ class Bonds:
     def create(cls, i, j, rest, alpha, gamma=0.0) -> Bonds:
         i = np.asarray(i, dtype=np.int64)
         j = np.asarray(j, dtype=np.int64)
-        require(i.shape == j.shape and i.ndim == 1, "Bonds.i/j shape", (i.shape, j.shape),
-                "must be equal 1-d shapes")
+        require(
+            i.shape == j.shape and i.ndim == 1,
+            "Bonds.i/j shape",
+            (i.shape, j.shape),
+            "must be equal 1-d shapes",
+        )
         require(bool(np.all(i != j)), "Bonds.i == Bonds.j", "some bond", "a bond joins two atoms")
         lo, hi = np.minimum(i, j), np.maximum(i, j)
         k = i.size
 
         def arr(name: str, val) -> np.ndarray:
             a = np.broadcast_to(np.asarray(val, dtype=float), (k,)).copy()
-            require(bool(np.all(np.isfinite(a)) and np.all(a >= 0)), f"Bonds.{name}", val,
-                    "must be finite and >= 0")
+            require(
+                bool(np.all(np.isfinite(a)) and np.all(a >= 0)),
+                f"Bonds.{name}",
+                val,
+                "must be finite and >= 0",
+            )
             return a
 
         return cls(lo, hi, arr("rest", rest), arr("alpha", alpha), arr("gamma", gamma))

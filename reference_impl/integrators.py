@@ -25,8 +25,8 @@ Allen & Tildesley 1987, appendix E), second-order ODE:
     q = 4: 1/6, 5/6, 1, 1/3
     q = 5: 19/120, 3/4, 1, 1/2, 1/12
     q = 6: c0, 251/360, 1, 11/18, 1/6, 1/60   with c0 = 3/16 (Gear's value for forces that depend
-           on positions only, the default) or c0 = 3/20 (recommended by Gear / Allen & Tildesley when
-           the forces depend on velocities, as DEM dashpots do) - selectable with ``c0``.
+           on positions only, the default) or c0 = 3/20 (recommended by Gear / Allen & Tildesley
+           when the forces depend on velocities, as DEM dashpots do) - selectable with ``c0``.
 
 Rotation: ``rotation_form="phi"`` (default) integrates the angle as a second-order ODE
 φ'' = τ/I with the same table (values φ, dt ω, dt^2/2 α, ...); ``"omega"`` integrates ω as a
@@ -164,8 +164,12 @@ class Gear:
     ) -> None:
         self.dt = _check_dt(dt)
         require(q in SECOND_ORDER, "Gear.q", q, f"allowed: {sorted(SECOND_ORDER)}")
-        require(rotation_form in ("phi", "omega"), "Gear.rotation_form", rotation_form,
-                "allowed: phi, omega")
+        require(
+            rotation_form in ("phi", "omega"),
+            "Gear.rotation_form",
+            rotation_form,
+            "allowed: phi, omega",
+        )
         table = FIRST_ORDER if rotation_form == "omega" else SECOND_ORDER
         require(q_rot in table, "Gear.q_rot", q_rot, f"allowed: {sorted(table)}")
         self.q, self.q_rot, self.rotation_form = q, q_rot, rotation_form
@@ -181,8 +185,10 @@ class Gear:
         self.c0 = c[0]
 
     def describe(self) -> str:
-        return (f"Gear predictor-corrector, {self.q} values (c0 = {self.c0:.6g}) for translation, "
-                f"{self.q_rot} values for rotation ({self.rotation_form})")
+        return (
+            f"Gear predictor-corrector, {self.q} values (c0 = {self.c0:.6g}) for translation, "
+            f"{self.q_rot} values for rotation ({self.rotation_form})"
+        )
 
     # state layout: extra["R"] (q, 2, N) scaled Nordsieck of x; st.X is a view of R[0];
     # extra["P"] (q_rot, N): φ-form (φ, dt ω, dt²/2 α, ...) or ω-form (ω, dt α, ...)
@@ -294,10 +300,8 @@ class Gear:
         if st.W is not None:
             P = st.extra["P"]
             alpha = st.T * system.inverse_inertia
-            if self.rotation_form == "phi":
-                d = (0.5 * dt * dt) * alpha - P[2]
-            else:
-                d = dt * alpha - P[1]
+            phi_form = self.rotation_form == "phi"
+            d = (0.5 * dt * dt) * alpha - P[2] if phi_form else dt * alpha - P[1]
             for k in range(self.q_rot):
                 P[k] += self.c_rot[k] * d
         self._sync_velocity(st)
@@ -321,9 +325,7 @@ class Gear:
         st.X = st.extra["R"][0]
 
 
-def hermite(
-    x0: Any, v0: Any, x1: Any, v1: Any, dt: float, s: Any
-) -> tuple[np.ndarray, np.ndarray]:
+def hermite(x0: Any, v0: Any, x1: Any, v1: Any, dt: float, s: Any) -> tuple[np.ndarray, np.ndarray]:
     """Cubic Hermite dense output on one step: x and v at t0 + s dt, 0 <= s <= 1.
 
     From positions and velocities at both ends (error O(dt^4) in x for smooth motion).

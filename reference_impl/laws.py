@@ -37,8 +37,8 @@ the paper's approach-positive v_n is ``-vnnr``.
 
 Each law's normal-force floor (``params.floor``): ``"none"`` leaves an attractive total normal
 force (elastic + dashpot) as it is; ``"zero"`` clamps a negative total to 0 (LAMMPS
-``limit_damping``, LIGGGHTS ``limitForce on``: both clamp the total normal force, and the Coulomb cap
-μ|F_n| then uses the clamped value, so an unloaded contact has no friction either).
+``limit_damping``, LIGGGHTS ``limitForce on``: both clamp the total normal force, and the
+Coulomb cap μ|F_n| then uses the clamped value, so an unloaded contact has no friction either).
 
 Formulas for the engine laws follow the engines' source (LAMMPS 22 Jul 2025 ``granular_model.cpp``,
 ``gran_sub_mod_{normal,damping,tangential}.cpp``; LIGGGHTS-PUBLIC 3.8
@@ -340,10 +340,7 @@ def paper(
     vx, vy = _cols(v_ij)
     vnnr = vx * nx + vy * ny
     F_el = params.Y * xi * np.sqrt(xi)
-    if params.damping:
-        F = F_el - (params.gamma_n * m_eff) * vnnr
-    else:
-        F = F_el
+    F = F_el - (params.gamma_n * m_eff) * vnnr if params.damping else F_el
     F = _floor(F, params.floor)
     P_n = -(F - F_el) * vnnr if powers else None
     if not params.tangential:
@@ -440,7 +437,8 @@ def liggghts(
     F_t = -sign(v_t) min(mu |F_n|, gammat s m_eff |v_t|),  τ_i = -c_i F_t,  τ_j = -c_j F_t.
 
     Units: kn N/m^2, gamman and gammat 1/(s m) (dashpot coefficients gamman s m_eff in kg/s).
-    Source: LIGGGHTS-PUBLIC 3.8 ``normal_model_hertz_stiffness.h``, ``tangential_model_no_history.h``,
+    Source: LIGGGHTS-PUBLIC 3.8 ``normal_model_hertz_stiffness.h``,
+    ``tangential_model_no_history.h``,
     ``surface_model_default.h`` (contact radius). Wall: R* = R_i (pass ``R_eff = R_i``),
     m_eff = m_i. Conserves total angular momentum (pairs).
     """
@@ -449,10 +447,7 @@ def liggghts(
     vnnr = vx * nx + vy * ny
     s = np.sqrt(R_eff * xi)
     F_el = (s * params.kn) * xi
-    if params.damping:
-        F = F_el - (s * m_eff * params.gamman) * vnnr
-    else:
-        F = F_el
+    F = F_el - (s * m_eff * params.gamman) * vnnr if params.damping else F_el
     F = _floor(F, params.floor)
     P_n = -(F - F_el) * vnnr if powers else None
     if not params.tangential:
@@ -495,10 +490,7 @@ def linear(
     vx, vy = _cols(v_ij)
     vnnr = vx * nx + vy * ny
     F_el = params.Y * xi
-    if params.damping:
-        F = F_el + (-(params.gamma_n * m_eff)) * vnnr
-    else:
-        F = F_el
+    F = F_el + (-(params.gamma_n * m_eff)) * vnnr if params.damping else F_el
     F = _floor(F, params.floor)
     P_n = -(F - F_el) * vnnr if powers else None
     return ContactForces(F, F_el, P_normal=P_n)
@@ -542,7 +534,12 @@ def law_name(params: Any) -> str:
     for name, cls in PARAMS.items():
         if isinstance(params, cls):
             return name
-    require(False, "params", type(params).__name__, f"allowed: {', '.join(c.__name__ for c in PARAMS.values())}")
+    require(
+        False,
+        "params",
+        type(params).__name__,
+        f"allowed: {', '.join(c.__name__ for c in PARAMS.values())}",
+    )
     raise AssertionError  # pragma: no cover
 
 

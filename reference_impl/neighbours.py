@@ -97,7 +97,9 @@ def cell_list_pairs(
     cutoff = 2.0 * float(radius.max()) + skin
     if cell_size is None:
         cell_size = cutoff
-    require(cell_size >= cutoff, "cell_size", cell_size, f"must be >= 2 R_max + skin = {cutoff!r} m")
+    require(
+        cell_size >= cutoff, "cell_size", cell_size, f"must be >= 2 R_max + skin = {cutoff!r} m"
+    )
     size = cell_size * _CELL_MARGIN
     require(size > 0.0, "cell_size", cell_size, "must be > 0 (all radii zero and no skin?)")
     cx = np.floor((xs - xs.min()) / size).astype(np.int64)
@@ -159,9 +161,7 @@ class NeighbourList:
         exclude_group: np.ndarray | None = None,
         mol: np.ndarray | None = None,
     ) -> None:
-        require(
-            np.isfinite(skin) and skin > 0.0, "skin", skin, "must be finite and > 0 (m)"
-        )
+        require(np.isfinite(skin) and skin > 0.0, "skin", skin, "must be finite and > 0 (m)")
         self.skin = float(skin)
         self.trigger_sq = 0.25 * self.skin * self.skin
         self.exclude_group = None if exclude_group is None else np.asarray(exclude_group, bool)
@@ -178,6 +178,13 @@ class NeighbourList:
 
     def build(self, x: np.ndarray, radius: np.ndarray) -> None:
         """Rebuild the candidate pairs from positions ``x`` (N, 2) (m)."""
+        bad = ~np.isfinite(np.asarray(x, dtype=float)).all(axis=1)
+        require(
+            not bad.any(),
+            "positions",
+            f"{int(bad.sum())} non-finite (first index {int(np.argmax(bad)) if bad.any() else -1})",
+            "must be finite (dt above the stability limit?)",
+        )
         self.i, self.j = cell_list_pairs(
             x, radius, self.skin, exclude_group=self.exclude_group, mol=self.mol
         )
@@ -199,7 +206,8 @@ class NeighbourList:
         np.subtract(x[:, 1], self._ref[1], out=d[1])
         np.multiply(d, d, out=d)
         d[0] += d[1]
-        return bool(d[0].max() > self.trigger_sq)
+        # "not <=" is also True for NaN, so a blown-up state reaches build(), which reports it
+        return not bool(d[0].max() <= self.trigger_sq)
 
     def update(self, x: np.ndarray, radius: np.ndarray) -> bool:
         """Rebuild if needed; return True when the list was rebuilt."""
@@ -212,8 +220,12 @@ class NeighbourList:
     # needs the same list, not a fresh build
     def state(self) -> dict[str, np.ndarray]:
         ref = self._ref if self._ref is not None else np.zeros((2, 0))
-        return {"i": self.i.copy(), "j": self.j.copy(), "ref": ref.copy(),
-                "builds": np.array(self.builds)}
+        return {
+            "i": self.i.copy(),
+            "j": self.j.copy(),
+            "ref": ref.copy(),
+            "builds": np.array(self.builds),
+        }
 
     def load(self, st: dict[str, np.ndarray]) -> None:
         self.i = np.array(st["i"], dtype=np.int64)

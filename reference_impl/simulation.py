@@ -87,8 +87,10 @@ class Simulation:
         old = None
         main = threading.current_thread() is threading.main_thread()
         if main:
+
             def _handler(signum: int, frame: Any) -> None:
                 flag["stop"] = True
+
             old = signal.signal(signal.SIGINT, _handler)
         system, integ, st = self.system, self.integrator, self.state
         track = system.track_energy
@@ -137,12 +139,17 @@ class Simulation:
         """
         ke, kr = self.system.kinetic_energy(self.state)
         pe = self.system.potential_energy(self.state)
-        out = {"kinetic_J": ke, "rotational_J": kr, "elastic_J": pe["elastic"],
-               "gravity_J": pe["gravity"], "wall_work_J": self.ledger["wall"],
-               "dissipated_normal_J": self.ledger["normal"],
-               "dissipated_tangential_J": self.ledger["tangential"],
-               "dissipated_sliding_J": self.ledger["sliding"],
-               "dissipated_bond_J": self.ledger["bond"]}
+        out = {
+            "kinetic_J": ke,
+            "rotational_J": kr,
+            "elastic_J": pe["elastic"],
+            "gravity_J": pe["gravity"],
+            "wall_work_J": self.ledger["wall"],
+            "dissipated_normal_J": self.ledger["normal"],
+            "dissipated_tangential_J": self.ledger["tangential"],
+            "dissipated_sliding_J": self.ledger["sliding"],
+            "dissipated_bond_J": self.ledger["bond"],
+        }
         if self._e0 is not None:
             d = sum(self.ledger[k] for k in ("normal", "tangential", "sliding", "bond"))
             e = ke + kr + pe["elastic"] + pe["gravity"]
@@ -153,9 +160,11 @@ class Simulation:
 
     def checkpoint(self) -> dict[str, np.ndarray]:
         """Everything needed to continue bit for bit, as a dict of numpy arrays."""
-        out: dict[str, np.ndarray] = {"version": np.array(CHECKPOINT_VERSION),
-                                      "n": np.array(self.system.n),
-                                      "dt": np.array(self.dt)}
+        out: dict[str, np.ndarray] = {
+            "version": np.array(CHECKPOINT_VERSION),
+            "n": np.array(self.system.n),
+            "dt": np.array(self.dt),
+        }
         for k, a in self.state.arrays().items():
             out["state." + k] = a
         nb = self.system.neighbours
@@ -169,12 +178,24 @@ class Simulation:
 
     def restore(self, ck: dict[str, np.ndarray]) -> None:
         """Load a :meth:`checkpoint` into this simulation (same system and integrator set-up)."""
-        require(int(ck["version"]) == CHECKPOINT_VERSION, "checkpoint.version", int(ck["version"]),
-                f"this code reads version {CHECKPOINT_VERSION}")
-        require(int(ck["n"]) == self.system.n, "checkpoint.n", int(ck["n"]),
-                f"the system has {self.system.n} particles")
-        require(float(ck["dt"]) == self.dt, "checkpoint.dt", float(ck["dt"]),
-                f"the integrator has dt = {self.dt!r}")
+        require(
+            int(ck["version"]) == CHECKPOINT_VERSION,
+            "checkpoint.version",
+            int(ck["version"]),
+            f"this code reads version {CHECKPOINT_VERSION}",
+        )
+        require(
+            int(ck["n"]) == self.system.n,
+            "checkpoint.n",
+            int(ck["n"]),
+            f"the system has {self.system.n} particles",
+        )
+        require(
+            float(ck["dt"]) == self.dt,
+            "checkpoint.dt",
+            float(ck["dt"]),
+            f"the integrator has dt = {self.dt!r}",
+        )
         st = {k[6:]: v for k, v in ck.items() if k.startswith("state.")}
         self.state.load(st)
         self.integrator.load_state_arrays(self.state, st)

@@ -54,7 +54,7 @@ class _LinearTest:
         if self.kind == "damping":
             st.F[0, 0] = -self.rate * st.V[0, 0]
         elif self.kind == "spring":
-            st.F[0, 0] = -self.rate**2 * st.X[0, 0]
+            st.F[0, 0] = -(self.rate**2) * st.X[0, 0]
         else:
             v_t = st.V[0, 0] - st.W[0]
             Ft = -self.gamma * v_t
@@ -143,6 +143,7 @@ def stability_limit(
     Scan on a geometric grid from 1e-4 to ``z_max``, then bisection to 1e-12 at the first failure.
     Returns ``z_max`` if nothing fails. ``dt_crit = stability_limit(...) / rate``.
     """
+
     def ok(z: float) -> bool:
         return spectral_radius(method, kind, z, inertia_ratio=inertia_ratio, **opts) <= 1.0 + tol
 

@@ -62,8 +62,12 @@ class State:
 
     @classmethod
     def create(
-        cls, x: np.ndarray, v: np.ndarray | None = None, omega: np.ndarray | None = None,
-        *, rotation: bool = False,
+        cls,
+        x: np.ndarray,
+        v: np.ndarray | None = None,
+        omega: np.ndarray | None = None,
+        *,
+        rotation: bool = False,
     ) -> State:
         """A state from (N, 2) positions and velocities (copied); ω only if ``rotation``."""
         x = np.asarray(x, dtype=float)
@@ -85,8 +89,13 @@ class State:
 
     def arrays(self) -> dict[str, np.ndarray]:
         """Copies of all arrays (for checkpoints)."""
-        out = {"X": self.X.copy(), "V": self.V.copy(), "F": self.F.copy(),
-               "step": np.array(self.step, dtype=np.int64), "t": np.array(self.t)}
+        out = {
+            "X": self.X.copy(),
+            "V": self.V.copy(),
+            "F": self.F.copy(),
+            "step": np.array(self.step, dtype=np.int64),
+            "t": np.array(self.t),
+        }
         if self.W is not None and self.T is not None:
             out["W"] = self.W.copy()
             out["T"] = self.T.copy()

@@ -20,13 +20,14 @@ LAMMPS to the last bit. Rotational degrees of freedom exist only when some activ
 tangential force (or when asked for): otherwise ω and the torque are never allocated. The damping
 terms of a law are skipped when its damping coefficients are zero; no wall code runs without a wall.
 
-Motion flags (``Particles.motion``): ``FREE`` (0) integrated; ``HELD`` (1) centre fixed (v = 0), spin
-free (the wall-drag test); ``PRESCRIBED`` (2) x, v, ω set from a :class:`RigidRotation` at every
-step (wall spheres; LAMMPS ``fix move rotate``).
+Motion flags (``Particles.motion``): ``FREE`` (0) integrated; ``HELD`` (1) centre fixed (v = 0),
+spin free (the wall-drag test); ``PRESCRIBED`` (2) x, v, ω set from a :class:`RigidRotation` at
+every step (wall spheres; LAMMPS ``fix move rotate``).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, fields
 from typing import Any
 
@@ -44,6 +45,20 @@ EFFECT_ORDER = ("pair", "bonds", "gravity", "wall")
 
 
 # --------------------------------------------------------------------------- particles
+
+
+def lammps_sphere_mass(radius: np.ndarray, density: float) -> np.ndarray:
+    """m = 4π/3 R^3 ρ (kg) in LAMMPS's operation order (``read_data`` density column of
+    ``atom_style sphere``: ``4.0*MY_PI/3.0 * r*r*r * density``), bit-identical to LAMMPS."""
+    r = np.asarray(radius, dtype=float)
+    return 4.0 * math.pi / 3.0 * r * r * r * density
+
+
+def lammps_disc_mass(radius: np.ndarray, areal_density: float) -> np.ndarray:
+    """m = π R^2 σ (kg) with σ = ρ × thickness (kg/m^2), as LAMMPS's ``set density/disc σ``
+    computes it (``MY_PI * r * r * σ``), bit-identical to LAMMPS."""
+    r = np.asarray(radius, dtype=float)
+    return math.pi * r * r * areal_density
 
 
 @dataclass
@@ -67,8 +82,12 @@ class Particles:
 
     def __post_init__(self) -> None:
         self.x = np.array(self.x, dtype=float)
-        require(self.x.ndim == 2 and self.x.shape[1] == 2, "Particles.x.shape", self.x.shape,
-                "must be (N, 2)")
+        require(
+            self.x.ndim == 2 and self.x.shape[1] == 2,
+            "Particles.x.shape",
+            self.x.shape,
+            "must be (N, 2)",
+        )
         n = self.x.shape[0]
 
         def vec(name: str, val: Any, dtype: Any, default: Any) -> np.ndarray:
@@ -77,15 +96,27 @@ class Particles:
 
         self.radius = vec("radius", self.radius, float, 0.0)
         self.mass = vec("mass", self.mass, float, 0.0)
-        require(bool(np.all(self.radius > 0)), "Particles.radius", "min " + repr(self.radius.min()),
-                "must be > 0 (m)")
-        require(bool(np.all(self.mass > 0)), "Particles.mass", "min " + repr(self.mass.min()),
-                "must be > 0 (kg)")
+        require(
+            bool(np.all(self.radius > 0)),
+            "Particles.radius",
+            "min " + repr(self.radius.min()),
+            "must be > 0 (m)",
+        )
+        require(
+            bool(np.all(self.mass > 0)),
+            "Particles.mass",
+            "min " + repr(self.mass.min()),
+            "must be > 0 (kg)",
+        )
         self.type = vec("type", self.type, np.int64, 1)
         self.mol = vec("mol", self.mol, np.int64, 0)
         self.motion = vec("motion", self.motion, np.int8, FREE)
-        require(bool(np.all(np.isin(self.motion, (FREE, HELD, PRESCRIBED)))), "Particles.motion",
-                "values " + repr(np.unique(self.motion).tolist()), "allowed: 0 free, 1 held, 2 prescribed")
+        require(
+            bool(np.all(np.isin(self.motion, (FREE, HELD, PRESCRIBED)))),
+            "Particles.motion",
+            "values " + repr(np.unique(self.motion).tolist()),
+            "allowed: 0 free, 1 held, 2 prescribed",
+        )
         if self.v is not None:
             self.v = np.array(self.v, dtype=float)
             require(self.v.shape == (n, 2), "Particles.v.shape", self.v.shape, f"must be ({n}, 2)")
@@ -94,8 +125,12 @@ class Particles:
         if self.inertia is not None:
             self.inertia = vec("inertia", self.inertia, float, 0.0)
             self.inertia_factor = None
-        require(self.inertia is not None or self.inertia_factor is not None,
-                "Particles.inertia_factor", None, "give inertia_factor or inertia")
+        require(
+            self.inertia is not None or self.inertia_factor is not None,
+            "Particles.inertia_factor",
+            None,
+            "give inertia_factor or inertia",
+        )
 
     @property
     def n(self) -> int:
@@ -120,8 +155,15 @@ def _params_table(table: Any, types: np.ndarray, what: str) -> tuple[Any, bool]:
     first = next(iter(table.values()))
     cls = type(first)
     for k, p in table.items():
-        require(type(p) is cls, f"{what}[{k!r}]", type(p).__name__, f"all entries must be {cls.__name__}")
-        require(p.floor == first.floor, f"{what}[{k!r}].floor", p.floor, f"must equal {first.floor!r}")
+        require(
+            type(p) is cls,
+            f"{what}[{k!r}]",
+            type(p).__name__,
+            f"all entries must be {cls.__name__}",
+        )
+        require(
+            p.floor == first.floor, f"{what}[{k!r}].floor", p.floor, f"must equal {first.floor!r}"
+        )
     return table, True
 
 
@@ -146,7 +188,12 @@ def _lookup(table: dict, key_i: np.ndarray, key_j: np.ndarray | None, what: str)
                 if not sel.any():
                     continue
                 p = table.get((int(a), int(b)), table.get((int(b), int(a))))
-                require(p is not None, what, f"types ({int(a)}, {int(b)})", "no parameters for this type pair")
+                require(
+                    p is not None,
+                    what,
+                    f"types ({int(a)}, {int(b)})",
+                    "no parameters for this type pair",
+                )
                 arr[sel] = getattr(p, f.name)
         out[f.name] = arr
     return cls(**out, floor=first.floor)
@@ -240,8 +287,18 @@ class _PairEffect:
             wj = W.take(j)
         params = self.params if not self.is_table else _take(self.params, k)
         res = self.law(
-            xi, n.T, v.T, wi, wj, self.Ri.take(k), self.Rj.take(k), self.meff.take(k),
-            self.Reff.take(k), params, wall=False, powers=energy is not None,
+            xi,
+            n.T,
+            v.T,
+            wi,
+            wj,
+            self.Ri.take(k),
+            self.Rj.take(k),
+            self.meff.take(k),
+            self.Reff.take(k),
+            params,
+            wall=False,
+            powers=energy is not None,
         )
         Fn, Ft = res.F_n, res.F_t
         fx = Fn * n[0]
@@ -289,7 +346,9 @@ class _BondEffect:
     def __init__(self, system: System, bonds: Bonds) -> None:
         self.sys = system
         self.bonds = bonds
-        require(bool(np.all(bonds.j < system.n)), "Bonds.j", int(bonds.j.max()), "index out of range")
+        require(
+            bool(np.all(bonds.j < system.n)), "Bonds.j", int(bonds.j.max()), "index out of range"
+        )
 
     def compute(self, st: State, energy: dict[str, float] | None) -> None:
         b = self.bonds
@@ -311,8 +370,10 @@ class _GravityEffect:
     def __init__(self, system: System, g: tuple[float, float]) -> None:
         self.g = (float(g[0]), float(g[1]))
         m = np.where(system.motion == FREE, system.mass, 0.0)
-        self.mg = [m * self.g[0] if self.g[0] != 0.0 else None,
-                   m * self.g[1] if self.g[1] != 0.0 else None]
+        self.mg = [
+            m * self.g[0] if self.g[0] != 0.0 else None,
+            m * self.g[1] if self.g[1] != 0.0 else None,
+        ]
         self.m = m
 
     def compute(self, st: State, energy: dict[str, float] | None) -> None:
@@ -357,8 +418,9 @@ class _WallEffect:
         c = self.cand
         if c.size == 0:
             return
-        wc = self.drum.contacts(st.X[0].take(c), st.X[1].take(c), self.R, step=st.step, dt=dt,
-                                setup=setup)
+        wc = self.drum.contacts(
+            st.X[0].take(c), st.X[1].take(c), self.R, step=st.step, dt=dt, setup=setup
+        )
         k = wc.index
         if k.size == 0:
             return
@@ -369,8 +431,20 @@ class _WallEffect:
         wi = st.W.take(idx) if st.W is not None else None
         params = self.params if not self.is_table else _take(self.params_c, k)
         R = self.R.take(k)
-        res = self.law(wc.xi, wc.n, v.T, wi, None, R, self.drum.R_wall, self.m.take(k),
-                       self.Reff.take(k), params, wall=True, powers=energy is not None)
+        res = self.law(
+            wc.xi,
+            wc.n,
+            v.T,
+            wi,
+            None,
+            R,
+            self.drum.R_wall,
+            self.m.take(k),
+            self.Reff.take(k),
+            params,
+            wall=True,
+            powers=energy is not None,
+        )
         nx, ny = wc.n[:, 0], wc.n[:, 1]
         fx = res.F_n * nx
         fy = res.F_n * ny
@@ -451,13 +525,21 @@ class System:
         self.order = tuple(order)
 
         self.prescribed: list[RigidRotation] = (
-            [] if prescribed is None else list(prescribed) if isinstance(prescribed, list)
-            else [prescribed])
+            []
+            if prescribed is None
+            else list(prescribed)
+            if isinstance(prescribed, list)
+            else [prescribed]
+        )
         covered = np.zeros(self.n, dtype=bool)
         for rr in self.prescribed:
             covered[np.asarray(rr.index)] = True
-        require(bool(np.array_equal(covered, self.motion == PRESCRIBED)), "prescribed",
-                f"{int(covered.sum())} particles", f"must cover exactly the {int((self.motion == PRESCRIBED).sum())} PRESCRIBED particles")
+        require(
+            bool(np.array_equal(covered, self.motion == PRESCRIBED)),
+            "prescribed",
+            f"{int(covered.sum())} particles",
+            f"must cover exactly the {int((self.motion == PRESCRIBED).sum())} PRESCRIBED particles",
+        )
 
         self._effects: dict[str, Any] = {}
         if contact is not None:
@@ -467,15 +549,21 @@ class System:
         if gravity is not None and (gravity[0] != 0.0 or gravity[1] != 0.0):
             self._effects["gravity"] = _GravityEffect(self, gravity)
         if wall is not None:
-            require(wall_contact is not None, "wall_contact", None, "a wall needs contact parameters")
+            require(
+                wall_contact is not None, "wall_contact", None, "a wall needs contact parameters"
+            )
             self._effects["wall"] = _WallEffect(self, wall, wall_contact)
-        tangential = any(e.flags.tangential for k, e in self._effects.items() if k in ("pair", "wall"))
+        tangential = any(
+            e.flags.tangential for k, e in self._effects.items() if k in ("pair", "wall")
+        )
         self.rotation = tangential if rotation is None else bool(rotation)
         self.neighbours: NeighbourList | None = None
         if "pair" in self._effects or "wall" in self._effects:
             self.neighbours = NeighbourList(
-                self.skin, exclude_group=self.motion == PRESCRIBED,
-                mol=p.mol if exclude_same_mol else None)
+                self.skin,
+                exclude_group=self.motion == PRESCRIBED,
+                mol=p.mol if exclude_same_mol else None,
+            )
         self.track_energy = bool(track_energy)
         self.powers: dict[str, float] = dict.fromkeys(POWER_KEYS, 0.0)
         self._sequence = [self._effects[k] for k in self.order if k in self._effects]
@@ -484,15 +572,16 @@ class System:
         self.inverse_mass = np.where(free, 1.0 / self.mass, 0.0)
         self.inverse_inertia = None
         if self.rotation:
-            self.inverse_inertia = np.where(self.motion != PRESCRIBED,
-                                            1.0 / p.moment_of_inertia(), 0.0)
+            self.inverse_inertia = np.where(
+                self.motion != PRESCRIBED, 1.0 / p.moment_of_inertia(), 0.0
+            )
         self.constrained = np.flatnonzero(self.motion != FREE)
 
     # ------------------------------------------------------------------ description
 
     @property
     def effects(self) -> list[str]:
-        """Names of the active effects, in summation order, plus ``rotation`` when ω is integrated."""
+        """Names of the active effects in summation order (+ ``rotation`` when ω is integrated)."""
         out = []
         for e in self._sequence:
             if e.name in ("pair", "wall"):
@@ -554,7 +643,8 @@ class System:
                 dtir = dtf / p.inertia
             else:
                 dtir = (dtf / np.asarray(p.inertia_factor, dtype=float)) / (
-                    self.radius * self.radius * self.mass)
+                    self.radius * self.radius * self.mass
+                )
             dtir = np.where(self.motion != PRESCRIBED, dtir, 0.0)
         return dtfm, dtir
 
@@ -567,7 +657,7 @@ class System:
         ``setup=True`` marks a setup evaluation (LAMMPS ``run`` start: the region velocity is 0).
         """
         nb = self.neighbours
-        if nb is not None and (nb.moved_too_far(st.x) or setup and nb.builds == 0):
+        if nb is not None and (nb.moved_too_far(st.x) or (setup and nb.builds == 0)):
             self.rebuild(st)
         st.F.fill(0.0)
         if st.T is not None:

@@ -1,4 +1,4 @@
-"""Wall geometry: overlap, normal and wall velocity at the contact, so one law serves pairs and walls.
+"""Wall geometry: overlap, normal and wall velocity at the contact (one law serves pairs and walls).
 
 Three walls:
 
@@ -12,8 +12,8 @@ Three walls:
                      velocity is the finite difference (θ_n - θ_{n-1}) / dt of θ_n = Ω (n dt)
                      (``Region::set_velocity``) - zero at every setup force evaluation (``run 0``
                      and the start of each ``run``), since then θ_{n-1} is θ_n;
-  ``"liggghts_primitive"``  ``fix wall/gran ... primitive zcylinder ... shear``: v_w = Ω ẑ × (x - centre)
-                     at the grain CENTRE (1.25 % slow at r/R_drum = 1/80).
+  ``"liggghts_primitive"``  ``fix wall/gran ... primitive zcylinder ... shear``:
+                     v_w = Ω ẑ × (x - centre) at the grain CENTRE (1.25 % slow at r/R_drum = 1/80).
 
   The contact: ξ = R_i - (R - |x - centre|), n = (centre - x)/|x - centre| (into the grain,
   towards the axis). ``R_wall`` is the signed radius LAMMPS gives the concave wall, -2 R, which

@@ -3,9 +3,11 @@
 
 LAMMPS computes (ENGINES.md, checked to 1e-16; :func:`reference_impl.laws.lammps`)::
 
-    pair_coeff i j hertz K eta damping mass_velocity tangential linear_nohistory x_t mu [limit_damping]
+    pair_coeff i j hertz K eta damping mass_velocity tangential linear_nohistory x_t mu \
+        [limit_damping]
 
-    F_el = K sqrt(R_eff ξ) ξ,  F_damp = -eta m_eff v_n,  F_n = F_el + F_damp (>= 0 with limit_damping)
+    F_el = K sqrt(R_eff ξ) ξ,  F_damp = -eta m_eff v_n,
+    F_n = F_el + F_damp (>= 0 with limit_damping)
     F_t  = -sign(v_t) min(mu |F_n|, x_t eta m_eff |v_t|),  v_t with arms R_i, R_j
     torque arm R_i - ξ/2 on a pair, R_i on a wall.
 
@@ -131,7 +133,8 @@ def _check_expressible(scene: Scene) -> None:
         if wc.gamma_n <= 0 or "normal_damping" not in eff:
             raise LawNotExpressible(
                 f"drum.wall_contact.gamma_n: {wc.gamma_n} with wall friction on: LAMMPS's "
-                "tangential damping is x_t * eta (allowed: gamma_n > 0 when gamma_s > 0 and mu > 0)")
+                "tangential damping is x_t * eta (allowed: gamma_n > 0 when gamma_s > 0 and "
+                "mu > 0)")
 
 
 def _terms(scene: Scene, params: ContactParams, *, wall: bool) -> dict[str, Any]:
@@ -201,7 +204,8 @@ def coefficients(scene: Scene, packing: Packing) -> dict[str, Any]:
                                    grain["eta"], grain["x_t"], grain["mu"], floor, note))
     walls: list[WallCoeff] = []
     if wt is not None:
-        assert wc is not None and wall_terms is not None
+        assert wc is not None
+        assert wall_terms is not None
         r_w = float(scene.drum.wall_sphere_radius)  # type: ignore[arg-type]
         for i in range(1, nt + 1):
             pairs.append(PairCoeff(
@@ -213,7 +217,8 @@ def coefficients(scene: Scene, packing: Packing) -> dict[str, Any]:
             wall_terms["mu"], floor, "wall spheres with each other (excluded from the neighbour "
             "list; LAMMPS needs every pair set)"))
     elif scene.drum.wall == "smooth":
-        assert wc is not None and wall_terms is not None
+        assert wc is not None
+        assert wall_terms is not None
         groups = range(1, nt + 1) if levels else [None]
         for t in groups:
             r = radii[t] if t is not None else radii[1]
@@ -260,7 +265,10 @@ def lammps_params(coeffs: dict[str, Any], type_i: np.ndarray, type_j: np.ndarray
         table = pair_table(coeffs)
         rows = [table[(int(a), int(b))] for a, b in zip(type_i, np.asarray(type_j), strict=True)]
     floor = "zero" if coeffs["limit_damping"] else "none"
-    get = lambda name: np.array([getattr(r, name) for r in rows], dtype=float)  # noqa: E731
+
+    def get(name: str) -> np.ndarray:
+        return np.array([getattr(r, name) for r in rows], dtype=float)
+
     if coeffs["model"] == "hooke":
         return LinearParams(Y=get("K"), gamma_n=get("eta"), floor=floor)
     return LammpsParams(K=get("K"), eta=get("eta"), x_t=get("x_t"), mu=get("mu"), floor=floor)
@@ -317,7 +325,6 @@ def fidelity(scene: Scene, packing: Packing) -> list[Fidelity]:
     rows: list[Fidelity] = []
     r_bar = scene.grains.mean_radius()
     i, j, xi = _near_pairs(packing, 0.0)
-    touching = xi.size > 0
     which = f"{xi.size} touching pairs"
     for frac in NEAR_GAP_FRACTIONS:
         if xi.size:
@@ -336,8 +343,8 @@ def fidelity(scene: Scene, packing: Packing) -> list[Fidelity]:
         if xi.size:
             ratio = np.array([k_by[(int(a), int(b))].K for a, b in
                               zip(packing.type[i], packing.type[j], strict=True)])
-            ratio = ratio * np.sqrt(packing.radius[i] * packing.radius[j]
-                                    / (packing.radius[i] + packing.radius[j])) / scene.contact.youngs
+            r_eff = packing.radius[i] * packing.radius[j] / (packing.radius[i] + packing.radius[j])
+            ratio = ratio * np.sqrt(r_eff) / scene.contact.youngs
             bound, detail = _spread(ratio)
         else:
             bound, detail = 0.0, "no pairs"
@@ -392,7 +399,8 @@ def fidelity(scene: Scene, packing: Packing) -> list[Fidelity]:
             reff = rr * r_w / (rr + r_w)
             bound, detail = _spread(k * np.sqrt(reff) / scene.drum.wall_contact.youngs)  # type: ignore[union-attr]
             rows.append(Fidelity("wall_elastic", "approximate", bound,
-                                 f"one K for a mean grain on a wall sphere; over all grains: {detail}"))
+                                 "one K for a mean grain on a wall sphere; over all grains: "
+                                 f"{detail}"))
     # --- damping, floor, tangential ----------------------------------------------------
     if "normal_damping" in eff:
         rows.append(Fidelity("normal_damping", "exact", None,
@@ -403,7 +411,8 @@ def fidelity(scene: Scene, packing: Packing) -> list[Fidelity]:
     if "tangential_force" in eff:
         rows.append(Fidelity("tangential", "exact", None,
                              "linear_nohistory: -min(mu |F_n|, x_t eta m_eff |v_t|) with x_t eta = "
-                             "gamma_s (to round-off), cap on the total normal force, velocity arm R"))
+                             "gamma_s (to round-off), cap on the total normal force, velocity "
+                             "arm R"))
         if exact_own:
             rows.append(Fidelity("torque_arm", "exact", None, "R - xi/2 (LAMMPS's own law)"))
         else:
@@ -438,6 +447,6 @@ def fidelity(scene: Scene, packing: Packing) -> list[Fidelity]:
     if "bonds" in eff:
         rows.append(Fidelity("bonds", "exact", None,
                              "bond_style bpm/spring smooth no break no: alpha (r0 - r) - gamma_b "
-                             "v_rel along the bond, gamma_b = gamma_sp m/2 per bond type, r0 = rest "
-                             "shape"))
+                             "v_rel along the bond, gamma_b = gamma_sp m/2 per bond type, "
+                             "r0 = rest shape"))
     return rows

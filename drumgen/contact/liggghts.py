@@ -99,14 +99,15 @@ def type_radii(scene: Scene) -> np.ndarray:
 
 @dataclass(frozen=True)
 class Overlaps:
-    """Contacts of a packing (SI): grain-grain pairs (``pair_xi``, ``pair_rstar``, the pair's
-    types and the type radii's R*), and wall contacts (``wall_xi``, ``wall_rstar``, ``wall_r``:
-    the grain's radius, ``wall_dist``: the grain centre's distance from the axis)."""
+    """Contacts of a packing (SI): grain-grain pairs (``pair_xi``, ``pair_rstar``, the R* of
+    the type radii ``pair_rstar_type``, the smaller radius ``pair_rmin``), wall contacts
+    (``wall_xi``, ``wall_rstar``, ``wall_rstar_type``, ``wall_r``: the grain's radius), and
+    ``neighbour_ratio`` √(R*/R*_type) over neighbouring grain pairs."""
 
     pair_xi: np.ndarray
     pair_rstar: np.ndarray
     pair_rstar_type: np.ndarray
-    pair_r: np.ndarray
+    pair_rmin: np.ndarray
     wall_xi: np.ndarray
     wall_rstar: np.ndarray
     wall_rstar_type: np.ndarray
@@ -170,19 +171,26 @@ def packing_overlaps(scene: Scene, packing: Packing) -> Overlaps:
                 wall_rstar_t = rt * r[wb] / (rt + r[wb])
     return Overlaps(
         pair_xi=xi[touch], pair_rstar=rstar[touch], pair_rstar_type=rstar_t[touch],
-        pair_r=np.concatenate([r[a][touch], r[b][touch]]), wall_xi=wall_xi,
+        pair_rmin=np.minimum(r[a], r[b])[touch], wall_xi=wall_xi,
         wall_rstar=wall_rstar, wall_rstar_type=wall_rstar_t, wall_r=wall_r,
         neighbour_ratio=neighbour_ratio,
     )
 
 
+#: ξ_ref as a fraction of R̄ when neither the packing nor the scene gives an overlap scale
+#: (no contacts, no gravity and a drum at rest: grains then only meet by their initial speeds).
+FALLBACK_OVERLAP_FRACTION = 1e-2
+
+
 def median_overlap(scene: Scene, packing: Packing) -> float:
     """The median grain-grain overlap (m) of the packing, or (no contacts: an unsettled
-    packing) the typical overlap :func:`drumgen.derived.reference_overlap` of the scene."""
+    packing) the typical overlap :func:`drumgen.derived.reference_overlap` of the scene, or
+    (that is 0: no gravity, drum at rest) :data:`FALLBACK_OVERLAP_FRACTION` R̄."""
     ov = packing_overlaps(scene, packing)
     if ov.pair_xi.size:
         return float(np.median(ov.pair_xi))
-    return float(derived.reference_overlap(scene))
+    typical = float(derived.reference_overlap(scene))
+    return typical if typical > 0 else FALLBACK_OVERLAP_FRACTION * scene.grains.mean_radius()
 
 
 def reference_overlap(scene: Scene, packing: Packing) -> float:
@@ -390,7 +398,7 @@ def fidelity(scene: Scene, packing: Packing) -> list[Fidelity]:
             rows.append(Fidelity("torque_arm", "exact", None, "contact radius R - xi/2"))
         else:
             all_xi = np.concatenate([ov.pair_xi, ov.wall_xi])
-            all_r = np.concatenate([ov.pair_r[: ov.pair_xi.size], ov.wall_r])
+            all_r = np.concatenate([ov.pair_rmin, ov.wall_r])
             bound = float(np.max(all_xi / (2.0 * all_r))) if all_xi.size else None
             rows.append(Fidelity("torque_arm", "approximate", bound,
                                  f"LIGGGHTS uses R - xi/2 in v_t and the torque, the {law} law "
@@ -404,11 +412,17 @@ def fidelity(scene: Scene, packing: Packing) -> list[Fidelity]:
 
     rows.append(Fidelity("mass_inertia", "exact", None, _mass_detail(scene)))
     if scene.grains.model == "clumps":
-        rows.extend(_clump_rows(scene))
+        rows.extend(_clump_rows(scene, packing))
     return rows
 
 
 def _mass_detail(scene: Scene) -> str:
+    if scene.grains.model == "clumps":
+        from drumgen.engines.liggghts_clumps import clump_model
+
+        if clump_model(scene) == "rigid":
+            return ("sphere masses from the data file; fix rigid sums them into body masses and "
+                    "inertia (spheres' own 0.4 m r^2 included in 3D)")
     if scene.grains.shape_2d == "sphere":
         return ("3D slab (all z = 0): m = 4/3 pi r^3 rho from the data file, I = 0.4 m r^2 "
                 "(nve/sphere)")
@@ -466,14 +480,23 @@ def _wall_rows(scene: Scene, packing: Packing, eff: Any, ov: Overlaps, xi_ref: f
     return rows
 
 
-def _clump_rows(scene: Scene) -> list[Fidelity]:
-    from drumgen.engines.liggghts_clumps import clump_model
+def _clump_rows(scene: Scene, packing: Packing) -> list[Fidelity]:
+    from drumgen.engines.liggghts_clumps import clump_model, mean_clump_masses
 
     if clump_model(scene) == "rigid":
-        return [Fidelity("bonds", "approximate", None,
-                         "rigid grains (fix rigid molecule) instead of damped springs; "
-                         "LIGGGHTS uses body masses in m_eff, corrected per type pair for the "
-                         "mean clump")]
+        g = packing.grain_mask & (packing.mol > 0)
+        mols, inverse = np.unique(packing.mol[g], return_inverse=True)
+        body = np.bincount(inverse, weights=packing.mass[g], minlength=mols.size)
+        lo, hi = _range(body / mean_clump_masses(scene)[2])
+        return [
+            Fidelity("bonds", "approximate", None,
+                     "rigid grains (fix rigid molecule) instead of the paper's damped springs "
+                     "(the deformation and its damping are absent)"),
+            Fidelity("contact_mass", "approximate", _bound(lo, hi),
+                     f"LIGGGHTS puts body masses in m_eff; dashpots corrected per type pair "
+                     f"for the mean clump; body mass x{lo:.3g}...x{hi:.3g} of the mean over "
+                     f"the 10-90% range of {mols.size} clumps"),
+        ]
     rows = [Fidelity("bonds", "exact", None,
                      "bond_style harmonic, K = alpha/2 (E = K (r - r0)^2), r0 per grain")]
     if scene.bonds is not None and scene.bonds.gamma_sp > 0 and scene.effects.damping is not False:

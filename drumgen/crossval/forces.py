@@ -88,22 +88,74 @@ class ForceCheck:
 # --------------------------------------------------------------------------------------
 
 
+#: Per-grain speeds of the random state are log-uniform over NOISE_DECADES decades either side of
+#: NOISE_CENTRE times the bed's Coulomb transition speed (:func:`transition_speed`). The centre is
+#: a decade below the transition because a contact's v_t adds two translational and two spin
+#: terms, and the normal dashpot lowers |F_n| (so the cap) on separating contacts: measured on the
+#: settled `small` bed, centre factors 1, 0.3, 0.1, 0.03 put 18 %, 24 %, 39 %, 60 % of the
+#: contacts on the viscous branch.
+NOISE_DECADES = 2.0
+NOISE_CENTRE = 0.1
+
+
+def transition_speed(scene: Scene, packing: Packing) -> float | None:
+    """The median over the packing's touching grain pairs of μ F_el / (γ_S m_eff) (m/s): the
+    tangential speed at which a contact of the resting bed leaves the viscous branch for the
+    Coulomb cap. None without friction or without contacts."""
+    from drumgen.contact.lammps import coefficients, lammps_params
+    from drumgen.physics import active_effects
+    from reference_impl.laws import effective_mass, effective_radius
+    from reference_impl.neighbours import cell_list_pairs
+
+    if "tangential_force" not in active_effects(scene):
+        return None
+    g = np.flatnonzero(packing.grain_mask)
+    x = np.column_stack([packing.x[g], packing.y[g]])
+    r = packing.radius[g]
+    i, j = cell_list_pairs(x, r, 0.0)
+    xi = r[i] + r[j] - np.hypot(x[i, 0] - x[j, 0], x[i, 1] - x[j, 1])
+    keep = xi > 0
+    if not keep.any():
+        return None
+    i, j, xi = i[keep], j[keep], xi[keep]
+    params = lammps_params(coefficients(scene, packing), packing.type[g][i], packing.type[g][j])
+    f_el = params.K * np.sqrt(xi * effective_radius(r[i], r[j])) * xi
+    m_eff = effective_mass(packing.mass[g][i], packing.mass[g][j])
+    return float(np.median(params.mu * f_el / (params.x_t * params.eta * m_eff)))
+
+
 def random_state(packing: Packing, seed: int, *, speeds: tuple[float, float] = SPEED_RANGE,
-                 rotation: bool = True) -> Packing:
-    """``packing`` with seeded random grain velocities: speeds log-uniform in ``speeds`` (m/s)
-    in uniform random directions, and ω = ±u/R with u log-uniform in the same range (rad/s;
-    0 without ``rotation``). Clumps get one velocity per sphere (the bonds then stretch). Wall
-    spheres keep their prescribed motion."""
+                 contact_speed: float | None = None, rotation: bool = True) -> Packing:
+    """``packing`` with seeded random grain velocities and spins:
+    v_i = V + δv_i, ω_i = ±u_i / R_i.
+
+    V: one random translation of the whole bed, |V| log-uniform in ``speeds`` (m/s), so grain
+    speeds lie in that range (1e-3 to 1e-1 m/s by default); δv_i (random directions) and u_i are
+    log-uniform over :data:`NOISE_CENTRE` × ``contact_speed`` (m/s; see :func:`transition_speed`)
+    times 10^±2, so the
+    relative tangential speeds at contacts straddle the Coulomb transition and both branches are
+    well populated. (Independent velocities of 1e-3 m/s or more would put nearly every contact of
+    a resting bed on the Coulomb cap; a common rotation of the bed would make v_t the small
+    difference of large terms.) Without ``contact_speed`` the per-grain parts are log-uniform in
+    ``speeds`` too. ω = 0 without ``rotation``. Clump spheres move independently (the bonds
+    stretch). Wall spheres keep their prescribed motion."""
     rng = np.random.default_rng(seed)
     g = packing.grain_mask
     n = int(g.sum())
     lo, hi = math.log(speeds[0]), math.log(speeds[1])
-    speed = np.exp(rng.uniform(lo, hi, n))
+    if contact_speed is None:
+        nlo, nhi = lo, hi
+    else:
+        c = math.log(NOISE_CENTRE * contact_speed)
+        nlo, nhi = c - NOISE_DECADES * math.log(10.0), c + NOISE_DECADES * math.log(10.0)
+    big_v = math.exp(rng.uniform(lo, hi))
+    phi0 = rng.uniform(0.0, 2.0 * math.pi)
+    speed = np.exp(rng.uniform(nlo, nhi, n))
     phi = rng.uniform(0.0, 2.0 * math.pi, n)
-    spin = np.exp(rng.uniform(lo, hi, n)) * rng.choice([-1.0, 1.0], n) / packing.radius[g]
+    spin = np.exp(rng.uniform(nlo, nhi, n)) * rng.choice([-1.0, 1.0], n) / packing.radius[g]
     vx, vy, w = packing.vx.copy(), packing.vy.copy(), packing.omegaz.copy()
-    vx[g] = speed * np.cos(phi)
-    vy[g] = speed * np.sin(phi)
+    vx[g] = big_v * math.cos(phi0) + speed * np.cos(phi)
+    vy[g] = big_v * math.sin(phi0) + speed * np.sin(phi)
     w[g] = spin if rotation else 0.0
     return replace(packing, vx=vx, vy=vy, omegaz=w)
 
@@ -160,16 +212,15 @@ def lammps_reference_forces(scene: Scene, packing: Packing) -> ReferenceForces:
     """One setup force evaluation of the reference with exactly the LAMMPS deck's law and
     coefficients (step 0, region wall velocity 0 as LAMMPS has it at setup), plus the per-atom
     scales of the bound."""
+    from drumgen import derived
+    from drumgen.contact.lammps import coefficients, lammps_params
+    from drumgen.engines.lammps_data import bond_table, rest_shape
+    from drumgen.physics import active_effects
     from reference_impl import laws as L
     from reference_impl.bonds import Bonds
     from reference_impl.neighbours import cell_list_pairs
     from reference_impl.system import FREE, PRESCRIBED, Particles, System
     from reference_impl.walls import RigidRotation, SmoothDrum
-
-    from drumgen import derived
-    from drumgen.contact.lammps import coefficients, lammps_params
-    from drumgen.engines.lammps_data import bond_table, rest_shape
-    from drumgen.physics import active_effects
 
     eff = active_effects(scene)
     coeffs = coefficients(scene, packing)
@@ -191,8 +242,9 @@ def lammps_reference_forces(scene: Scene, packing: Packing) -> ReferenceForces:
     prescribed = None
     if wall.any():
         idx = np.flatnonzero(wall)
-        omega_w = (math.copysign(2.0 * math.pi / (2.0 * math.pi / abs(scene.drum.omega)),
-                                 scene.drum.omega) if scene.drum.omega != 0.0 else 0.0)
+        # LAMMPS's fix move rotate turns at 2π/period with the deck's period 2π/|Ω|
+        period = 2.0 * math.pi / abs(scene.drum.omega) if scene.drum.omega != 0.0 else math.inf
+        omega_w = math.copysign(2.0 * math.pi / period, scene.drum.omega)
         prescribed = RigidRotation(index=idx, x0=x[idx], omega=omega_w)
     bonds = None
     table = None
@@ -202,7 +254,9 @@ def lammps_reference_forces(scene: Scene, packing: Packing) -> ReferenceForces:
         bi = np.array([pos[int(a)] for a in table.rows[:, 0]])
         bj = np.array([pos[int(b)] for b in table.rows[:, 1]])
         xr, yr = rest_shape(scene, packing)
-        rest = np.hypot(xr[bi] - xr[bj], yr[bi] - yr[bj])
+        # r0 as bpm/spring computes it at the first setup: sqrt(dx dx + dy dy + dz dz)
+        dxr, dyr = xr[bi] - xr[bj], yr[bi] - yr[bj]
+        rest = np.sqrt(dxr * dxr + dyr * dyr + 0.0 * 0.0)
         gam = np.array(table.gamma)[table.rows[:, 2] - 1]
         bonds = Bonds.create(bi, bj, rest, table.alpha, gam)
     gravity = (0.0, -scene.gravity) if "gravity" in eff else None
@@ -239,7 +293,7 @@ def lammps_reference_forces(scene: Scene, packing: Packing) -> ReferenceForces:
             st_ += np.bincount(i, np.abs(res.torque_i), n) + np.bincount(j, np.abs(res.torque_j), n)
             sliding += int(res.sliding.sum())
             viscous += int((~res.sliding).sum())
-    n_wall = int(wall.any() and i.size and (wall[i] | wall[j]).sum())
+    n_wall = int((wall[i] | wall[j]).sum()) if i.size else 0
     n_pairs = int(i.size) - n_wall
     if drum is not None:
         gi = np.flatnonzero(g)
@@ -300,9 +354,10 @@ def lammps_forces(scene: Scene, packing: Packing, work: Path, *,
 
 
 def compare(ref: ReferenceForces, packing: Packing, engine: dict[str, np.ndarray], *,
-            factor: float = BOUND_FACTOR) -> ForceCheck:
+            factor: float = BOUND_FACTOR, rotation: bool = True) -> ForceCheck:
     """Compare the reference with the engine's forces per grain (wall spheres are not compared:
-    their motion is prescribed)."""
+    their motion is prescribed). Torques are compared only with ``rotation`` (without rotational
+    degrees of freedom an engine may still compute torques that act on nothing)."""
     ids = np.asarray(engine["id"], dtype=np.int64)
     order = np.argsort(packing.id)
     if not np.array_equal(ids, packing.id[order]):
@@ -318,7 +373,9 @@ def compare(ref: ReferenceForces, packing: Packing, engine: dict[str, np.ndarray
         rf = np.where(df == 0.0, 0.0, df / (EPS * sf))
         rt = np.where(dtq == 0.0, 0.0, np.abs(dtq) / (EPS * stq))
     rf = np.where(g, rf, 0.0)
-    rt = np.where(g, rt, 0.0)
+    rt = np.where(g, rt, 0.0) if rotation else np.zeros_like(rt)
+    if not rotation:
+        dtq = np.zeros_like(dtq)
     kf, kt = int(np.argmax(rf)), int(np.argmax(rt))
     tangential = ref.sliding + ref.viscous
     branches_ok = tangential == 0 or (
@@ -343,7 +400,8 @@ def lammps_tier1(scene: Scene, packing: Packing, work: Path, *, seed: int = 0,
     from drumgen.physics import active_effects
 
     state = random_state(packing, seed, speeds=speeds,
+                         contact_speed=transition_speed(scene, packing),
                          rotation="rotation" in active_effects(scene))
     engine = lammps_forces(scene, state, work, templates=templates)
     ref = lammps_reference_forces(scene, state)
-    return compare(ref, state, engine)
+    return compare(ref, state, engine, rotation="rotation" in active_effects(scene))

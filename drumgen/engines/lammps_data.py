@@ -8,9 +8,10 @@ Sections (``read_data data.drum fix extras NULL DrumgenAtomExtras``):
   alone gives the right masses under ``read_data``'s 3D rule to round-off; the deck then sets the
   masses exactly from the extras section (never from the rule).
 - ``Velocities``: ``id vx vy vz wx wy wz`` (m/s, rad/s).
-- ``DrumgenAtomExtras`` (read by ``fix property/atom``): ``id mass`` and, for clumps, the rest-shape
-  position ``x_rest y_rest`` that gives each bond its reference length r0 (bpm bonds take r0 from the
-  positions when the first run starts; see the deck's ``bond_reference`` block).
+- ``DrumgenAtomExtras`` (read by ``fix property/atom``): ``id mass`` and, for clumps, the
+  rest-shape position ``x_rest y_rest`` that gives each bond its reference length r0 (bpm bonds
+  take r0 from the positions when the first run starts; see the deck's ``bond_reference``
+  block).
 - ``Bonds`` (clumps): ``id type atom1 atom2``; bond types are the distinct damping coefficients
   γ_b = γ_Sp m/2 (with the mass the scene chose), coefficients in the deck's ``bonds.in``.
 """
@@ -66,10 +67,7 @@ def bond_table(scene: Scene, packing: Packing) -> BondTable:
         ids, masses = packing.id[sel], packing.mass[sel]
         for a, b, frac in CLUMP_BONDS:
             edge = frac == 1.0
-            if edge or scene.grains.spoke_damping_mass == "corner":
-                mass = masses[a]
-            else:
-                mass = masses[4]
+            mass = masses[a] if edge or scene.grains.spoke_damping_mass == "corner" else masses[4]
             gam = gamma_sp * mass / 2.0
             if gam not in types:
                 types[gam] = len(types) + 1

@@ -166,7 +166,8 @@ def context(scene: Scene, packing: Packing, *, phase: str = "run", resume: bool 
         "rotation": "rotation" in eff,
         "disc": scene.grains.shape_2d == "disc",
         "inertia_factor": derived.inertia_factor(scene),
-        "inertia_rule": "m r^2 / 2 (disc)" if scene.grains.shape_2d == "disc" else "2/5 m r^2 (sphere)",
+        "inertia_rule": ("m r^2 / 2 (disc)" if scene.grains.shape_2d == "disc"
+                         else "2/5 m r^2 (sphere)"),
         "balance": scene.engines.lammps.balance,
         "balance_every": BALANCE_EVERY,
         "thermo_every": _thermo_every(scene, n_steps),
@@ -224,5 +225,6 @@ def render_deck(scene: Scene, out: Path, packing: Packing, *, phase: str = "run"
                                      "terms": [r.as_dict() for r in rows]})
     return Deck(dir=out, entry=out / entry, includes=tuple(ctx["includes"]), data=data,
                 fidelity=rows, fidelity_table=fidelity_table(list(rows)),
-                extra={"n_steps": ctx["n_steps"], "n_atoms": packing.n, "dump_columns": ctx["dump_columns"],
+                extra={"n_steps": ctx["n_steps"], "n_atoms": packing.n,
+                       "dump_columns": ctx["dump_columns"],
                        "checkpoint_every": ctx["checkpoint_every"]})

@@ -298,7 +298,8 @@ def execute(deck_dir: Path, *, ranks: int = 1, total_steps: int | None = None,
             progress: bool = False, desc: str = "liggghts",
             timeout: float | None = None) -> Execution:
     """Run ``in.drum`` in ``deck_dir`` (its working directory) and follow its output; the
-    screen output is kept in ``liggghts.out`` beside the deck."""
+    screen output is kept in ``liggghts.out`` beside the deck (undecodable bytes replaced:
+    LIGGGHTS 3.8.0 sometimes prints freed memory after an ERROR line)."""
     from drumgen.progress import Progress
 
     cmd = [*launcher(ranks), binary(), "-in", ENTRY, "-echo", "screen", "-log", LOG_FILE]
@@ -309,7 +310,8 @@ def execute(deck_dir: Path, *, ranks: int = 1, total_steps: int | None = None,
         open(deck_dir / STDOUT_FILE, "w") as keep,
         Progress(total_steps or 0, desc, enabled=progress and bool(total_steps)) as bar,
         subprocess.Popen(cmd, cwd=deck_dir, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                         stdin=subprocess.DEVNULL, text=True, bufsize=1) as proc,
+                         stdin=subprocess.DEVNULL, text=True, errors="replace",
+                         bufsize=1) as proc,
     ):
         assert proc.stdout is not None
         deadline = None if timeout is None else start + timeout

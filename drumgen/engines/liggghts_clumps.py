@@ -60,13 +60,18 @@ class BondTable:
 
 
 def bond_table(scene: Scene, packing: Packing) -> BondTable:
-    """One bond type per distinct rest length (the packing's distances, exact floats)."""
+    """One bond type per distinct rest length (the packing's distances as LIGGGHTS computes
+    them, exact floats: a grain at rest has no bond force at all)."""
     assert scene.bonds is not None
     raw = clump_bonds(packing)
     index = {int(i): k for k, i in enumerate(packing.id)}
     a = np.array([index[int(i)] for i in raw[:, 0]], dtype=np.int64)
     b = np.array([index[int(i)] for i in raw[:, 1]], dtype=np.int64)
-    r0 = np.hypot(packing.x[a] - packing.x[b], packing.y[a] - packing.y[b])
+    # LIGGGHTS's bond_harmonic: r = sqrt(dx*dx + dy*dy + dz*dz); the same operations here make
+    # r - r0 exactly 0 at rest (np.hypot may differ by an ulp).
+    dx = packing.x[a] - packing.x[b]
+    dy = packing.y[a] - packing.y[b]
+    r0 = np.sqrt(dx * dx + dy * dy + 0.0 * 0.0)
     lengths, inverse = np.unique(r0, return_inverse=True)
     rows = np.column_stack([raw[:, 0], raw[:, 1], inverse + 1]).astype(np.int64)
     return BondTable(rows=rows, rest_lengths=lengths, stiffness=0.5 * scene.bonds.alpha)

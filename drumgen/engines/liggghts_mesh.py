@@ -7,10 +7,10 @@ checked exactly), and at least :data:`MIN_SEGMENTS`. The vertices sit on
 R_v = 2 R / (1 + cos(π/n)), so the polygon straddles the circle: its distance from the axis runs
 from R − s/2 (chord midpoints) to R + s/2 (vertices), a deviation of at most s/2.
 
-Each of the n flat segments spans z ∈ [−h, h] and is cut into an odd number of rows (so no edge
-lies in the grains' plane z = 0) of height ≤ :data:`MAX_ROW_ASPECT` × the segment width, two
-triangles per row cell: every triangle angle is then ≥ atan(1/MAX_ROW_ASPECT) (LIGGGHTS warns
-below 0.5°).
+Each of the n flat segments spans z ∈ [−h, h] and is cut into the fewest odd number of rows (so
+no edge lies in the grains' plane z = 0) whose two triangles per cell have every angle ≥
+max(:data:`MIN_ANGLE_DEG`, :data:`ANGLE_OVER_CURVATURE` × curvature) (LIGGGHTS warns below
+0.5° and refuses a curvature above an element angle).
 
 ``fix mesh/surface`` needs ``curvature`` larger than the angle between neighbouring segments
 (360/n degrees): with the default (0.256°) neighbouring segments are separate surfaces and a
@@ -39,11 +39,16 @@ SAG_FRACTION = 0.01
 #: Fewest segments (ENGINES.md: at least 360).
 MIN_SEGMENTS = 360
 
-#: Largest row height over segment width (smallest triangle angle atan(1/10) = 5.7°).
-MAX_ROW_ASPECT = 10.0
+#: Smallest triangle angle (degrees): LIGGGHTS warns below 0.5°.
+MIN_ANGLE_DEG = 1.0
 
-#: Half-height h of the mesh in z, in units of the largest grain radius.
-HALF_HEIGHT_RADII = 3.0
+#: Smallest triangle angle over the ``curvature`` setting (LIGGGHTS refuses a curvature larger
+#: than an element angle).
+ANGLE_OVER_CURVATURE = 1.5
+
+#: Half-height h of the mesh in z, in units of the largest grain radius (grains touch it at
+#: z = 0 only; fewer and larger triangles are faster: the wall's cost grows with them).
+HALF_HEIGHT_RADII = 1.5
 
 
 @dataclass(frozen=True)
@@ -101,7 +106,9 @@ def mesh_spec(scene: Scene, median_overlap: float, packing: Packing | None = Non
     r_max = _largest_radius(scene, packing)
     half = HALF_HEIGHT_RADII * r_max
     width = 2.0 * vertex_radius(radius, n) * math.sin(math.pi / n)
-    rows = max(1, math.ceil(2.0 * half / (MAX_ROW_ASPECT * width)))
+    min_angle = math.radians(max(MIN_ANGLE_DEG, ANGLE_OVER_CURVATURE * curvature_deg(n)))
+    # a row of height H has smallest angle atan(width/H): rows = ceil(2h / (width/tan(min)))
+    rows = max(1, math.ceil(2.0 * half * math.tan(min_angle) / width))
     if rows % 2 == 0:
         rows += 1
     sag = chord_sag(radius, n)

@@ -37,11 +37,10 @@ def _collide(params, v, dt, t_end, integrator="verlet", gap=1e-5):
     """Run two discs approaching at relative speed v; record s = x2 - x1 and ds/dt each step."""
     x = np.array([[-(R + gap / 2), 0.0], [R + gap / 2, 0.0]])
     vel = np.array([[v / 2, 0.0], [-v / 2, 0.0]])
-    system = System(Particles(x=x, radius=[R, R], mass=[M, M], v=vel), contact=params,
-                    skin=2e-4)
+    system = System(Particles(x=x, radius=[R, R], mass=[M, M], v=vel), contact=params, skin=2e-4)
     integ = VelocityVerlet(dt) if integrator == "verlet" else Gear(dt, 6, c0=3 / 20)
     sim = Simulation(system, integ)
-    n = int(math.ceil(t_end / dt))
+    n = math.ceil(t_end / dt)
     s = np.empty(n + 1)
     vs = np.empty(n + 1)
     s[0], vs[0] = 2 * (R + gap / 2), -v
@@ -60,7 +59,9 @@ def _crossings(s, vs, dt, level):
     out = []
     for k in np.flatnonzero(np.sign(s[:-1] - level) != np.sign(s[1:] - level)):
         c = hermite_coefficients(s[k] - level, vs[k], s[k + 1] - level, vs[k + 1], dt)
-        roots = [r.real for r in np.roots(c) if abs(r.imag) < 1e-12 and -1e-12 <= r.real <= 1 + 1e-12]
+        roots = [
+            r.real for r in np.roots(c) if abs(r.imag) < 1e-12 and -1e-12 <= r.real <= 1 + 1e-12
+        ]
         out.append((k + min(roots, key=lambda r: abs(r - 0.5))) * dt)
     return out
 
@@ -91,20 +92,29 @@ def test_hertz_contact_time_and_compression_from_dense_output():
         t0, t1 = _crossings(s, vs, dt, 2 * R)
         d = 2 * R - _min_s(s, vs, dt)
         errs.append((abs(d / delta - 1), abs((t1 - t0) / t_c - 1)))
-    # Verlet's O(dt^2) error: at dt = t_c/1000 measured 2e-7 (δ) and 1e-7 (t_c); bound 3e-6. A
+    # Verlet's O(dt^2) error: at dt = t_c/1000 measured 4e-7 (δ) and 5e-7 (t_c); bound 3e-6. A
     # rounded constant (2.943 instead of 2.9432750...) would show as 9e-5 and fail.
-    assert errs[1][0] < 3e-6 and errs[1][1] < 3e-6
+    assert errs[1][0] < 3e-6
+    assert errs[1][1] < 3e-6
     # and the error shrinks as dt^2: 5× smaller dt, ≥ 15× smaller error (25× expected)
-    assert errs[0][0] / errs[1][0] > 15 and errs[0][1] / errs[1][1] > 15
+    assert errs[0][0] / errs[1][0] > 15
+    assert errs[0][1] / errs[1][1] > 15
 
 
-def _x_error(integrator, k, t_c, gap):
+def _x_error(integrator, k, t_c):
+    """Error of x2 at t_end (≥ 2 t_c after the contact), RMS over four sub-step phases of the
+    contact onset: the ξ^{3/2} onset makes a single run's error constant depend on where in a
+    step the contact starts, which scatters a fit (single phases gave 1.7-2.1 for Verlet)."""
     dt = t_c / k
-    t_end = gap / V_IMPACT + 3.2 * t_c  # ≥ 2 t_c after the contact ends
-    s, vs, t_n, _ = _collide(ELASTIC, V_IMPACT, dt, t_end, integrator=integrator, gap=gap)
-    # exact: after the contact the discs recede at V_IMPACT; the contact started at gap/V
-    s_exact = 2 * R + V_IMPACT * (t_n - gap / V_IMPACT - t_c)
-    return abs(s[-1] - s_exact) / 2  # error of x2 = s/2 (the centre of mass is at rest)
+    errs = []
+    for phase in (0.0, 0.25, 0.5, 0.75):
+        gap = (20 + phase) * dt * V_IMPACT
+        t_end = gap / V_IMPACT + 3.2 * t_c
+        s, _vs, t_n, _ = _collide(ELASTIC, V_IMPACT, dt, t_end, integrator=integrator, gap=gap)
+        # exact: after the contact the discs recede at V_IMPACT; the contact started at gap/V
+        s_exact = 2 * R + V_IMPACT * (t_n - gap / V_IMPACT - t_c)
+        errs.append((s[-1] - s_exact) / 2)  # x2 = s/2 (the centre of mass is at rest)
+    return float(np.sqrt(np.mean(np.square(errs))))
 
 
 KS = (40.7, 77.3, 151.9, 297.1, 583.3, 1009.9)  # t_c / dt: six values, not commensurate
@@ -112,23 +122,25 @@ KS = (40.7, 77.3, 151.9, 297.1, 583.3, 1009.9)  # t_c / dt: six values, not comm
 
 def test_hertz_impact_verlet_convergence_order():
     _, t_c = hertz_closed_form(V_IMPACT)
-    gap = 1.3e-5
-    errs = [_x_error("verlet", k, t_c, gap) for k in KS]
+    errs = [_x_error("verlet", k, t_c) for k in KS]
     order = np.polyfit(np.log(1.0 / np.array(KS)), np.log(errs), 1)[0]
-    assert order == pytest.approx(2.0, abs=0.3)  # issue 5: Verlet 2 ± 0.3
+    assert order == pytest.approx(2.0, abs=0.3)  # issue 5: Verlet 2 ± 0.3 (measured 2.03)
 
 
 def test_hertz_impact_gear_order_is_reported(record_property):
-    """Gear-6 on a contact: the ξ^{3/2} onset caps the order (PHYSICS.md: 2.2-2.7); reported."""
+    """Gear-6 on a contact: the ξ^{3/2} onset caps the order (PHYSICS.md: 2.2-2.7; measured
+    here 2.56); reported, not asserted, beyond convergence."""
     _, t_c = hertz_closed_form(V_IMPACT)
-    gap = 1.3e-5
-    errs = [_x_error("gear", k, t_c, gap) for k in KS[:4]]
-    order = float(np.polyfit(np.log(1.0 / np.array(KS[:4])), np.log(errs), 1)[0])
+    errs = [_x_error("gear", k, t_c) for k in KS]
+    order = float(np.polyfit(np.log(1.0 / np.array(KS)), np.log(errs), 1)[0])
     record_property("gear6_contact_order", order)
-    verlet = _x_error("verlet", KS[2], t_c, gap)
-    print(f"Gear-6 order on the Hertz impact: {order:.2f}; error ratio Verlet/Gear at "
-          f"t_c/{KS[2]}: {verlet / errs[2]:.0f}")
-    assert np.all(np.isfinite(errs)) and errs[-1] < errs[0]  # it converges
+    verlet = _x_error("verlet", KS[3], t_c)
+    print(
+        f"Gear-6 order on the Hertz impact: {order:.2f}; error ratio Verlet/Gear at "
+        f"t_c/{KS[3]}: {verlet / errs[3]:.0f}"
+    )
+    assert np.all(np.isfinite(errs))  # it converges
+    assert errs[-1] < 1e-2 * errs[0]
 
 
 # ------------------------------------------------------------------ restitution
@@ -150,8 +162,9 @@ def restitution_ode(v, Y_=Y, gamma=GAMMA_TEST):
     force.terminal = True
     force.direction = -1
     _, t_c = hertz_closed_form(v, Y_)
-    sol = solve_ivp(rhs, [0, 20 * t_c], [0.0, v], events=force, rtol=1e-12, atol=1e-22,
-                    method="DOP853")
+    sol = solve_ivp(
+        rhs, [0, 20 * t_c], [0.0, v], events=force, rtol=1e-12, atol=1e-22, method="DOP853"
+    )
     return -sol.y_events[0][0][1] / v
 
 
@@ -175,7 +188,7 @@ def test_restitution_against_solve_ivp(v):
     est = abs(e1 - e2)
     assert abs(e2 - e_ode) <= 2 * est + 1e-12
     assert abs(e1 - e_ode) > abs(e2 - e_ode)  # it converges towards the ODE
-    assert abs(e2 - e_ode) < 5e-3  # and is close (measured ~1e-3 at t_c/800)
+    assert abs(e2 - e_ode) < 1e-3  # and close: measured 1.1e-4 - 1.6e-4 at t_c/800
 
 
 def test_paper_parameters_never_separate():
@@ -189,12 +202,13 @@ def test_paper_parameters_never_separate():
     def rhs(t, y):
         return [y[1], -(Y / M_EFF) * abs(y[0]) ** 1.5 * np.sign(y[0]) - 1.5e4 * y[1]]
 
-    sol = solve_ivp(rhs, [0, t_end], [0.0, v], rtol=1e-12, atol=1e-22, dense_output=True,
-                    method="DOP853")
+    sol = solve_ivp(
+        rhs, [0, t_end], [0.0, v], rtol=1e-12, atol=1e-22, dense_output=True, method="DOP853"
+    )
     tt = np.linspace(t_end * 1e-3, t_end, 2000)
     assert np.all(sol.sol(tt)[0] > 0)
     gap = 1e-6
     s, vs, _, _ = _collide(params, v, t_c / 300.7, gap / v + t_end, gap=gap)
     k0 = int(np.argmax(s < 2 * R))
-    assert np.all(s[k0 + 1:] < 2 * R)  # in contact for the rest of the run
+    assert np.all(s[k0 + 1 :] < 2 * R)  # in contact for the rest of the run
     assert abs(vs[-1]) < 1e-3 * v  # the relative motion has died out

@@ -76,8 +76,10 @@ def _reference(anharmonic):
 def _order(make, anharmonic, pers):
     ref = _reference(anharmonic)
     pers = np.asarray(pers)
-    errs = [np.abs(_trajectory(make(T_END / N_SAMPLES / p), anharmonic, int(p)) - ref).max()
-            for p in pers]
+    errs = [
+        np.abs(_trajectory(make(T_END / N_SAMPLES / p), anharmonic, int(p)) - ref).max()
+        for p in pers
+    ]
     return float(np.polyfit(np.log(1.0 / pers), np.log(errs), 1)[0]), errs
 
 
@@ -93,7 +95,7 @@ GEAR_SETS = [
 @pytest.mark.parametrize(("label", "q", "make"), GEAR_SETS, ids=[g[0] for g in GEAR_SETS])
 def test_gear_global_order(label, q, make, anharmonic, record_property):
     """Measured order >= q - 1.3 (issue 5; measured here: 4.0, 5.0, 4.9-5.1, 5.8-6.3)."""
-    order, errs = _order(make, anharmonic, [28, 40, 56, 80, 113, 160])
+    order, _errs = _order(make, anharmonic, [28, 40, 56, 80, 113, 160])
     record_property("order", order)
     print(f"{label} {'anharmonic' if anharmonic else 'harmonic'}: order {order:.2f}")
     assert order >= q - 1.3
@@ -145,7 +147,7 @@ def test_gear_rotation_forms_converge(form, q_rot, record_property):
     order = float(np.polyfit(np.log(1.0 / steps), np.log(errs), 1)[0])
     record_property("order", order)
     print(f"rotation {form} q_rot={q_rot}: order {order:.2f}")
-    assert order >= 1.8  # at least second order in every form (measured 2.0 to 4.9)
+    assert order >= 1.8  # at least second order in every form (measured 3.0, 4.0, 5.0)
 
 
 # ------------------------------------------------------------------ stability
@@ -176,8 +178,9 @@ def test_gear6_spring_limit_lies_in_engines_md_range():
     assert 0.25 <= strict <= 0.33
     assert strict == pytest.approx(0.313, abs=1e-3)
     assert stability_limit("gear-6", "spring", c0=3 / 20) < 0.15  # no strict interval
-    assert stability_limit("gear-6", "spring", c0=3 / 20, tol=1e-6) == pytest.approx(0.248,
-                                                                                    abs=2e-3)
+    assert stability_limit("gear-6", "spring", c0=3 / 20, tol=1e-6) == pytest.approx(
+        0.248, abs=2e-3
+    )
 
 
 def test_spectral_radius_brackets_the_limit():
@@ -202,7 +205,7 @@ def test_hermite_dense_output_is_fourth_order():
     errs = []
     for h in (0.1, 0.05, 0.025):
         s = np.linspace(0, 1, 11)
-        x, v = hermite(np.cos(0.3), -np.sin(0.3), np.cos(0.3 + h), -np.sin(0.3 + h), h, s)
+        x, _v = hermite(np.cos(0.3), -np.sin(0.3), np.cos(0.3 + h), -np.sin(0.3 + h), h, s)
         errs.append(np.abs(x - np.cos(0.3 + s * h)).max())
     ratios = np.array(errs[:-1]) / np.array(errs[1:])
     assert np.all(ratios > 14.0)  # O(h^4): ratio 16 per halving (15 % slack)

@@ -18,7 +18,7 @@ import pytest
 from reference_impl.integrators import VelocityVerlet
 from reference_impl.laws import LammpsParams, effective_radius, wall_effective_radius
 from reference_impl.simulation import Simulation
-from reference_impl.system import Particles, System
+from reference_impl.system import Particles, System, lammps_sphere_mass
 from reference_impl.walls import SmoothDrum
 
 pytestmark = pytest.mark.lammps
@@ -65,9 +65,19 @@ def _packing(seed: int = 3, n: int = 40):
 def _write_data(path: Path, x, radius, v, w, rho=2500.0):
     n = len(radius)
     x, radius, v, w = (np.asarray(a).tolist() for a in (x, radius, v, w))  # plain floats: repr
-    lines = ["reference_impl agreement test", "", f"{n} atoms", "1 atom types", "",
-             f"{-2 * R_DRUM!r} {2 * R_DRUM!r} xlo xhi", f"{-2 * R_DRUM!r} {2 * R_DRUM!r} ylo yhi",
-             "-0.001 0.001 zlo zhi", "", "Atoms # sphere", ""]
+    lines = [
+        "reference_impl agreement test",
+        "",
+        f"{n} atoms",
+        "1 atom types",
+        "",
+        f"{-2 * R_DRUM!r} {2 * R_DRUM!r} xlo xhi",
+        f"{-2 * R_DRUM!r} {2 * R_DRUM!r} ylo yhi",
+        "-0.001 0.001 zlo zhi",
+        "",
+        "Atoms # sphere",
+        "",
+    ]
     for i in range(n):
         lines.append(f"{i + 1} 1 {2 * radius[i]!r} {rho!r} {x[i][0]!r} {x[i][1]!r} 0.0")
     lines += ["", "Velocities", ""]
@@ -80,30 +90,42 @@ def _params(radius):
     Y, eta, x_t, mu = 1e4, 1.5e4, 2.0, 0.5
     Reff = float(effective_radius(np.mean(radius), np.mean(radius)))
     Reff_w = float(wall_effective_radius("lammps", np.array(np.mean(radius)), -2 * R_DRUM))
-    return (LammpsParams(K=Y / math.sqrt(Reff), eta=eta, x_t=x_t, mu=mu),
-            LammpsParams(K=Y / math.sqrt(Reff_w), eta=eta, x_t=x_t, mu=mu))
+    return (
+        LammpsParams(K=Y / math.sqrt(Reff), eta=eta, x_t=x_t, mu=mu),
+        LammpsParams(K=Y / math.sqrt(Reff_w), eta=eta, x_t=x_t, mu=mu),
+    )
 
 
 def _run_lammps(tmp_path: Path, x, radius, v, w, pair, wall, steps):
     data = tmp_path / "in.data"
     _write_data(data, x, radius, v, w)
     lmp = _load_lammps()
+
     def coeff(p):
         K, eta, x_t, mu = (float(a) for a in (p.K, p.eta, p.x_t, p.mu))
-        return f"hertz {K!r} {eta!r} damping mass_velocity tangential linear_nohistory {x_t!r} {mu!r}"
+        return (
+            f"hertz {K!r} {eta!r} damping mass_velocity tangential linear_nohistory {x_t!r} {mu!r}"
+        )
 
     for cmd in [
-        "units si", "dimension 2", "boundary f f p", "atom_style sphere", "comm_modify vel yes",
+        "units si",
+        "dimension 2",
+        "boundary f f p",
+        "atom_style sphere",
+        "comm_modify vel yes",
         f"read_data {data}",
-        "pair_style granular", f"pair_coeff * * {coeff(pair)}",
+        "pair_style granular",
+        f"pair_coeff * * {coeff(pair)}",
         f"variable theta equal {OMEGA!r}*time",
         f"region drum cylinder z 0 0 {R_DRUM!r} INF INF side in rotate v_theta 0 0 0 0 0 1",
         "fix nve all nve/sphere disc",
         "fix grav all gravity 9.81 vector 0 -1 0",
         f"fix wall all wall/gran/region granular {coeff(wall)} region drum",
         "fix 2d all enforce2d",
-        f"neighbor {SKIN!r} bin", "neigh_modify delay 0 every 1 check yes",
-        f"timestep {DT!r}", f"run {steps}",
+        f"neighbor {SKIN!r} bin",
+        "neigh_modify delay 0 every 1 check yes",
+        f"timestep {DT!r}",
+        f"run {steps}",
     ]:
         lmp.command(cmd)
     n = lmp.get_natoms()
@@ -117,17 +139,29 @@ def _run_lammps(tmp_path: Path, x, radius, v, w, pair, wall, steps):
         out = np.array([[ptr[i][c] for c in range(cols)] for i in range(n)])
         return out[order]
 
-    res = {"x": get("x", 3)[:, :2], "v": get("v", 3)[:, :2], "f": get("f", 3)[:, :2],
-           "omega": get("omega", 3)[:, 2], "torque": get("torque", 3)[:, 2],
-           "rmass": get("rmass", 1), "radius": get("radius", 1)}
+    res = {
+        "x": get("x", 3)[:, :2],
+        "v": get("v", 3)[:, :2],
+        "f": get("f", 3)[:, :2],
+        "omega": get("omega", 3)[:, 2],
+        "torque": get("torque", 3)[:, 2],
+        "rmass": get("rmass", 1),
+        "radius": get("radius", 1),
+    }
     lmp.close()
     return res
 
 
 def _reference(x, radius, mass, v, w, pair, wall):
     parts = Particles(x=x, radius=radius, mass=mass, v=v, omega=w, inertia_factor=0.5)
-    system = System(parts, contact=pair, wall=SmoothDrum(R_DRUM, OMEGA, convention="lammps"),
-                    wall_contact=wall, gravity=(0.0, -9.81), skin=SKIN)
+    system = System(
+        parts,
+        contact=pair,
+        wall=SmoothDrum(R_DRUM, OMEGA, convention="lammps"),
+        wall_contact=wall,
+        gravity=(0.0, -9.81),
+        skin=SKIN,
+    )
     return Simulation(system, VelocityVerlet(DT))
 
 
@@ -136,7 +170,9 @@ def test_forces_agree_with_lammps_run0(tmp_path):
     pair, wall = _params(radius)
     lm = _run_lammps(tmp_path, x, radius, v, w, pair, wall, 0)
     assert np.array_equal(lm["radius"], radius)  # repr round-trips the data file exactly
-    sim = _reference(x, radius, lm["rmass"], v, w, pair, wall)
+    mass = lammps_sphere_mass(radius, 2500.0)
+    assert np.array_equal(mass, lm["rmass"])  # the helper reproduces LAMMPS's masses bit for bit
+    sim = _reference(x, radius, mass, v, w, pair, wall)
     st = sim.state
     assert "wall:lammps+damping+tangential(lammps)" in sim.system.effects
     walls = sim.system._effects["wall"].drum.contacts(st.X[0], st.X[1], radius)
@@ -154,7 +190,7 @@ def test_trajectory_agrees_with_lammps_1000_steps(tmp_path):
     pair, wall = _params(radius)
     steps = 1000
     lm = _run_lammps(tmp_path, x, radius, v, w, pair, wall, steps)
-    sim = _reference(x, radius, lm["rmass"], v, w, pair, wall)
+    sim = _reference(x, radius, lammps_sphere_mass(radius, 2500.0), v, w, pair, wall)
     sim.run(steps)
     st = sim.state
     moved = np.abs(st.x - x).max()

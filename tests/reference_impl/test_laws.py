@@ -27,12 +27,22 @@ M_EFF = M_I * M_J / (M_I + M_J)
 R_EFF = R_I * R_J / (R_I + R_J)
 
 
-def _pair(law, params, *, xi=XI, v=V_IJ, wi=W_I, wj=W_J, wall=False, R_j=R_J, m_eff=M_EFF,
-          R_eff=R_EFF):
+def _pair(
+    law, params, *, xi=XI, v=V_IJ, wi=W_I, wj=W_J, wall=False, R_j=R_J, m_eff=M_EFF, R_eff=R_EFF
+):
     return law(
-        np.array([xi]), np.array([[1.0, 0.0]]), np.array([v]), np.array([wi]),
-        None if wall else np.array([wj]), np.array([R_I]), np.array([R_j]), np.array([m_eff]),
-        np.array([R_eff]), params, wall=wall, powers=True,
+        np.array([xi]),
+        np.array([[1.0, 0.0]]),
+        np.array([v]),
+        np.array([wi]),
+        None if wall else np.array([wj]),
+        np.array([R_I]),
+        np.array([R_j]),
+        np.array([m_eff]),
+        np.array([R_eff]),
+        params,
+        wall=wall,
+        powers=True,
     )
 
 
@@ -94,7 +104,8 @@ def test_linear_law_by_hand():
     p = L.LinearParams(Y=1e4, gamma_n=1.5e4)
     res = _pair(L.linear, p)
     _close(res.F_n[0], 1e4 * XI + 1.5e4 * M_EFF * 0.01)
-    assert res.F_t is None and res.torque_i is None
+    assert res.F_t is None
+    assert res.torque_i is None
 
 
 @pytest.mark.parametrize("mu", [10.0, 0.01], ids=["viscous", "coulomb"])
@@ -168,9 +179,15 @@ def _random_contacts(rng, k=500):
     R_i = rng.uniform(0.7e-3, 1.3e-3, k)
     R_j = rng.uniform(0.7e-3, 1.3e-3, k)
     return dict(
-        xi=rng.uniform(1e-7, 1e-4, k), n=n, v_ij=rng.standard_normal((k, 2)) * 0.1,
-        omega_i=rng.standard_normal(k) * 50, omega_j=rng.standard_normal(k) * 50, R_i=R_i,
-        R_j=R_j, m_eff=rng.uniform(1e-6, 1e-5, k), R_eff=R_i * R_j / (R_i + R_j),
+        xi=rng.uniform(1e-7, 1e-4, k),
+        n=n,
+        v_ij=rng.standard_normal((k, 2)) * 0.1,
+        omega_i=rng.standard_normal(k) * 50,
+        omega_j=rng.standard_normal(k) * 50,
+        R_i=R_i,
+        R_j=R_j,
+        m_eff=rng.uniform(1e-6, 1e-5, k),
+        R_eff=R_i * R_j / (R_i + R_j),
     )
 
 
@@ -200,7 +217,8 @@ def test_friction_never_injects_energy(name, wall):
     v_t = vt - spin
     assert np.all(res.F_t * v_t <= 0.0)
     assert np.any(res.F_t != 0.0)  # the check is not vacuous
-    assert np.any(res.sliding) and np.any(~res.sliding)  # both branches occur
+    assert np.any(res.sliding)  # both branches occur
+    assert np.any(~res.sliding)
 
 
 def _random_packing(rng, n=60):
@@ -240,8 +258,18 @@ def test_newton_third_law_and_angular_momentum(name):
         xi = (e.radsum - r)[touch]
         n = (dx / r)[:, touch]
         vij = (st.V[:, e.I] - st.V[:, e.J])[:, touch]
-        res = L.paper(xi, n.T, vij.T, st.W[e.I][touch], st.W[e.J][touch], e.Ri[touch],
-                      e.Rj[touch], e.meff[touch], e.Reff[touch], ALL_TANGENTIAL[name])
+        res = L.paper(
+            xi,
+            n.T,
+            vij.T,
+            st.W[e.I][touch],
+            st.W[e.J][touch],
+            e.Ri[touch],
+            e.Rj[touch],
+            e.meff[touch],
+            e.Reff[touch],
+            ALL_TANGENTIAL[name],
+        )
         expected = -float(np.sum(xi * res.F_t))
         assert abs(expected) > 1e-9 * scale_L  # the residual is not round-off
         assert dL == pytest.approx(expected, rel=1e-10, abs=1e-15 * scale_L)
@@ -251,12 +279,44 @@ def test_newton_third_law_and_angular_momentum(name):
 
 
 def test_params_are_validated():
-    with pytest.raises(ValueError, match="LammpsParams.mu = -0.5"):
+    with pytest.raises(ValueError, match=r"LammpsParams\.mu = -0\.5"):
         L.LammpsParams(K=1.0, eta=1.0, x_t=1.0, mu=-0.5)
-    with pytest.raises(ValueError, match="PaperParams.floor"):
+    with pytest.raises(ValueError, match=r"PaperParams\.floor"):
         L.PaperParams(1.0, 1.0, 1.0, 0.5, floor="clamp")
 
 
 def test_effective_mass_with_an_immovable_partner():
     assert L.effective_mass(np.array([2.0]), np.array([np.inf]))[0] == 2.0
     _close(float(L.effective_mass(np.array([2.0]), np.array([3.0]))[0]), 6.0 / 5.0)
+
+
+def test_per_type_pair_coefficients_make_lammps_exact_with_radius_levels():
+    """One K = Y / sqrt(R_eff) per pair of radius levels: the lammps law equals the paper's
+    Y ξ^{3/2} (ENGINES.md: 'exact with radius levels'); checks the per-type-pair tables."""
+    rng = np.random.default_rng(7)
+    parts = _random_packing(rng)
+    levels = np.array([0.96e-3, 1.0e-3, 1.04e-3])
+    kind = rng.integers(0, 3, parts.n)
+    parts.radius[:] = levels[kind]
+    parts.type[:] = kind + 1
+    parts.v[:] = 0.0
+    Y = 1e4
+    table = {}
+    for a in range(3):
+        for b in range(a, 3):
+            Reff = float(L.effective_radius(levels[a], levels[b]))
+            table[(a + 1, b + 1)] = L.LammpsParams(K=Y / math.sqrt(Reff), eta=0.0, x_t=0.0, mu=0.0)
+    lam = System(parts, contact=table, skin=1e-4, rotation=False)
+    pap = System(parts, contact=L.PaperParams(Y, 0.0, 0.0, 0.0), skin=1e-4)
+    s1, s2 = lam.initial_state(), pap.initial_state()
+    lam.compute_forces(s1, 1e-6, setup=True)
+    pap.compute_forces(s2, 1e-6, setup=True)
+    e = lam._effects["pair"]
+    d = s1.X[:, e.I] - s1.X[:, e.J]
+    touching = np.sqrt((d**2).sum(0)) < e.radsum
+    pairs = {tuple(sorted(p)) for p in zip(kind[e.I[touching]], kind[e.J[touching]], strict=True)}
+    assert len(pairs) >= 4  # several type pairs are in contact
+    scale = np.abs(s2.F).max()
+    assert scale > 0
+    # K sqrt(R_eff ξ) ξ vs Y ξ sqrt(ξ): equal up to the rounding of Y / sqrt(R_eff) (1e-15)
+    assert np.abs(s1.F - s2.F).max() <= 1e-13 * scale

@@ -90,3 +90,10 @@ def test_rebuild_only_after_half_skin_and_contacts_never_missed():
         assert set(zip(contacts[0].tolist(), contacts[1].tolist(), strict=True)) <= cand
     assert 0 < rebuilds < 200  # both branches taken
     assert nl.builds == rebuilds + 1
+
+
+def test_non_finite_positions_are_reported():
+    nl = NeighbourList(1e-4)
+    x = np.array([[0.0, 0.0], [np.nan, 0.0]])
+    with pytest.raises(ValueError, match="non-finite"):
+        nl.update(x, np.full(2, 1e-3))

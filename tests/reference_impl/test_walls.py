@@ -27,8 +27,9 @@ def test_exact_drum_contact(phi):
     assert wc.xi[0] == pytest.approx(2e-5, rel=1e-9)
     assert wc.n[0] == pytest.approx([-math.cos(phi), -math.sin(phi)], abs=1e-14)
     # v = Ω z × (contact point), contact point at R (cos φ, sin φ)
-    assert wc.v_wall[0] == pytest.approx([-OMEGA * R * math.sin(phi), OMEGA * R * math.cos(phi)],
-                                         rel=1e-14)
+    assert wc.v_wall[0] == pytest.approx(
+        [-OMEGA * R * math.sin(phi), OMEGA * R * math.cos(phi)], rel=1e-14
+    )
 
 
 def test_no_contact_away_from_the_wall():
@@ -62,9 +63,9 @@ def test_lammps_region_velocity_is_a_finite_difference_and_zero_at_setup():
 
 
 def test_drum_rejects_bad_input():
-    with pytest.raises(ValueError, match="SmoothDrum.convention"):
+    with pytest.raises(ValueError, match=r"SmoothDrum\.convention"):
         SmoothDrum(R, convention="mesh")
-    with pytest.raises(ValueError, match="SmoothDrum.R"):
+    with pytest.raises(ValueError, match=r"SmoothDrum\.R"):
         SmoothDrum(-1.0)
 
 
@@ -73,7 +74,8 @@ def test_ring_and_rigid_rotation():
     assert np.hypot(x0[:, 0], x0[:, 1]) - 1e-3 == pytest.approx(np.full(300, R), rel=1e-14)
     rot = RigidRotation(np.arange(300), x0, OMEGA)
     x, y, vx, vy, w = rot.at(0.0)
-    assert np.array_equal(x, x0[:, 0]) and np.array_equal(y, x0[:, 1])  # exact at t = 0
+    assert np.array_equal(x, x0[:, 0])  # exact at t = 0
+    assert np.array_equal(y, x0[:, 1])
     t = 1.7
     x, y, vx, vy, w = rot.at(t)
     ang = OMEGA * t

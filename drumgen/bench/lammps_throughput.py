@@ -1,0 +1,72 @@
+"""Throughput of the generated LAMMPS deck: particle-steps per second of a settled, rotating bed
+of ``n`` grains on 1 and 2 MPI ranks (issue 6's target: 2 ranks ≥ 1.8 × 1 rank; ENGINES.md
+measured 1.89× with ``fix balance``).
+
+The scene is the ``poeschel1995-spheres`` preset (2400 grains, 160 R̄ drum) with the drum radius
+scaled by √(n/2400) to keep its filling; its settled state is the shared, cached start state
+(:func:`drumgen.settle.start_state`: settling 2400 grains takes a few minutes once). Each rank
+count runs the same deck for ``steps`` steps with no dumps in between; the rate is from LAMMPS's
+own loop time (``Loop time of ...``), i.e. without start-up and file reading.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import math
+import tomllib
+from pathlib import Path
+from typing import Any
+
+from drumgen.presets import preset_text
+from drumgen.scene import Scene, scene_from_dict
+
+#: Steps per measurement: ~10 s on one core at 6e6 particle-steps/s for 2400 grains.
+DEFAULT_STEPS = 25_000
+
+
+def bench_scene(n: int = 2400, steps: int = DEFAULT_STEPS) -> Scene:
+    """The benchmark scene: the spheres preset with ``n`` grains, run for ``steps`` steps."""
+    data = copy.deepcopy(tomllib.loads(preset_text("poeschel1995-spheres")))
+    data["name"] = f"bench-lammps-{n}"
+    data["grains"]["count"] = n
+    data["drum"]["radius"] = data["drum"]["radius"] * math.sqrt(n / 2400.0)
+    data["run"].pop("duration", None)
+    data["run"]["steps"] = steps
+    data["outputs"] = {"dump_every": steps, "observables": []}
+    return scene_from_dict(data, label="<bench>")
+
+
+def run(out_dir: Path, n: int = 2400, ranks: tuple[int, ...] = (1, 2), *,
+        steps: int = DEFAULT_STEPS, full: bool = False) -> dict[str, Any]:
+    """Measure the deck's throughput on each rank count; writes ``out_dir/lammps_throughput.json``
+    and returns ``{"n", "steps", "results": [{"ranks", "loop_s", "particle_steps_per_s"}],
+    "speedup_2_over_1", "target", "passed"}`` (``passed``: speedup ≥ 1.8 when both 1 and 2
+    ranks were measured). ``full`` runs 4× longer."""
+    from drumgen.engines import lammps
+    from drumgen.settle import start_state
+
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    steps = steps * (4 if full else 1)
+    scene = bench_scene(n, steps)
+    packing = start_state(scene)
+    results = []
+    for r in ranks:
+        run_dir = out_dir / f"ranks-{r}"
+        if run_dir.exists():
+            import shutil
+
+            shutil.rmtree(run_dir)
+        manifest = lammps.run(scene, run_dir, ranks=r, progress=False, packing=packing)
+        atoms = int(manifest["particles"])
+        loop = float(manifest["loop_s"])
+        results.append({"ranks": r, "atoms": atoms, "loop_s": loop, "wall_s": manifest["wall_s"],
+                        "particle_steps_per_s": atoms * steps / loop if loop > 0 else 0.0})
+    by = {row["ranks"]: row["particle_steps_per_s"] for row in results}
+    speedup = by[2] / by[1] if 1 in by and 2 in by and by[1] > 0 else None
+    out = {"engine": "lammps", "engine_version": lammps.version(), "n": n, "steps": steps,
+           "results": results, "speedup_2_over_1": speedup, "target": 1.8,
+           "passed": None if speedup is None else bool(speedup >= 1.8)}
+    (out_dir / "lammps_throughput.json").write_text(json.dumps(out, indent=2) + "\n")
+    return out
