@@ -1228,7 +1228,8 @@ class DumpWriter:
     a killed run leaves every complete frame readable (with gzip, a sync flush per frame; the
     reader accepts the missing end-of-stream marker). ``id``/``type``/``mol`` are written as
     integers, every other column with ``%.17g``. Atoms are written in id order. The file is
-    created (truncated) when the writer opens; for an all-or-nothing file use :func:`write`.
+    created (truncated) when the writer opens, or appended to with ``append=True`` (a resumed
+    run, after :func:`truncate_after`); for an all-or-nothing file use :func:`write`.
     """
 
     def __init__(
@@ -1239,6 +1240,7 @@ class DumpWriter:
         compress: bool | None = None,
         boundary: str = "ff ff pp",
         units: str | None = None,
+        append: bool = False,
     ) -> None:
         self.path = Path(path)
         self.columns = tuple(str(c) for c in columns)
@@ -1253,10 +1255,11 @@ class DumpWriter:
         self.units = units
         self.compress = self.path.name.endswith(".gz") if compress is None else bool(compress)
         self._fh: IO[bytes] | None
+        mode = "ab" if append else "wb"
         if self.compress:
-            self._fh = gzip.open(self.path, "wb", compresslevel=6)  # noqa: SIM115 - close()
+            self._fh = gzip.open(self.path, mode, compresslevel=6)  # noqa: SIM115 - close()
         else:
-            self._fh = open(self.path, "wb")  # noqa: SIM115 - closed in close()
+            self._fh = open(self.path, mode)  # noqa: SIM115 - closed in close()
         self._row = " ".join("%d" if c in INT_COLUMNS else "%.17g" for c in self.columns) + "\n"
         self._header_tail = "ITEM: ATOMS " + " ".join(self.columns) + "\n"
         self.frames_written = 0
@@ -1362,3 +1365,20 @@ def write(
         for frame in it:
             w.write_frame(frame.step, frame.box, frame._data, time=frame.time,
                           boundary=frame.boundary)
+
+
+def truncate_after(path: str | os.PathLike[str], step: int) -> int:
+    """Cut an uncompressed dump after its last complete frame with timestep <= ``step`` (a run
+    resumed from a checkpoint at ``step`` then appends the frames after it). Returns the number
+    of frames kept."""
+    path = Path(path)
+    with read(path, warn=False) as traj:
+        entries = traj._entries or []
+        keep = [e for e in entries if e.step <= step]
+        cut = entries[len(keep)].header_offset if len(keep) < len(entries) else None
+        if cut is None and traj.truncated is not None:
+            cut = keep[-1].data_end if keep else 0
+    if cut is not None:
+        with open(path, "r+b") as fh:
+            fh.truncate(cut)
+    return len(keep)

@@ -392,12 +392,23 @@ def compare(ref: ReferenceForces, packing: Packing, engine: dict[str, np.ndarray
     )
 
 
+def engine_law_scene(scene: Scene) -> Scene:
+    """The scene with LAMMPS's own law: a ``paper`` scene renders the very same LAMMPS deck
+    (same K, eta, x_t, mu per type pair) but the reference then runs what LAMMPS computes."""
+    if scene.contact.law != "paper":
+        return scene
+    return scene.model_copy(update={"contact": scene.contact.model_copy(update={"law": "lammps"})})
+
+
 def lammps_tier1(scene: Scene, packing: Packing, work: Path, *, seed: int = 0,
                  speeds: tuple[float, float] = SPEED_RANGE,
                  templates: Path | None = None) -> ForceCheck:
-    """Tier 1 for LAMMPS: the packing with seeded random v and ω, LAMMPS ``run 0`` against the
-    reference with the deck's law and coefficients."""
+    """Tier 1 for LAMMPS: the packing with seeded random v and ω (:func:`random_state`), LAMMPS
+    ``run 0`` of the scene's deck against the reference running LAMMPS's own law with the deck's
+    coefficients (a ``paper`` scene is compared as ``lammps``: :func:`engine_law_scene`)."""
     from drumgen.physics import active_effects
+
+    scene = engine_law_scene(scene)
 
     state = random_state(packing, seed, speeds=speeds,
                          contact_speed=transition_speed(scene, packing),

@@ -392,3 +392,14 @@ def test_truncate_dump_cuts_before_the_restart_step(tmp_path: Path) -> None:
     lammps.truncate_dump(path, 200)
     with dumps.read(path) as traj:
         assert list(traj.steps) == [0, 100]
+
+
+def test_paper_and_lammps_laws_give_the_same_commands(tmp_path: Path) -> None:
+    """The paper's law is mapped onto LAMMPS's law with the same coefficients (only comments and
+    verdicts differ), so tier 1 compares a paper scene's deck against the reference running
+    LAMMPS's own law."""
+    for extra in ({}, {"contact__radius_levels": 4, **ROUGH}):
+        paper = _render(scene_of("small", **extra), tmp_path, f"paper{len(extra)}")
+        own = _render(scene_of("small", contact__law="lammps", **extra), tmp_path,
+                      f"own{len(extra)}")
+        assert _commands(paper) == _commands(own)

@@ -429,23 +429,24 @@ def _angular_rate(frame: dumps.Frame, grains: np.ndarray) -> float:
     return float(np.sum(m * (x * vy - y * vx)) / np.sum(m * (x * x + y * y)))
 
 
-def _drag_scene():  # type: ignore[no-untyped-def]
-    """60 grains of the small preset in a drum scaled to the same filling, Fr = 0.01, run for
-    half a turn."""
-    radius = 0.0231 * math.sqrt(60 / 200)
+def _drag_scene(count: int = 60, **changes: object):  # type: ignore[no-untyped-def]
+    """``count`` grains of the small preset in a drum scaled to the same filling, Fr = 0.01,
+    run for half a turn (from the generated packing: the bed falls, settles and is dragged)."""
+    radius = 0.0231 * math.sqrt(count / 200)
     omega = -math.sqrt(0.01 * 9.81 / radius)
     steps = round(math.pi / abs(omega) / 2e-6)
-    return scene_of("small", steps=steps, grains__count=60, drum__radius=radius,
+    return scene_of("small", steps=steps, grains__count=count, drum__radius=radius,
                     drum__omega=omega, outputs__dump_every=steps,
-                    outputs__observables=[], outputs__columns=["vx", "vy"])
+                    outputs__observables=[], outputs__columns=["vx", "vy"], **changes)
 
 
-@pytest.mark.slow
-def test_drum_drags_the_bed_in_half_a_turn(tmp_path: Path) -> None:
+@pytest.mark.parametrize("style", [
+    "primitive", pytest.param("mesh", marks=pytest.mark.slow)])
+def test_drum_drags_the_bed_in_half_a_turn(style: str, tmp_path: Path) -> None:
     """After half a turn the bed co-rotates: L_z/I_z about the axis within [0.3, 1] Omega (a
     bed sliding on the wall would stay near 0; more than Omega would mean a wrong sign or
-    speed of the wall)."""
-    scene = _drag_scene()
+    speed of the wall). Measured: 0.88 (primitive), 60 grains."""
+    scene = _drag_scene(engines__liggghts__wall_style=style)
     manifest = liggghts.run(scene, tmp_path / "drag", progress=False, packing=packing_of(scene))
     assert manifest["completed"], manifest["failure"]
     last = _frames(tmp_path / "drag" / liggghts.DUMP_FILE)[-1]
@@ -455,11 +456,12 @@ def test_drum_drags_the_bed_in_half_a_turn(tmp_path: Path) -> None:
 
 @pytest.mark.slow
 def test_drag_within_ten_percent_of_lammps(tmp_path: Path) -> None:
-    """The same scene in LAMMPS (its own deck and runner): the bed's rotation rates after half
-    a turn agree within 10 % (different wall conventions and damping laws; a statistical, not
-    a step-by-step, agreement)."""
+    """The small preset in LAMMPS (its own deck and runner) and LIGGGHTS from the same packing:
+    the bed's rotation rates after half a turn agree within 10 % (different wall conventions and
+    damping laws: a statistical, not a step-by-step, agreement). Measured: 0.629 and 0.633
+    Omega. The small drum keeps the primitive wall's r/R_drum speed deficit at 4 %."""
     lammps = pytest.importorskip("drumgen.engines.lammps", reason="LAMMPS engine not built yet")
-    scene = _drag_scene()
+    scene = _drag_scene(200)
     packing = packing_of(scene)
     rates = {}
     for name, engine in (("liggghts", liggghts), ("lammps", lammps)):
