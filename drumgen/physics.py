@@ -371,7 +371,9 @@ def packing_rates(scene: Scene, packing: Packing, *, contact_gap: float = 0.0) -
     w_n = -np.column_stack([x[wall_rows], y[wall_rows]]) / np.maximum(
         np.hypot(x[wall_rows], y[wall_rows]), 1e-300)[:, None]
     if pairs.size == 0 and wall_rows.size == 0:
-        return pair_rates(scene)
+        # a packing whose grains do not touch yet (a fresh lattice): rate it as the dense bed
+        # it will settle into
+        return packing_rates(scene, reference_bed(scene))
     law = c.law
 
     def stiffness(youngs: float, xi: np.ndarray, me: np.ndarray) -> np.ndarray:

@@ -274,6 +274,33 @@ def lammps_params(coeffs: dict[str, Any], type_i: np.ndarray, type_j: np.ndarray
     return LammpsParams(K=get("K"), eta=get("eta"), x_t=get("x_t"), mu=get("mu"), floor=floor)
 
 
+def _single(params: Any) -> Any:
+    """A params object with scalar fields from one with length-1 arrays."""
+    from dataclasses import fields
+
+    kw = {f.name: (float(getattr(params, f.name)[0]) if f.name != "floor"
+                   else getattr(params, f.name)) for f in fields(params)}
+    return type(params)(**kw)
+
+
+def reference_tables(coeffs: dict[str, Any]) -> tuple[dict[tuple[int, int], Any], Any]:
+    """The deck's law for :class:`reference_impl.system.System`: ``contact`` as
+    ``{(type_i, type_j): LammpsParams | LinearParams}`` (every type pair of the deck, wall spheres
+    included) and ``wall_contact`` for the smooth wall (one params object, ``{grain type: params}``
+    with radius levels, or None without a smooth wall). With these the reference computes what
+    the LAMMPS deck computes (law ``lammps``, or ``linear`` for clumps)."""
+    pair_table = {(p.i, p.j): _single(lammps_params(coeffs, np.array([p.i]), np.array([p.j])))
+                  for p in coeffs["pairs"]}
+    wall_table = None
+    walls = coeffs["walls"]
+    if len(walls) == 1 and walls[0].grain_type is None:
+        wall_table = _single(lammps_params(coeffs, np.array([1])))
+    elif walls:
+        wall_table = {w.grain_type: _single(lammps_params(coeffs, np.array([w.grain_type])))
+                      for w in walls}
+    return pair_table, wall_table
+
+
 # --------------------------------------------------------------------------------------
 # Fidelity
 # --------------------------------------------------------------------------------------

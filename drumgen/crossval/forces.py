@@ -165,31 +165,6 @@ def random_state(packing: Packing, seed: int, *, speeds: tuple[float, float] = S
 # --------------------------------------------------------------------------------------
 
 
-def _lammps_tables(coeffs: dict[str, Any]) -> tuple[dict, Any]:
-    from drumgen.contact.lammps import lammps_params
-
-    pair_table = {}
-    for p in coeffs["pairs"]:
-        pair_table[(p.i, p.j)] = _single(lammps_params(coeffs, np.array([p.i]), np.array([p.j])))
-    wall_table = None
-    if coeffs["walls"]:
-        if len(coeffs["walls"]) == 1 and coeffs["walls"][0].grain_type is None:
-            wall_table = _single(lammps_params(coeffs, np.array([1])))
-        else:
-            wall_table = {w.grain_type: _single(lammps_params(coeffs, np.array([w.grain_type])))
-                          for w in coeffs["walls"]}
-    return pair_table, wall_table
-
-
-def _single(params: Any) -> Any:
-    """A params object with scalar fields from one with length-1 arrays."""
-    from dataclasses import fields
-
-    kw = {f.name: (float(getattr(params, f.name)[0]) if f.name != "floor"
-                   else getattr(params, f.name)) for f in fields(params)}
-    return type(params)(**kw)
-
-
 @dataclass(frozen=True)
 class ReferenceForces:
     """Reference forces on every atom (arrays by packing order): ``fx``, ``fy`` (N), ``tqz``
@@ -213,7 +188,7 @@ def lammps_reference_forces(scene: Scene, packing: Packing) -> ReferenceForces:
     coefficients (step 0, region wall velocity 0 as LAMMPS has it at setup), plus the per-atom
     scales of the bound."""
     from drumgen import derived
-    from drumgen.contact.lammps import coefficients, lammps_params
+    from drumgen.contact.lammps import coefficients, lammps_params, reference_tables
     from drumgen.engines.lammps_data import bond_table, rest_shape
     from drumgen.physics import active_effects
     from reference_impl import laws as L
@@ -224,7 +199,7 @@ def lammps_reference_forces(scene: Scene, packing: Packing) -> ReferenceForces:
 
     eff = active_effects(scene)
     coeffs = coefficients(scene, packing)
-    pair_table, wall_table = _lammps_tables(coeffs)
+    pair_table, wall_table = reference_tables(coeffs)
     g = packing.grain_mask
     wall = ~g
     mass = np.where(wall, np.inf, packing.mass)  # fix freeze: infinitely heavy wall spheres

@@ -297,8 +297,13 @@ def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int =
             wall_types=list(packing.wall_types))
     manifest["completed"] = False
     rundir.write_manifest(out, manifest)
-    result, rc, wall = execute(deck, entry=entry, ranks=ranks, log=log, total=n_steps,
-                               initial=start, progress=progress, desc=f"lammps {scene.name}")
+    try:
+        result, rc, wall = execute(deck, entry=entry, ranks=ranks, log=log, total=n_steps,
+                                   initial=start, progress=progress, desc=f"lammps {scene.name}")
+    except KeyboardInterrupt:
+        rundir.finish(out, manifest, completed=False,
+                      failure="interrupted (continue with drumgen run --resume)")
+        raise
     for w in result.warnings:
         _warn(f"LAMMPS {w}")
     if result.version:

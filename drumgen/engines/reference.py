@@ -1,0 +1,393 @@
+"""The reference engine: a scene translated into :mod:`reference_impl` objects, run in-process,
+with dumps in the shared format and the run directory of :mod:`drumgen.rundir`.
+
+Only the scene's active effects (:func:`drumgen.physics.active_effects`) become terms of the
+force loop: a frictionless scene never allocates or integrates ω, a scene without gravity has no
+gravity term, a scene without a wall no wall code.
+
+Law mapping (``contact.law``):
+- ``paper``: :class:`reference_impl.laws.PaperParams` with the scene's Y, γ_N, γ_S, μ; the wall
+  with its own parameters and the exact wall velocity Ω × contact point;
+- ``lammps``: the LAMMPS deck's own coefficients (:func:`drumgen.contact.lammps.coefficients`,
+  one K per type pair, the wall's own K) and LAMMPS's finite-difference wall velocity, so that
+  the reference runs exactly what the deck runs;
+- ``liggghts``: the LIGGGHTS deck's per-type-pair properties
+  (:func:`drumgen.contact.liggghts.pair_coefficients`) and the primitive wall's convention
+  (Ω × grain centre) or the exact one for a mesh wall;
+- ``linear``: :class:`reference_impl.laws.LinearParams` (the clumps' law).
+"""
+
+from __future__ import annotations
+
+import math
+import signal
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from drumgen import derived, physics, rundir
+from drumgen.dumps import DumpWriter, truncate_after
+from drumgen.errors import DrumgenError
+from drumgen.outputs import dump_columns
+from drumgen.packing import CLUMP_BONDS, Packing, make_packing
+from drumgen.progress import Progress
+from drumgen.scene import Scene
+
+DUMP_FILE = "dump.drum"
+ENERGY_FILE = "energy.csv"
+CHECKPOINT_FILE = "checkpoint.npz"
+ENGINE = "reference"
+
+#: Energy columns recorded per output interval (J).
+ENERGY_COLUMNS = ("kinetic_J", "rotational_J", "elastic_J", "gravity_J", "wall_work_J",
+                  "dissipated_normal_J", "dissipated_tangential_J", "dissipated_sliding_J",
+                  "dissipated_bond_J", "balance_residual_J")
+
+
+def version() -> str:
+    """reference_impl version (the drumgen version; it ships in the same distribution)."""
+    from drumgen import __version__
+
+    return f"reference_impl {__version__} (numpy {np.__version__})"
+
+
+# --------------------------------------------------------------------------------------
+# Translation
+# --------------------------------------------------------------------------------------
+
+
+def _law_params(scene: Scene, packing: Packing) -> tuple[Any, Any, str]:
+    """(grain contact params or {(ti, tj): params}, wall params or {type: params}, convention)."""
+    from reference_impl import laws
+
+    eff = physics.active_effects(scene)
+    c = scene.contact
+    wc = scene.drum.wall_contact
+    floor = c.normal_force_floor
+    damping = eff.has("normal_damping")
+    friction = eff.has("tangential_force")
+    wall_friction = eff.has("wall_tangential_force")
+    law = c.law
+    if law == "paper":
+        grain = laws.PaperParams(Y=c.youngs, gamma_n=c.gamma_n if damping else 0.0,
+                                 gamma_s=c.gamma_s if friction else 0.0,
+                                 mu=c.mu if friction else 0.0, floor=floor)
+        wall = None if wc is None else laws.PaperParams(
+            Y=wc.youngs, gamma_n=wc.gamma_n if damping else 0.0,
+            gamma_s=wc.gamma_s if wall_friction else 0.0, mu=wc.mu if wall_friction else 0.0,
+            floor=floor)
+        return grain, wall, "exact"
+    if law == "linear":
+        grain = laws.LinearParams(Y=c.youngs, gamma_n=c.gamma_n if damping else 0.0, floor=floor)
+        wall = None if wc is None else laws.LinearParams(
+            Y=wc.youngs, gamma_n=wc.gamma_n if damping else 0.0, floor=floor)
+        return grain, wall, "exact"
+    if law == "lammps":
+        from drumgen.contact import lammps as cl
+
+        coeffs = cl.coefficients(scene, packing)
+        fl = "zero" if coeffs["limit_damping"] else "none"
+
+        def lp(p: Any, fric: bool) -> Any:
+            return laws.LammpsParams(K=p.K, eta=p.eta if damping else 0.0,
+                                     x_t=p.x_t if fric else 0.0, mu=p.mu if fric else 0.0,
+                                     floor=fl)
+
+        grain_t = {(p.i, p.j): lp(p, friction) for p in coeffs["pairs"]}
+        wall_t: Any = None
+        if coeffs["walls"]:
+            by_type = {w.grain_type: w for w in coeffs["walls"]}
+            types = sorted({int(t) for t in packing.type[packing.grain_mask]})
+            wall_t = {t: lp(by_type.get(t, by_type.get(None)), wall_friction) for t in types}
+        return grain_t, wall_t, "lammps"
+    if law == "liggghts":
+        from drumgen.contact import liggghts as cg
+
+        props = cg.pair_coefficients(scene, packing)
+        nt = props["kn"].shape[0]
+
+        def gp(i: int, j: int, fric: bool) -> Any:
+            return laws.LiggghtsParams(
+                kn=float(props["kn"][i, j]),
+                gamman=float(props["gamman"][i, j]) if damping else 0.0,
+                gammat=float(props["gammat"][i, j]) if fric else 0.0,
+                mu=float(props["coefficientFriction"][i, j]) if fric else 0.0, floor=floor)
+
+        grain_t = {(i + 1, j + 1): gp(i, j, friction) for i in range(nt) for j in range(i, nt)}
+        wall_t = None
+        conv = "exact"
+        if scene.drum.wall == "smooth":
+            wt = cg.wall_type(scene)
+            types = sorted({int(t) for t in packing.type[packing.grain_mask]})
+            col = (wt or nt) - 1
+            wall_t = {t: gp(t - 1, col, wall_friction) for t in types}
+            conv = ("liggghts_primitive" if scene.engines.liggghts.wall_style == "primitive"
+                    else "exact")
+        return grain_t, wall_t, conv
+    raise DrumgenError(f"contact.law: {law!r} has no reference translation")
+
+
+def build_system(scene: Scene, packing: Packing, *, track_energy: bool = True) -> Any:
+    """The :class:`reference_impl.system.System` of a scene started from ``packing``."""
+    from reference_impl.system import FREE, PRESCRIBED, Particles, System
+    from reference_impl.walls import RigidRotation, SmoothDrum
+
+    eff = physics.active_effects(scene)
+    wall_mask = ~packing.grain_mask
+    motion = np.where(wall_mask, PRESCRIBED, FREE).astype(np.int64)
+    fixed_grains = packing.fixed & packing.grain_mask
+    if fixed_grains.any():
+        motion[fixed_grains] = PRESCRIBED
+    mass = np.where(wall_mask, np.inf, packing.mass)
+    rot = eff.has("rotation")
+    parts = Particles(
+        x=np.column_stack([packing.x, packing.y]), radius=packing.radius, mass=mass,
+        v=np.column_stack([packing.vx, packing.vy]), omega=packing.omegaz if rot else None,
+        type=packing.type, mol=packing.mol, motion=motion,
+        inertia_factor=derived.inertia_factor(scene),
+    )
+    grain, wall_params, convention = _law_params(scene, packing)
+    wall = None
+    if eff.has("smooth_wall"):
+        wall = SmoothDrum(scene.drum.radius, omega=scene.drum.omega, convention=convention)
+    prescribed = []
+    if wall_mask.any():
+        idx = np.flatnonzero(wall_mask)
+        omega = scene.drum.omega
+        if omega != 0.0:
+            omega = math.copysign(2.0 * math.pi / (2.0 * math.pi / abs(omega)), omega)
+        prescribed.append(RigidRotation(idx, np.column_stack([packing.x[idx], packing.y[idx]]),
+                                        omega=omega))
+    if fixed_grains.any():
+        # explicit fixed grains are held in place: a rigid "rotation" at zero rate
+        idx = np.flatnonzero(fixed_grains)
+        prescribed.append(RigidRotation(idx, np.column_stack([packing.x[idx], packing.y[idx]]),
+                                        omega=0.0))
+    bonds = None
+    if eff.has("bonds"):
+        bonds = _bonds(scene, packing, eff)
+    gravity = (0.0, -scene.gravity) if eff.has("gravity") else None
+    skin = scene.run.skin if scene.run.skin is not None else 0.2 * scene.grains.mean_radius()
+    return System(parts, contact=grain, wall=wall, wall_contact=wall_params if wall else None,
+                  gravity=gravity, bonds=bonds, prescribed=prescribed or None, skin=skin,
+                  rotation=rot, track_energy=track_energy)
+
+
+def _bonds(scene: Scene, packing: Packing, eff: physics.Effects) -> Any:
+    """The clumps' springs: α (C − r) + γ_b v_rel along each bond, γ_b = γ_Sp m/2 with m the
+    corner's mass (edges) or the scene's choice (spokes); rest lengths from the packing."""
+    from reference_impl.bonds import Bonds
+
+    assert scene.bonds is not None
+    gsp = scene.bonds.gamma_sp if eff.has("bond_damping") else 0.0
+    ii, jj, rest, gam = [], [], [], []
+    for m in np.unique(packing.mol[packing.mol > 0]):
+        members = np.flatnonzero(packing.mol == m)
+        for a, b, frac in CLUMP_BONDS:
+            ia, ib = members[a], members[b]
+            ii.append(ia)
+            jj.append(ib)
+            rest.append(math.hypot(packing.x[ia] - packing.x[ib], packing.y[ia] - packing.y[ib]))
+            if frac == 1.0:
+                m_i = packing.mass[ia]
+            else:
+                m_i = packing.mass[ia] if scene.grains.spoke_damping_mass == "corner" else (
+                    packing.mass[ib])
+            gam.append(gsp * m_i / 2.0)
+    return Bonds.create(np.array(ii), np.array(jj), np.array(rest), scene.bonds.alpha,
+                        np.array(gam))
+
+
+def build_integrator(scene: Scene, dt: float | None = None) -> Any:
+    """Velocity Verlet (LAMMPS's order) or Gear with the scene's stored values."""
+    from reference_impl.integrators import Gear, VelocityVerlet
+
+    step = scene.run.dt if dt is None else dt
+    if scene.run.integrator == "verlet":
+        return VelocityVerlet(step)
+    return Gear(step, q=scene.run.gear_values, q_rot=scene.run.gear_rotation_values)
+
+
+# --------------------------------------------------------------------------------------
+# Frames
+# --------------------------------------------------------------------------------------
+
+
+def frame_arrays(sim: Any, packing: Packing) -> dict[str, np.ndarray]:
+    """Per-atom columns of the current state (id order = packing order)."""
+    st = sim.state
+    n = packing.n
+    zero = np.zeros(n)
+    w = st.W if st.W is not None else zero
+    tq = st.T if st.T is not None else zero
+    return {
+        "id": packing.id, "type": packing.type, "mol": packing.mol, "radius": packing.radius,
+        "mass": packing.mass, "x": st.x[:, 0], "y": st.x[:, 1], "z": zero, "vx": st.v[:, 0],
+        "vy": st.v[:, 1], "vz": zero, "omegaz": w, "fx": st.f[:, 0], "fy": st.f[:, 1],
+        "fz": zero, "tqz": tq,
+    }
+
+
+# --------------------------------------------------------------------------------------
+# Running
+# --------------------------------------------------------------------------------------
+
+
+def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int = 1,
+        resume: bool = False, allow_unstable_dt: bool = False, progress: bool = True,
+        templates: Path | None = None, start: Packing | None = None,
+        extra_columns: tuple[str, ...] = ()) -> dict[str, Any]:
+    """Run ``scene`` with the reference DEM into the run directory ``out``; returns the
+    manifest. ``start``: the initial state (default: the shared settled state).
+    ``ranks`` must be 1 (the reference is serial; scale out with LAMMPS on MPI ranks)."""
+    from reference_impl.simulation import Simulation
+
+    if ranks != 1:
+        raise DrumgenError(f"--ranks: {ranks} (the reference engine is serial; allowed: 1; "
+                           "use --engine lammps for MPI runs)")
+    del templates
+    out = rundir.prepare(Path(out), scene, scene_path, resume=resume)
+    if start is None:
+        from drumgen.settle import start_state
+
+        start = start_state(scene)
+    _report, warning = physics.check_time_step(scene, start, allow_unstable=allow_unstable_dt)
+    if warning:
+        sys.stderr.write(f"warning: {warning}\n")
+    columns = dump_columns(scene, extra_columns)
+    system = build_system(scene, start)
+    integrator = build_integrator(scene)
+    ck_path = out / CHECKPOINT_FILE
+    dump_path = out / DUMP_FILE
+    energy_path = out / ENERGY_FILE
+    n_total = scene.run.n_steps
+    if resume:
+        manifest = rundir.read_manifest(out)
+        if manifest.get("completed"):
+            return manifest
+        if not ck_path.exists():
+            raise DrumgenError(f"--resume: {out} has no {CHECKPOINT_FILE} to continue from")
+        with np.load(ck_path) as data:
+            ck = {k: data[k] for k in data.files}
+        sim = Simulation.from_checkpoint(system, integrator, ck)
+        truncate_after(dump_path, sim.step)
+        _truncate_csv(energy_path, sim.step)
+        writer = DumpWriter(dump_path, columns, append=True)
+        energy_fh = open(energy_path, "a")  # noqa: SIM115 - closed below
+        wall_before = float(manifest.get("wall_s") or 0.0)
+    else:
+        sim = Simulation(system, integrator)
+        manifest = rundir.base_manifest(
+            scene, ENGINE, version(), particles=start.n, wall_types=list(start.wall_types),
+            dumps=[DUMP_FILE], energy=ENERGY_FILE, integrator=type(integrator).__name__,
+            effects=physics.active_effects(scene).names(), reference_effects=system.effects)
+        rundir.write_manifest(out, manifest)
+        writer = DumpWriter(dump_path, columns)
+        energy_fh = open(energy_path, "w")  # noqa: SIM115 - closed below
+        energy_fh.write("step,time_s," + ",".join(ENERGY_COLUMNS) + "\n")
+        wall_before = 0.0
+    dump_every = scene.outputs.dump_every
+    ck_every = scene.run.checkpoint_every or 0
+    tick = math.gcd(dump_every, 1000 if n_total >= 1000 else max(1, n_total))
+    if ck_every:
+        tick = math.gcd(tick, ck_every)
+    box = start.box
+
+    def write_frame(s: Any) -> None:
+        writer.write_frame(s.step, box, frame_arrays(s, start), time=s.step * s.dt)
+        e = s.energy() if system.track_energy else {}
+        energy_fh.write(f"{s.step},{s.step * s.dt!r}," + ",".join(
+            repr(float(e.get(k, math.nan))) for k in ENERGY_COLUMNS) + "\n")
+        energy_fh.flush()
+
+    def save_checkpoint(s: Any) -> None:
+        tmp = ck_path.with_name(".checkpoint.tmp.npz")
+        np.savez(tmp, **s.checkpoint())
+        tmp.replace(ck_path)
+
+    bar = Progress(n_total, f"reference {scene.name}", enabled=progress, initial=sim.step)
+
+    def callback(s: Any) -> None:
+        if s.step % dump_every == 0:
+            write_frame(s)
+        if ck_every and s.step % ck_every == 0:
+            save_checkpoint(s)
+        bar.update_to(s.step)
+
+    if not resume:
+        write_frame(sim)
+    failure: str | None = None
+    t0 = time.perf_counter()
+    try:
+        sim.run(n_total - sim.step, every=tick, callback=callback)
+    except KeyboardInterrupt:
+        failure = f"interrupted at step {sim.step}"
+        save_checkpoint(sim)
+    finally:
+        wall = time.perf_counter() - t0
+        bar.close()
+        writer.close()
+        energy_fh.close()
+    manifest["steps"] = int(sim.step)
+    manifest["wall_s"] = wall_before + wall
+    manifest["timestep_s"] = scene.run.dt
+    done = failure is None and sim.step >= n_total
+    if done and ck_every == 0 and ck_path.exists():
+        ck_path.unlink()
+    return rundir.finish(out, manifest, completed=done, failure=failure)
+
+
+def _truncate_csv(path: Path, step: int) -> None:
+    """Keep the header and the rows of ``path`` whose first field (a step) is <= ``step``."""
+    if not path.exists():
+        return
+    lines = path.read_text().splitlines(keepends=True)
+    kept = [lines[0]] + [ln for ln in lines[1:] if ln.split(",", 1)[0].isdigit()
+                         and int(ln.split(",", 1)[0]) <= step]
+    path.write_text("".join(kept))
+
+
+def settle(scene: Scene, packing: Packing, out_path: Path, *, progress: bool = True) -> Path:
+    """Settle ``packing`` under gravity with the drum at rest (the reference as settler; the
+    default settler is LAMMPS). Stops at ``settle.duration`` or when the mean kinetic energy per
+    grain falls below ``settle.ke_per_grain``; writes the settled state as a packing dump."""
+    from reference_impl.simulation import Simulation
+
+    assert scene.settle is not None
+    still = scene.model_copy(update={"drum": scene.drum.model_copy(update={"omega": 0.0})})
+    dt = scene.settle.dt or scene.run.dt
+    system = build_system(still, packing, track_energy=False)
+    sim = Simulation(system, build_integrator(still, dt))
+    n_max = max(1, round(scene.settle.duration / dt))
+    every = max(1, min(1000, n_max))
+    grains = packing.grain_mask
+    n_grains = max(1, int(grains.sum()))
+    threshold = scene.settle.ke_per_grain
+    bar = Progress(n_max, f"settle {scene.name} (reference)", enabled=progress)
+    old = signal.getsignal(signal.SIGINT)
+    try:
+        while sim.step < n_max:
+            sim.run(min(every, n_max - sim.step))
+            bar.update_to(sim.step)
+            if threshold is not None:
+                v = sim.state.v[grains]
+                ke = 0.5 * float(np.sum(packing.mass[grains] * np.sum(v * v, axis=1)))
+                if ke / n_grains < threshold:
+                    break
+    finally:
+        bar.close()
+        signal.signal(signal.SIGINT, old)
+    st = sim.state
+    w = st.W if st.W is not None else np.zeros(packing.n)
+    settled = packing.with_state(st.x[:, 0].copy(), st.x[:, 1].copy(), st.v[:, 0].copy(),
+                                 st.v[:, 1].copy(), np.array(w, copy=True))
+    settled.write(out_path, step=0)
+    return Path(out_path)
+
+
+def initial_packing(scene: Scene) -> Packing:
+    """The generated (unsettled) packing of a scene."""
+    return make_packing(scene)
