@@ -239,10 +239,11 @@ def frame_arrays(sim: Any, packing: Packing) -> dict[str, np.ndarray]:
 def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int = 1,
         resume: bool = False, allow_unstable_dt: bool = False, progress: bool = True,
         templates: Path | None = None, start: Packing | None = None,
-        extra_columns: tuple[str, ...] = ()) -> dict[str, Any]:
+        extra_columns: tuple[str, ...] = (), track_energy: bool = True) -> dict[str, Any]:
     """Run ``scene`` with the reference DEM into the run directory ``out``; returns the
     manifest. ``start``: the initial state (default: the shared settled state).
-    ``ranks`` must be 1 (the reference is serial; scale out with LAMMPS on MPI ranks)."""
+    ``ranks`` must be 1 (the reference is serial; scale out with LAMMPS on MPI ranks).
+    ``track_energy``: keep the energy ledger (``energy.csv``; off in throughput benchmarks)."""
     from reference_impl.simulation import Simulation
 
     if ranks != 1:
@@ -258,7 +259,7 @@ def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int =
     if warning:
         sys.stderr.write(f"warning: {warning}\n")
     columns = dump_columns(scene, extra_columns)
-    system = build_system(scene, start)
+    system = build_system(scene, start, track_energy=track_energy)
     integrator = build_integrator(scene)
     ck_path = out / CHECKPOINT_FILE
     dump_path = out / DUMP_FILE

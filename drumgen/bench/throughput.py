@@ -1,0 +1,216 @@
+"""``drumgen bench throughput``: particle-steps per second of the reference DEM (Verlet,
+Gear-6, with and without friction) beside LAMMPS on one rank, on the identical scene and work,
+measured in the same run; plus LAMMPS and LIGGGHTS on 1 and 2 ranks at 2400 grains.
+
+The scene is the ``poeschel1995-spheres`` preset with the drum scaled to keep its filling at N
+grains and the ``lammps`` contact law, so that the reference computes exactly what the deck
+computes. Every engine starts from the same settled bed (settled once by LAMMPS for
+:data:`SETTLE_S` s and cached). Dumps are off (one frame at the start and end). LAMMPS's rate is
+from its own loop time; the reference's from the wall time of its time loop.
+
+Reported as ratios to LAMMPS measured in the same run, never as timed assertions. Outputs:
+``throughput.csv``, ``throughput.md``, ``throughput.png`` (cost per particle-step against N).
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import shutil
+import tomllib
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from drumgen import physics
+from drumgen.atomic import atomic_path, write_text
+from drumgen.presets import preset_text
+from drumgen.scene import Scene, scene_from_dict
+
+#: Settling time of the benchmark beds (s): enough for the lattice to fall and compact into a
+#: bed with ~2 contacts per grain (the reference's bench measured this at 0.16 s for 2400).
+SETTLE_S = 0.16
+
+SIZES = (2000, 10000, 20000)
+
+#: Particle-steps per measurement: ~10 s at 6e6 particle-steps/s.
+WORK = 6e7
+
+
+def bench_scene(n: int, steps: int, *, friction: bool = True, integrator: str = "verlet",
+                dt: float | None = None) -> Scene:
+    """The spheres preset at ``n`` grains (drum radius × √(n/2400)), the ``lammps`` law, no dumps
+    between the first and last step, settling for :data:`SETTLE_S`."""
+    data = copy.deepcopy(tomllib.loads(preset_text("poeschel1995-spheres")))
+    data["name"] = f"bench-{n}"
+    data["grains"]["count"] = n
+    data["drum"]["radius"] = data["drum"]["radius"] * math.sqrt(n / 2400.0)
+    data["contact"]["law"] = "lammps"
+    data["run"].pop("duration", None)
+    data["run"]["steps"] = steps
+    if integrator != "verlet":
+        data["run"]["integrator"] = "gear"
+        data["run"]["gear_values"] = int(integrator[-1])
+    if dt is not None:
+        data["run"]["dt"] = dt
+    data["settle"] = {"duration": SETTLE_S, "dt": 2e-6}
+    data["outputs"] = {"dump_every": steps, "observables": []}
+    if not friction:
+        data["effects"] = {"friction": False}
+    return scene_from_dict(data, label="<bench>")
+
+
+def _settled(n: int, steps: int) -> Any:
+    from drumgen.settle import start_state
+
+    return start_state(bench_scene(n, steps))
+
+
+def _reference(scene: Scene, packing: Any, out: Path) -> dict[str, Any]:
+    from drumgen.engines import reference
+
+    if out.exists():
+        shutil.rmtree(out)
+    return reference.run(scene, out, start=packing, progress=False, track_energy=False)
+
+
+def _lammps(scene: Scene, packing: Any, out: Path, ranks: int = 1) -> dict[str, Any]:
+    from drumgen.engines import lammps
+
+    if out.exists():
+        shutil.rmtree(out)
+    return lammps.run(scene, out, packing=packing, ranks=ranks, progress=False)
+
+
+def run(out: Path, *, full: bool = False, sizes: tuple[int, ...] = SIZES,
+        work: float = WORK, parallel: bool = True) -> dict[str, Any]:
+    """Run the throughput benchmark into ``out``; returns a summary dict."""
+    from drumgen.progress import Progress
+
+    out = Path(out)
+    work = work * (3 if full else 1)
+    scratch = out / "runs"
+    rows: list[dict[str, Any]] = []
+    bar = Progress(len(sizes) * 4, "bench throughput (runs)")
+    for n in sizes:
+        steps = max(200, int(work / n))
+        packing = _settled(n, steps)
+        base = bench_scene(n, steps)
+        m = _lammps(base, packing, scratch / f"lammps-{n}")
+        lammps_rate = n * m["steps"] / m["loop_s"] if m.get("loop_s") else m["particle_steps_per_s"]
+        rows.append(_row("lammps-verlet", n, lammps_rate, base, "verlet", lammps_rate))
+        bar.update_to(len(rows))
+        for label, scene in (
+            ("reference-verlet", base),
+            ("reference-verlet-frictionless", bench_scene(n, steps, friction=False)),
+        ):
+            r = _reference(scene, packing, scratch / f"{label}-{n}")
+            rows.append(_row(label, n, r["particle_steps_per_s"], scene, "verlet", lammps_rate))
+            bar.update_to(len(rows))
+        dt6 = physics.critical_time_step(base, packing, integrator="gear6").dt_crit / 4
+        g6 = bench_scene(n, max(200, steps // 2), integrator="gear6", dt=dt6)
+        r = _reference(g6, packing, scratch / f"reference-gear6-{n}")
+        rows.append(_row("reference-gear6", n, r["particle_steps_per_s"], g6, "gear6",
+                         lammps_rate))
+        bar.update_to(len(rows))
+    bar.close()
+    table = pd.DataFrame(rows)
+    engines: dict[str, Any] = {}
+    if parallel:
+        engines = _parallel(out)
+    _write(out, table, engines)
+    shutil.rmtree(scratch, ignore_errors=True)
+    ref = table[table.method == "reference-verlet"].set_index("n")
+    small, large = min(sizes), max(sizes)
+    summary = {
+        "csv": str(out / "throughput.csv"),
+        "ratio_verlet_to_lammps_at_smallest": float(ref.loc[small, "ratio_to_lammps"]),
+        "cost_growth_largest_over_smallest": float(
+            ref.loc[large, "cost_per_particle_step_s"]
+            / ref.loc[small, "cost_per_particle_step_s"]),
+        "frictionless_speedup": _frictionless_speedup(table),
+        **{k: v for k, v in engines.items() if not isinstance(v, list | dict)},
+    }
+    return summary
+
+
+def _row(method: str, n: int, rate: float, scene: Scene, integ: str,
+         lammps_rate: float) -> dict[str, Any]:
+    dt_crit = physics.critical_time_step(scene, physics.reference_bed(scene),
+                                         integrator=integ).dt_crit
+    cost = 1.0 / rate
+    return {
+        "method": method, "n": n, "particle_steps_per_s": rate,
+        "cost_per_particle_step_s": cost, "ratio_to_lammps": rate / lammps_rate,
+        "dt_crit_s": dt_crit,
+        # cost of one simulated second of n grains at dt_crit / 4
+        "cost_per_simulated_s_at_quarter_dt_crit_s": cost * n / (dt_crit / 4),
+    }
+
+
+def _frictionless_speedup(table: pd.DataFrame) -> float:
+    a = table[table.method == "reference-verlet"].set_index("n")["particle_steps_per_s"]
+    b = table[table.method == "reference-verlet-frictionless"].set_index("n")[
+        "particle_steps_per_s"]
+    return float((b / a).mean())
+
+
+def _parallel(out: Path) -> dict[str, Any]:
+    """LAMMPS and LIGGGHTS decks at 2400 grains on 1 and 2 ranks (their own benchmarks)."""
+    res: dict[str, Any] = {}
+    try:
+        from drumgen.bench import lammps_throughput
+
+        lam = lammps_throughput.run(out / "lammps_ranks")
+        res["lammps_2_over_1_ranks"] = lam.get("speedup_2_over_1")
+        res["lammps_ranks"] = lam.get("results")
+    except Exception as exc:  # a missing engine is reported, not fatal
+        res["lammps_ranks_error"] = f"{type(exc).__name__}: {exc}"
+    try:
+        from drumgen.bench import liggghts_throughput
+
+        lig = liggghts_throughput.run(out / "liggghts_ranks")
+        res["liggghts_ranks"] = lig.get("results")
+        res["liggghts_2_over_1_ranks"] = lig.get("speedup_2_over_1")
+    except Exception as exc:
+        res["liggghts_ranks_error"] = f"{type(exc).__name__}: {exc}"
+    return res
+
+
+def _write(out: Path, table: pd.DataFrame, engines: dict[str, Any]) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    with atomic_path(out / "throughput.csv") as tmp:
+        table.to_csv(tmp, index=False)
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for method, grp in table.groupby("method"):
+        ax.plot(grp["n"], grp["cost_per_particle_step_s"] * 1e9, "o-", label=method)
+    ax.set_xscale("log")
+    ax.set_xlabel("grains N")
+    ax.set_ylabel("cost per particle-step (ns)")
+    ax.set_title("throughput (lower is faster), measured in one run")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    with atomic_path(out / "throughput.png") as tmp:
+        fig.savefig(tmp, format="png", dpi=120)
+    plt.close(fig)
+    lines = ["# Throughput (particle-steps per second), measured in one run", "",
+             "| method | N | particle-steps/s | ratio to LAMMPS (1 rank) | cost per simulated s "
+             "at dt_crit/4 (s) |", "|---|---|---|---|---|"]
+    for r in table.itertuples():
+        per_s = r.cost_per_simulated_s_at_quarter_dt_crit_s
+        lines.append(f"| {r.method} | {r.n} | {r.particle_steps_per_s:.3g} | "
+                     f"{r.ratio_to_lammps:.2f} | {per_s:.3g} |")
+    lines += ["", "## Parallel decks at 2400 grains", ""]
+    for key in ("lammps_ranks", "liggghts_ranks"):
+        for item in engines.get(key) or []:
+            lines.append(f"- {key.split('_')[0]}: {item}")
+    for key in ("lammps_2_over_1_ranks", "liggghts_2_over_1_ranks", "lammps_ranks_error",
+                "liggghts_ranks_error"):
+        if key in engines:
+            lines.append(f"- {key}: {engines[key]}")
+    write_text(out / "throughput.md", "\n".join(lines) + "\n")
