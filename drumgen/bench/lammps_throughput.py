@@ -38,11 +38,15 @@ def bench_scene(n: int = 2400, steps: int = DEFAULT_STEPS) -> Scene:
 
 
 def run(out_dir: Path, n: int = 2400, ranks: tuple[int, ...] = (1, 2), *,
-        steps: int = DEFAULT_STEPS, full: bool = False) -> dict[str, Any]:
-    """Measure the deck's throughput on each rank count; writes ``out_dir/lammps_throughput.json``
-    and returns ``{"n", "steps", "results": [{"ranks", "loop_s", "particle_steps_per_s"}],
-    "speedup_2_over_1", "target", "passed"}`` (``passed``: speedup ≥ 1.8 when both 1 and 2
-    ranks were measured). ``full`` runs 4× longer."""
+        steps: int = DEFAULT_STEPS, repeats: int = 2, full: bool = False) -> dict[str, Any]:
+    """Measure the deck's throughput on each rank count, ``repeats`` times interleaved (the best
+    of them counts: other processes on a shared machine only ever slow a run down); writes
+    ``out_dir/lammps_throughput.json`` and returns ``{"n", "steps", "results": [{"ranks",
+    "particle_steps_per_s", "all_particle_steps_per_s", "cpu_use_percent"}],
+    "speedup_2_over_1", "target", "passed"}`` (``passed``: speedup ≥ 1.8 when both 1 and 2 ranks
+    were measured). ``full`` runs 4× longer."""
+    import shutil
+
     from drumgen.engines import lammps
     from drumgen.settle import start_state
 
@@ -51,22 +55,33 @@ def run(out_dir: Path, n: int = 2400, ranks: tuple[int, ...] = (1, 2), *,
     steps = steps * (4 if full else 1)
     scene = bench_scene(n, steps)
     packing = start_state(scene)
-    results = []
-    for r in ranks:
-        run_dir = out_dir / f"ranks-{r}"
-        if run_dir.exists():
-            import shutil
-
-            shutil.rmtree(run_dir)
-        manifest = lammps.run(scene, run_dir, ranks=r, progress=False, packing=packing)
-        atoms = int(manifest["particles"])
-        loop = float(manifest["loop_s"])
-        results.append({"ranks": r, "atoms": atoms, "loop_s": loop, "wall_s": manifest["wall_s"],
-                        "particle_steps_per_s": atoms * steps / loop if loop > 0 else 0.0})
+    rates: dict[int, list[float]] = {r: [] for r in ranks}
+    cpu: dict[int, list[float]] = {r: [] for r in ranks}
+    for _ in range(repeats):
+        for r in ranks:
+            run_dir = out_dir / f"ranks-{r}"
+            if run_dir.exists():
+                shutil.rmtree(run_dir)
+            manifest = lammps.run(scene, run_dir, ranks=r, progress=False, packing=packing)
+            loop = float(manifest["loop_s"])
+            rates[r].append(int(manifest["particles"]) * steps / loop if loop > 0 else 0.0)
+            cpu[r].append(_cpu_use(run_dir / "log.lammps"))
+    results = [{"ranks": r, "atoms": packing.n, "particle_steps_per_s": max(rates[r]),
+                "all_particle_steps_per_s": rates[r], "cpu_use_percent": cpu[r]}
+               for r in ranks]
     by = {row["ranks"]: row["particle_steps_per_s"] for row in results}
     speedup = by[2] / by[1] if 1 in by and 2 in by and by[1] > 0 else None
     out = {"engine": "lammps", "engine_version": lammps.version(), "n": n, "steps": steps,
-           "results": results, "speedup_2_over_1": speedup, "target": 1.8,
+           "repeats": repeats, "results": results, "speedup_2_over_1": speedup, "target": 1.8,
            "passed": None if speedup is None else bool(speedup >= 1.8)}
     (out_dir / "lammps_throughput.json").write_text(json.dumps(out, indent=2) + "\n")
     return out
+
+
+def _cpu_use(log: Path) -> float:
+    """LAMMPS's "NN% CPU use" of the last run in ``log`` (below 100 % per rank: the rank waited
+    for the CPU, i.e. other processes shared the machine)."""
+    import re
+
+    found = re.findall(r"^([0-9.]+)% CPU use", log.read_text(), flags=re.M)
+    return float(found[-1]) if found else float("nan")

@@ -422,7 +422,8 @@ def _mass_detail(scene: Scene) -> str:
 
         if clump_model(scene) == "rigid":
             return ("sphere masses from the data file; fix rigid sums them into body masses and "
-                    "inertia (spheres' own 0.4 m r^2 included in 3D)")
+                    "inertia (3D slab: each sphere's own 0.4 m r^2 included, also for the disc "
+                    "rule)")
     if scene.grains.shape_2d == "sphere":
         return ("3D slab (all z = 0): m = 4/3 pi r^3 rho from the data file, I = 0.4 m r^2 "
                 "(nve/sphere)")

@@ -115,7 +115,10 @@ def version() -> str:
 
 
 def dimension(scene: Scene) -> int:
-    """3 (a slab) for the sphere rule, 2 for the disc rule (see :mod:`liggghts_data`)."""
+    """3 (a slab) for the sphere rule, 2 for the disc rule (see :mod:`liggghts_data`); rigid
+    clumps always 3 (``fix rigid`` computes 3D body inertia either way and warns in 2D)."""
+    if scene.grains.model == "clumps" and liggghts_clumps.clump_model(scene) == "rigid":
+        return 3
     return 3 if scene.grains.shape_2d == "sphere" else 2
 
 

@@ -144,7 +144,8 @@ def _scales(scene: Scene, packing: Packing, pair_table: dict, wall_table: dict |
             drum: Any, mass: np.ndarray, omega: np.ndarray | None, bonds: Any, st: Any,
             L: Any) -> tuple:
     """Σ|F_term|, Σ|τ_term| per atom and the contact counts (pairs, wall, sliding, viscous,
-    bonds), with LIGGGHTS's geometry (r = sqrt(dx dx + dy dy), n = d (1/r))."""
+    bonds), with LIGGGHTS's geometry (r = sqrt(dx dx + dy dy), n = d (1/r)); a contact's terms
+    are its elastic, damping and tangential forces (:func:`_term_size`)."""
     from scipy.spatial import cKDTree
 
     n = packing.n
@@ -181,7 +182,7 @@ def _scales(scene: Scene, packing: Packing, pair_table: dict, wall_table: dict |
         res = law(xi[sel], nvec, v[a] - v[b], omega[a] if omega is not None else None,
                   omega[b] if omega is not None else None, r[a], r[b],
                   L.effective_mass(mass[a], mass[b]), L.effective_radius(r[a], r[b]), params)
-        mag = np.hypot(res.F_n, res.F_t if res.F_t is not None else 0.0)
+        mag = _term_size(res)
         sf += np.bincount(a, mag, n) + np.bincount(b, mag, n)
         if res.torque_i is not None:
             stq += np.bincount(a, np.abs(res.torque_i), n) + np.bincount(b, np.abs(res.torque_j), n)
@@ -200,7 +201,7 @@ def _scales(scene: Scene, packing: Packing, pair_table: dict, wall_table: dict |
             res = law(wc.xi[sel], wc.n[sel], v[kk] - wc.v_wall[sel],
                       omega[kk] if omega is not None else None, None, r[kk], drum.R_wall,
                       mass[kk], r[kk], params, wall=True)
-            mag = np.hypot(res.F_n, res.F_t if res.F_t is not None else 0.0)
+            mag = _term_size(res)
             np.add.at(sf, kk, mag)
             if res.torque_i is not None:
                 np.add.at(stq, kk, np.abs(res.torque_i))
@@ -216,6 +217,17 @@ def _scales(scene: Scene, packing: Packing, pair_table: dict, wall_table: dict |
     if "gravity" in _effects(scene):
         sf += np.where(g, packing.mass * scene.gravity, 0.0)
     return sf, stq, int(i.size) - int((~g[i] | ~g[j]).sum()), n_wall, sliding, viscous, n_bonds
+
+
+def _term_size(res: Any) -> np.ndarray:
+    """|F_el| + |F_n - F_el| + |F_t| of each contact (N): the elastic and damping parts of the
+    normal force are separate terms (each rounded on its own); with strong damping they nearly
+    cancel in F_n, so the net |F| would understate the rounding scale (measured: 15 eps of the
+    net on the settled `small` bed with random velocities, 5 eps with the parts)."""
+    f_el = np.abs(res.F_n_elastic)
+    f_damp = np.abs(res.F_n - res.F_n_elastic)
+    f_t = np.abs(res.F_t) if res.F_t is not None else 0.0
+    return f_el + f_damp + f_t
 
 
 def _effects(scene: Scene) -> Any:

@@ -50,6 +50,9 @@ PRESET_CASES = {
     "small-disc-rough-levels": lambda: scene_of(
         "small", grains__shape_2d="disc", grains__thickness=0.002, drum__wall="rough",
         drum__wall_sphere_radius=0.0005, contact__radius_levels=4),
+    # fix rigid warns in 2D: rigid clumps always run as the 3D slab
+    "clumps-rigid-disc": lambda: with_clump_model(
+        small_clumps(grains__shape_2d="disc", grains__thickness=0.003), "rigid"),
 }
 
 
@@ -75,6 +78,26 @@ def test_preset_deck_runs_clean(case: str, tmp_path: Path) -> None:
     # masses through the density column: m/V*V is m to 2 ulp
     np.testing.assert_allclose(frame["mass"][g], packing.mass[g], rtol=2 * EPS, atol=0)
     assert np.all(frame["z"] == 0.0)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["small", "poeschel1995-spheres", "poeschel1995-clumps"])
+def test_preset_from_the_settled_state(name: str, tmp_path: Path) -> None:
+    """The preset itself (settled by LAMMPS, cached; minutes the first time) for 300 steps."""
+    pytest.importorskip("drumgen.engines.lammps", reason="the LAMMPS settler is not built yet")
+    from drumgen.presets import preset_path
+    from drumgen.scene import load_scene, scene_from_dict
+    from drumgen.settle import start_state
+
+    scene = load_scene(preset_path(name))
+    packing = start_state(scene)
+    data = scene.model_dump(mode="json", exclude_none=True)
+    data["run"].pop("duration", None)
+    data["run"]["steps"] = 300
+    short = scene_from_dict(data)
+    manifest = liggghts.run(short, tmp_path / "p", progress=False, packing=packing)
+    assert manifest["completed"], manifest["failure"]
+    assert manifest["warnings"] == []
 
 
 def test_two_ranks(tmp_path: Path) -> None:
@@ -153,101 +176,58 @@ def _force_scene():  # type: ignore[no-untyped-def]
     })
 
 
-def reference_forces(scene, packing):  # type: ignore[no-untyped-def]
-    """Forces and torques of the reference's `liggghts` law on ``packing`` with LIGGGHTS's
-    per-type-pair coefficients (drumgen.contact.liggghts) and the primitive wall's convention
-    (wall velocity at the grain centre), plus gravity; and per grain the sum of |F_contact|.
-
-    Geometry as LIGGGHTS computes it: r = sqrt(dx dx + dy dy), n = d (1/r), xi = (R_i + R_j) - r
-    (np.hypot differs by an ulp, which the overlap's cancellation turns into ~100 eps of force).
-    This is the seam for ``drumgen.crossval.forces`` once it lands."""
-    from drumgen.contact import liggghts as cat
-    from reference_impl import laws
-    from reference_impl.walls import SmoothDrum
-
-    co = cat.pair_coefficients(scene, packing)
-    typ = packing.type - 1
-    wt = cat.wall_type(scene) - 1
-    x = np.column_stack([packing.x, packing.y])
-    v = np.column_stack([packing.vx, packing.vy])
-    om, rad, m = packing.omegaz, packing.radius, packing.mass
-    n_atoms = packing.n
-    force = np.zeros((n_atoms, 2))
-    torque = np.zeros(n_atoms)
-    scale = np.zeros(n_atoms)
-    i, j = np.triu_indices(n_atoms, 1)
-    d = x[i] - x[j]
-    dist = np.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1])
-    xi = (rad[i] + rad[j]) - dist
-    hit = xi > 0
-    i, j, d, dist, xi = i[hit], j[hit], d[hit], dist[hit], xi[hit]
-    normal = d * (1.0 / dist)[:, None]
-
-    def params(a, b):  # type: ignore[no-untyped-def]
-        return laws.LiggghtsParams(kn=co["kn"][a, b], gamman=co["gamman"][a, b],
-                                   gammat=co["gammat"][a, b], mu=co["coefficientFriction"][a, b])
-
-    res = laws.liggghts(xi, normal, v[i] - v[j], om[i], om[j], rad[i], rad[j],
-                        laws.effective_mass(m[i], m[j]), laws.effective_radius(rad[i], rad[j]),
-                        params(typ[i], typ[j]))
-    tang = np.column_stack([-normal[:, 1], normal[:, 0]])
-    fv = res.F_n[:, None] * normal + res.F_t[:, None] * tang
-    np.add.at(force, i, fv)
-    np.add.at(force, j, -fv)
-    np.add.at(torque, i, res.torque_i)
-    np.add.at(torque, j, res.torque_j)
-    mag = np.hypot(fv[:, 0], fv[:, 1])
-    np.add.at(scale, i, mag)
-    np.add.at(scale, j, mag)
-    sliding = [int(res.sliding.sum()), int((~res.sliding).sum())]
-    drum = SmoothDrum(R=scene.drum.radius, omega=scene.drum.omega, convention="liggghts_primitive")
-    wc = drum.contacts(packing.x, packing.y, rad)
-    k = wc.index
-    wres = laws.liggghts(wc.xi, wc.n, v[k] - wc.v_wall, om[k], None, rad[k], None, m[k], rad[k],
-                         params(typ[k], wt), wall=True)
-    wt_vec = np.column_stack([-wc.n[:, 1], wc.n[:, 0]])
-    wfv = wres.F_n[:, None] * wc.n + wres.F_t[:, None] * wt_vec
-    np.add.at(force, k, wfv)
-    np.add.at(torque, k, wres.torque_i)
-    np.add.at(scale, k, np.hypot(wfv[:, 0], wfv[:, 1]))
-    force[:, 1] -= m * scene.gravity
-    scale += m * scene.gravity
-    counts = {"pairs": int(hit.sum()), "wall": int(k.size),
-              "sliding": sliding[0] + int(wres.sliding.sum()),
-              "viscous": sliding[1] + int((~wres.sliding).sum())}
-    return force, torque, scale, counts
-
-
 def test_forces_agree_with_the_reference_liggghts_law(tmp_path: Path) -> None:
-    """Tier 1: LIGGGHTS run 0 against the reference's `liggghts` law on a packing with contacts
-    (grain-grain and wall) and seeded random v (1e-3..1e-1 m/s) and omega; at least 20 % of the
-    contacts in each Coulomb branch. Bound per grain: |dF| <= 8 eps sum |F_contact| (the net
-    force of a bed grain cancels; a bound relative to it would mean nothing); torques alike with
-    the arm R."""
+    """Tier 1 with the harness's function and bound (drumgen.crossval.forces.compare: per grain
+    |dF| <= 8 eps sum|F_term|; the net force of a bed grain cancels, so a bound relative to it
+    would mean nothing; torques alike): LIGGGHTS run 0 against the reference's `liggghts` law
+    with the deck's coefficients, primitive wall, on a packing with grain-grain and wall
+    contacts and the harness's seeded random v and omega; both Coulomb branches >= 20 %."""
+    from drumgen.engines.liggghts_crossval import liggghts_tier1
+
     scene = _force_scene()
-    packing = liggghts.random_state(compressed_packing(scene), seed=5)
-    dump = liggghts.force_evaluation(scene, packing, tmp_path)
-    frame = _frames(dump)[0]
-    np.testing.assert_array_equal(frame["id"], packing.id)
-    force, torque, scale, counts = reference_forces(scene, packing)
-    total = counts["sliding"] + counts["viscous"]
-    assert counts["pairs"] >= 50
-    assert counts["wall"] >= 3
-    assert counts["sliding"] >= 0.2 * total, counts
-    assert counts["viscous"] >= 0.2 * total, counts
-    d_force = np.hypot(force[:, 0] - frame["fx"], force[:, 1] - frame["fy"])
-    assert np.all(d_force <= 8 * EPS * scale), (d_force / (EPS * scale)).max()
-    d_torque = np.abs(torque - frame["tqz"])
-    assert np.all(d_torque <= 8 * EPS * scale * packing.radius)
-    # the check can fail: the wall convention at the contact point is off by r/R_drum
-    assert np.any(np.abs(frame["fx"]) > 0)
+    check = liggghts_tier1(scene, compressed_packing(scene), tmp_path, seed=5)
+    assert check.contacts >= 50
+    assert check.wall_contacts >= 3
+    assert check.branches_ok, check.summary()
+    assert check.passed, check.summary()
 
 
-def test_crossval_harness_when_it_lands(tmp_path: Path) -> None:
-    """The harness's own tier-1 function (drumgen.crossval.forces), once it exists."""
-    forces = pytest.importorskip("drumgen.crossval.forces",
-                                 reason="drumgen.crossval.forces not built yet")
-    assert hasattr(forces, "__name__")
+@pytest.mark.xfail(strict=True, reason=(
+    "reference_impl.walls 'liggghts_primitive' computes the wall normal in another operation "
+    "order than LIGGGHTS (en = -d fact / (R_i - xi), fact = (R - |d|)/|d|): 9-12 eps on wall "
+    "grains of the settled bed (0.6 eps with LIGGGHTS's order, measured); remove this mark "
+    "when the reference matches"))
+def test_forces_on_the_settled_small_bed(tmp_path: Path) -> None:
+    """Tier 1 on the shared settled state of the `small` preset (LAMMPS settles it; cached),
+    read as the `liggghts` law (the very same deck as the paper scene's)."""
+    pytest.importorskip("drumgen.engines.lammps", reason="the LAMMPS settler is not built yet")
+    from drumgen.engines.liggghts_crossval import liggghts_tier1
+    from drumgen.presets import preset_path
+    from drumgen.scene import load_scene
+    from drumgen.settle import start_state
+
+    scene = load_scene(preset_path("small"))
+    check = liggghts_tier1(scene, start_state(scene), tmp_path, seed=1)
+    assert check.contacts >= 300
+    assert check.branches_ok, check.summary()
+    assert check.passed, check.summary()
+
+
+def test_the_bound_catches_a_wrong_coefficient(tmp_path: Path) -> None:
+    """The comparison can fail: the reference with gamma_s off by 1e-9 relative is rejected."""
+    from drumgen.crossval.forces import compare, random_state
+    from drumgen.engines import liggghts_crossval as lx
+
+    scene = lx.engine_law_scene(_force_scene())
+    packing = compressed_packing(scene)
+    state = random_state(packing, 5, contact_speed=lx.transition_speed(scene, packing))
+    engine = lx.liggghts_forces(scene, state, tmp_path)
+    wrong = scene.model_copy(update={"contact": scene.contact.model_copy(
+        update={"gamma_s": scene.contact.gamma_s * (1 + 1e-9)})})
+    assert compare(lx.liggghts_reference_forces(scene, state), state, engine).passed
+    check = compare(lx.liggghts_reference_forces(wrong, state), state, engine)
+    assert not check.passed
+
 
 
 # --------------------------------------------------------------------------- walls
