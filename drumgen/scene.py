@@ -385,6 +385,12 @@ class Scene(_Strict):
                 )
         elif self.bonds is not None:
             raise _FieldError("bonds", "only allowed with grains.model = 'clumps' (remove it)")
+        if (self.drum.wall == "none" and self.gravity > 0 and self.effects.gravity is not False
+                and not any(e.fixed for e in (g.explicit or []))):
+            raise _FieldError(
+                "gravity",
+                f"{self.gravity} with drum.wall = 'none' lets every grain fall out of the box "
+                "(allowed: gravity = 0 without a wall, or fixed explicit grains as a floor)")
         if g.explicit is None:
             _check_fits(self)
         else:

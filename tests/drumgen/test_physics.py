@@ -38,6 +38,12 @@ def _scene(base: dict, mu, gamma_n, gravity, omega, wall, floor):  # type: ignor
 @pytest.mark.parametrize("combo", list(itertools.product(*OPTIONS.values())))
 def test_nothing_inactive_appears(small_dict, combo) -> None:  # type: ignore[no-untyped-def]
     mu, gamma_n, gravity, omega, wall, floor = combo
+    if gravity > 0 and wall == "none":
+        from drumgen.errors import SceneError
+
+        with pytest.raises(SceneError, match="fall out"):  # refused by validation
+            _scene(small_dict, *combo)
+        return
     names = physics.active_effects(_scene(small_dict, *combo)).names()
     assert ("tangential_force" in names) == (mu > 0)
     assert ("rotation" in names) == (mu > 0)  # mu = 0: no rotational degrees of freedom

@@ -98,6 +98,8 @@ BAD_CASES = [
      "grains.explicit[1]"),
     ("effects switch not bool", lambda d: _set(d, "effects.friction", "no"), "effects.friction"),
     ("wrong type for table", lambda d: _set(d, "drum", 3), "drum"),
+    ("gravity without a wall", lambda d: (_set(d, "drum.wall", "none"),
+                                          _del(d, "drum.wall_contact")), "gravity"),
 ]
 
 

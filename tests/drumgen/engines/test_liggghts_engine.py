@@ -22,6 +22,7 @@ from test_liggghts_support import (
     needs_liggghts,
     packing_of,
     scene_of,
+    small_clumps,
     with_clump_model,
 )
 
