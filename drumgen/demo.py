@@ -1,7 +1,34 @@
-"""Placeholder until its issue lands: the verb exits 2 saying so."""
+"""``drumgen demo``: the main job on the ``small`` preset.
 
-from drumgen.errors import NotBuiltError
+Writes the preset scene, explains it, then cross-validates every engine on it with
+``drumgen compare`` (settling once, running the reference, LAMMPS and LIGGGHTS from the same
+settled state, computing the observables and writing the report). Prints where the report is.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from drumgen.atomic import write_text
+from drumgen.explain import explain_text
+from drumgen.presets import preset_text
+from drumgen.scene import load_scene
 
 
-def run_demo(*_args, **_kwargs):  # type: ignore[no-untyped-def]
-    raise NotBuiltError("drumgen demo: not built yet")
+def run_demo(out: Path, *, engines: str = "reference,lammps,liggghts") -> int:
+    """Run the demo into ``out``; returns the exit code of the comparison (0 = all passed)."""
+    from drumgen.compare import run_compare
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    scene_path = out / "small.toml"
+    write_text(scene_path, preset_text("small"))
+    scene = load_scene(scene_path)
+    explanation = explain_text(scene)
+    write_text(out / "explain.txt", explanation + "\n")
+    print(explanation)
+    names = [e.strip() for e in engines.split(",") if e.strip()]
+    ok = run_compare(scene_path, names, out / "compare", tiers="1,2,3,4")
+    report = out / "compare" / "report.html"
+    print(f"\nreport: {report} (and {report.with_suffix('.md')})")
+    return 0 if ok else 1

@@ -82,6 +82,10 @@ class ContactForces:
     ``P_tangential``: power dissipated by the tangential force (W):
     -(F_t v_ij·t + τ_i ω_i + τ_j ω_j), the true mechanical power of the pair of torques and forces
     (it differs from -F_t v_t when the torque arm differs from the velocity arm, as in ``lammps``).
+    ``F_t_x``, ``F_t_y``: the tangential force on i as a vector (N), for a law that forms it as
+    one (``lammps``: f_s = -(min(..)/|v_tr|) v_tr with v_tr the relative surface velocity as a
+    vector); then ``F_t`` is its component along t and the force on i is
+    F_n n + (F_t_x, F_t_y), which is what the engine adds (``None`` for the scalar laws).
     """
 
     F_n: Array
@@ -92,6 +96,8 @@ class ContactForces:
     sliding: Array | None = None
     P_normal: Array | None = None
     P_tangential: Array | None = None
+    F_t_x: Array | None = None
+    F_t_y: Array | None = None
 
 
 # --------------------------------------------------------------------------- parameters
@@ -373,10 +379,20 @@ def lammps(
     """LAMMPS ``granular``: hertz + damping mass_velocity + tangential linear_nohistory.
 
     a = sqrt(ξ R_eff) (contact radius), F_el = K a ξ, F_damp = -eta m_eff vnnr,
-    F_n = F_el + F_damp (clamped at 0 with ``floor="zero"`` = ``limit_damping``),
-    v_t = v_ij · t - (R_i ω_i + R_j ω_j)  (velocity arm R, also at the wall: R_i ω_i),
-    F_t = -sign(v_t) min(mu |F_n|, x_t eta m_eff |v_t|)   (cap on the TOTAL normal force),
-    τ_i = -(R_i - ξ/2) F_t, τ_j = -(R_j - ξ/2) F_t for pairs; τ_i = -R_i F_t at a wall.
+    F_n = F_el + F_damp (clamped at 0 with ``floor="zero"`` = ``limit_damping``).
+    Tangential, in LAMMPS's vector form (``GranularModel::calculate_forces``)::
+
+        v_t   = v_ij - vnnr n                      (a vector)
+        w     = R_i ω_i + R_j ω_j                  (velocity arm R, also at the wall: R_i ω_i)
+        v_tr  = v_t - w ẑ × n = (v_t,x + w n_y, v_t,y - w n_x),   v_rel = |v_tr|
+        f_s   = -(min(mu |F_n|, x_t eta m_eff v_rel) / v_rel) v_tr   (0 when v_rel = 0)
+        τ_i   = -(n_x f_s,y - n_y f_s,x) (R_i - ξ/2),  τ_j likewise with R_j - ξ/2 (pairs);
+                arm R_i at a wall
+
+    (the cap is on the TOTAL normal force). The force on i is F_n n + f_s (``F_t_x``,
+    ``F_t_y``); ``F_t`` = f_s · t reports its tangential component. The same law computed as a
+    scalar along t rounds differently when v_ij is nearly normal (measured at the smooth wall:
+    57 ε Σ|F| against LAMMPS; the vector form: < 1 ε).
 
     Units: K N/m^2, eta 1/s, x_t and mu dimensionless. Source: ``GranularModel::calculate_forces``,
     ``GranSubModNormalHertz``, ``GranSubModDampingMassVelocity``,
@@ -399,19 +415,39 @@ def lammps(
     P_n = -(F - F_el) * vnnr if powers else None
     if not params.tangential or dp is None:
         return ContactForces(F, F_el, P_normal=P_n)
-    vt_trans = vy * nx - vx * ny
+    # v_t = v_r - (v_r . n) n, then v_tr = v_t - w z x n (LAMMPS: sub3, scaleadd3, cross3, len3)
+    vtx = vx - vnnr * nx
+    vty = vy - vnnr * ny
     spin = _spin(R_i, omega_i, R_j, omega_j)
-    v_t = vt_trans if spin is None else vt_trans - spin
-    F_t, sliding = _coulomb(v_t, params.mu * np.abs(F), params.x_t * dp)
+    if spin is not None:
+        vtx = vtx + spin * ny
+        vty = vty - spin * nx
+    vrel = np.sqrt(vtx * vtx + vty * vty)
+    cap = params.mu * np.abs(F)
+    fsmag = (params.x_t * dp) * vrel
+    sliding = fsmag > cap
+    with np.errstate(divide="ignore", invalid="ignore"):
+        Ft = np.where(vrel != 0.0, np.minimum(cap, fsmag) / vrel, 0.0)
+    fsx = -Ft * vtx
+    fsy = -Ft * vty
+    F_t = fsy * nx - fsx * ny
+    cr = -(nx * fsy - ny * fsx)
     if wall:
-        tq_i = -F_t * R_i
+        tq_i = cr * R_i
         tq_j = None
     else:
         half = 0.5 * xi
-        tq_i = -F_t * (R_i - half)
-        tq_j = -F_t * (R_j - half)
-    P_t = _tangential_power(F_t, vt_trans, tq_i, tq_j, omega_i, omega_j) if powers else None
-    return ContactForces(F, F_el, F_t, tq_i, tq_j, sliding, P_n, P_t)
+        tq_i = cr * (R_i - half)
+        tq_j = cr * (R_j - half)
+    P_t = None
+    if powers:
+        P_t = fsx * vx + fsy * vy
+        if omega_i is not None:
+            P_t = P_t + tq_i * omega_i
+            if omega_j is not None and tq_j is not None:
+                P_t = P_t + tq_j * omega_j
+        P_t = -P_t
+    return ContactForces(F, F_el, F_t, tq_i, tq_j, sliding, P_n, P_t, fsx, fsy)
 
 
 def liggghts(

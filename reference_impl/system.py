@@ -300,12 +300,7 @@ class _PairEffect:
             wall=False,
             powers=energy is not None,
         )
-        Fn, Ft = res.F_n, res.F_t
-        fx = Fn * n[0]
-        fy = Fn * n[1]
-        if Ft is not None:
-            fx -= Ft * n[1]
-            fy += Ft * n[0]
+        fx, fy = _contact_force(res, n[0], n[1])
         N = st.n
         F = st.F
         F[0] += np.bincount(i, fx, N)
@@ -328,6 +323,21 @@ class _PairEffect:
         k = np.flatnonzero(xi > 0)
         params = self.params if not self.is_table else _take(self.params, k)
         return float(np.sum(L.elastic_energy(self.law_name, xi[k], self.Reff[k], params)))
+
+
+def _contact_force(res: L.ContactForces, nx: np.ndarray, ny: np.ndarray
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """The force on i of each contact (N): F_n n + F_t t, or F_n n + (F_t_x, F_t_y) when the law
+    formed the tangential force as a vector (LAMMPS's ``forces = Fntot n + fs``)."""
+    fx = res.F_n * nx
+    fy = res.F_n * ny
+    if res.F_t_x is not None and res.F_t_y is not None:
+        fx += res.F_t_x
+        fy += res.F_t_y
+    elif res.F_t is not None:
+        fx -= res.F_t * ny
+        fy += res.F_t * nx
+    return fx, fy
 
 
 def _add_powers(energy: dict[str, float], res: L.ContactForces) -> None:
@@ -445,12 +455,7 @@ class _WallEffect:
             wall=True,
             powers=energy is not None,
         )
-        nx, ny = wc.n[:, 0], wc.n[:, 1]
-        fx = res.F_n * nx
-        fy = res.F_n * ny
-        if res.F_t is not None:
-            fx -= res.F_t * ny
-            fy += res.F_t * nx
+        fx, fy = _contact_force(res, wc.n[:, 0], wc.n[:, 1])
         st.F[0, idx] += fx
         st.F[1, idx] += fy
         if st.T is not None and res.torque_i is not None:

@@ -79,13 +79,11 @@ def test_clumps_agree_to_round_off(tmp_path: Path) -> None:
     _assert_passed(chk)
 
 
-@pytest.mark.xfail(strict=False, reason=(
-    "reference_impl.laws.lammps splits v_t as a scalar along t; LAMMPS forms the 3-vector "
-    "vt = vr - (vr.n) n and fs = -(min(..)/|vtr|) vtr. At the smooth wall (v_wall = 0 at setup) "
-    "a grain's full velocity enters vr, and when it is mostly normal LAMMPS's split carries "
-    "round-off relative to |vr|: measured up to 69 eps sum|F| at wall grains; a LAMMPS-order "
-    "tangential in numpy reaches <= 0.8 eps (forces) and <= 2 eps (torques) on the same state"))
 def test_smooth_wall_with_friction_agrees_to_round_off(tmp_path: Path) -> None:
+    """The smooth rotating region with friction: at setup the region's wall velocity is 0, so a
+    wall grain's whole velocity enters v_r; the reference forms the tangential force in LAMMPS's
+    vector form (v_t = v_r - (v_r.n) n, f_s = -(min(..)/|v_tr|) v_tr), which rounds as LAMMPS
+    does (measured 0.69 eps forces, 0.92 eps torques; the scalar form gave 57 eps)."""
     scene = scene_of("small", 10, settle=True, contact__law="lammps", **SETTLE)
     chk = _check(scene, tmp_path)
     assert chk.branches_ok

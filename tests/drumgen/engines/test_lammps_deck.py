@@ -80,7 +80,8 @@ def test_no_tangential_force_without_friction(tmp_path: Path) -> None:
 def test_no_gravity_fix_at_zero_g_and_no_wall_fix_without_wall(tmp_path: Path) -> None:
     deck = _render(scene_of("small", gravity=0.0), tmp_path, "g0")
     assert not _has(deck, r"fix \S+ \S+ gravity")
-    deck = _render(scene_of("small", drum__wall="none", drum__wall_contact=None), tmp_path, "nw")
+    deck = _render(scene_of("small", drum__wall="none", drum__wall_contact=None, gravity=0.0),
+                   tmp_path, "nw")
     assert not _has(deck, r".*wall/gran")
     assert not _has(deck, r"region ")
     assert not _has(deck, r"fix \S+ \S+ (move|freeze)")
