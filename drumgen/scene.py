@@ -344,11 +344,14 @@ class LiggghtsOptions(_Strict):
     scaled by √(R*ξ)) or ``hooke`` (hooke/stiffness: exact dashpots, linear spring);
     ``wall_style``: ``primitive`` (zcylinder with shear) or ``mesh`` (an STL with
     surface_ang_vel); ``damping_ref_overlap`` (m): ξ_ref of the √(R*ξ) rescaling (default:
-    the median overlap of the settled packing)."""
+    the median overlap of the settled packing); ``clump_model``: the LIGGGHTS clump variant,
+    ``bonds`` (harmonic bonds K = α/2, no bond damping: this build has no damped bond) or
+    ``rigid`` (rigid bodies, ``fix rigid molecule``); both approximate the paper's grains."""
 
     normal_model: Literal["hertz", "hooke"] = "hertz"
     wall_style: Literal["primitive", "mesh"] = "primitive"
     damping_ref_overlap: PositiveFloat | None = None
+    clump_model: Literal["bonds", "rigid"] = "bonds"
 
 
 class Engines(_Strict):

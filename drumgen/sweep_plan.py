@@ -206,4 +206,15 @@ def create(
             "points": entries,
         }
         write_json(tmp / PLAN, plan)
+    _umask_mode(out)
     return load(out)
+
+
+def _umask_mode(path: Path) -> None:
+    """Give ``path`` (made by :func:`tempfile.mkdtemp`, mode 0700) the usual mode for a new
+    folder under the process's umask."""
+    import os
+
+    mask = os.umask(0)
+    os.umask(mask)
+    path.chmod(0o777 & ~mask)

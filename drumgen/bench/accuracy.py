@@ -1,0 +1,620 @@
+"""What accuracy costs in time: the work-precision study (``drumgen bench accuracy --out DIR``).
+
+Methods: velocity Verlet (LAMMPS's order) and Gear predictor-correctors with 4, 5 and 6 stored
+values from the reference DEM, and LAMMPS's velocity Verlet through generated decks. Each method
+runs at steps from its own dt_crit down ``decades`` decades; every run gives one point of error
+against cost for each error measure it feeds:
+
+- ``impact_position``, ``impact_extrema``, ``restitution``: two-body impacts
+  (:mod:`drumgen.bench.accuracy_cases`);
+- ``drum_window``, ``energy_balance``: a small drum (:mod:`drumgen.bench.accuracy_drum`).
+
+Cost: the run's own time loop (``wall_s``) and the cost model ``force_evaluations × c`` with c
+measured per method at N = 2400 in the same run (:mod:`drumgen.bench.accuracy_cost`).
+Outputs in DIR, each written to a temporary file and moved into place: ``work_precision.csv``,
+``work_precision.png``, ``summary.md`` (observed orders with their fits, the cheapest method and
+dt per accuracy level) and ``accuracy.json`` (the returned dict).
+
+Library use: :func:`run` (the CLI's entry), :func:`small_study` (one measure, a few dt, seconds;
+embedded by ``drumgen compare`` reports), :func:`run_study` with a :class:`StudyConfig`.
+"""
+
+from __future__ import annotations
+
+import math
+import shutil
+import tempfile
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass, field, replace
+from multiprocessing import get_context
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from drumgen.atomic import write_json
+from drumgen.bench import accuracy_cases as cases
+from drumgen.bench import accuracy_drum as drum
+from drumgen.bench.accuracy_cost import N_COST, measure_costs
+from drumgen.bench.accuracy_fit import OrderFit, fit_order, fit_range_mask
+from drumgen.bench.accuracy_report import UNITS, plot, summary_markdown, write_table
+from drumgen.errors import DrumgenError
+
+MEASURES = ("impact_position", "impact_extrema", "restitution", "drum_window", "energy_balance")
+METHODS = cases.METHODS
+
+TABLE_FILE = "work_precision.csv"
+FIGURE_FILE = "work_precision.png"
+SUMMARY_FILE = "summary.md"
+RESULT_FILE = "accuracy.json"
+
+#: Fit range: dt ≤ t_contact / FIT_CONTACT_FRACTION and dt ≤ FIT_CRIT_FRACTION dt_crit (the dt
+#: guard's warning fraction: above it a step is stable but not in its asymptotic range).
+FIT_CONTACT_FRACTION = 40.0
+FIT_CRIT_FRACTION = 0.5
+
+#: Error floors below which a point measures round-off, not the method. Positions of 1 mm:
+#: an ulp is 2.2e-19 m and ~1e4-1e5 steps accumulate ~1e-17 m; 1e-15 m leaves a factor 100.
+#: Relative quantities (t_c, δ_max, e, energy residual) from sums of ~1e4 terms: ~1e-14.
+FLOORS = {"impact_position": 1e-15, "impact_extrema": 1e-12, "restitution": 1e-12,
+          "drum_window": 1e-15, "energy_balance": 1e-12}
+
+#: The issue's check: Verlet's order on impact_position over dt ≤ t_c/40 is 2 ± 0.3.
+VERLET_ORDER, VERLET_ORDER_TOL = 2.0, 0.3
+
+#: LAMMPS's Verlet and the reference's run the same arithmetic up to the Hertz prefactor's
+#: operation order (K √(R_eff ξ) ξ against Y ξ^{3/2}: an ulp per force evaluation); over ≤ 2e3
+#: steps that moves an error of ≥ 1e-12 (in the measure's unit) by far less than 1e-6 of itself.
+LAMMPS_AGREEMENT_REL = 1e-6
+
+
+@dataclass(frozen=True)
+class StudyConfig:
+    """Size of the study. ``points``: steps per method on the two-body cases (log-spaced from
+    dt_crit down ``decades`` decades); ``phases``: contact-onset phases per two-body run;
+    ``drum``: the drum window (None: no drum measures); ``workers``: processes."""
+
+    size: str = "default"
+    measures: tuple[str, ...] = MEASURES
+    methods: tuple[str, ...] = METHODS
+    points: int = 13
+    phases: int = 6
+    decades: float = 2.0
+    drum: drum.DrumCase | None = field(default_factory=drum.DrumCase)
+    workers: int = 2
+    cost_steps: int = 40
+    lammps_cost_steps: int = 2000
+
+    @classmethod
+    def default(cls) -> StudyConfig:
+        return cls()
+
+    @classmethod
+    def full(cls) -> StudyConfig:
+        """Finer dt grids, more phases, a 2 ms drum window of 60 grains."""
+        return cls(size="full", points=19, phases=8,
+                   drum=drum.DrumCase(grains=60, window=2e-3, points=10))
+
+    @classmethod
+    def small(cls) -> StudyConfig:
+        """The version in ``drumgen compare`` reports: impact_position, 5 dt, 4 phases."""
+        return cls(size="small", measures=("impact_position",),
+                   methods=("verlet", "gear6", "lammps-verlet"), points=5, phases=4,
+                   drum=None, workers=1, cost_steps=20, lammps_cost_steps=1000)
+
+    def __post_init__(self) -> None:
+        bad = [m for m in self.measures if m not in MEASURES]
+        if bad:
+            raise DrumgenError(f"accuracy measures: {bad} (allowed: {', '.join(MEASURES)})")
+        bad = [m for m in self.methods if m not in METHODS]
+        if bad:
+            raise DrumgenError(f"accuracy methods: {bad} (allowed: {', '.join(METHODS)})")
+        if self.points < 2:
+            raise DrumgenError(f"accuracy points: {self.points} (allowed: >= 2)")
+
+
+def dt_grid(dt_crit: float, points: int, decades: float) -> np.ndarray:
+    """``points`` steps log-spaced from dt_crit down ``decades`` decades (s)."""
+    k = np.arange(points)
+    return dt_crit * 10.0 ** (-decades * k / max(points - 1, 1))
+
+
+def steps_for(t_end: float, dt: float) -> int:
+    """Steps so that n dt = t_end with dt no larger than the nominal ``dt``."""
+    return max(1, math.ceil(t_end / dt * (1 - 1e-12)))
+
+
+# --------------------------------------------------------------------------------------
+# Jobs (run in worker processes)
+# --------------------------------------------------------------------------------------
+
+
+def _execute(job: dict[str, Any]) -> tuple[int, dict[str, Any] | None, str | None]:
+    """Run one job; returns (id, result, error message)."""
+    kind = job["kind"]
+    work = Path(job["work"]) if job.get("work") else None
+    try:
+        if kind == "impact-ref":
+            out = cases.run_reference(job["task"])
+        elif kind == "impact-lammps":
+            assert work is not None
+            out = cases.run_lammps(job["task"], work)
+        elif kind == "drum-ref":
+            out = drum.run_reference(job["task"])
+        elif kind == "drum-lammps":
+            assert work is not None
+            out = drum.run_lammps(job["task"], work)
+        else:
+            raise ValueError(f"unknown job kind {kind!r}")
+        return job["id"], out, None
+    except Exception as exc:  # reported as a failed row, the study goes on
+        return job["id"], None, f"{type(exc).__name__}: {exc}".splitlines()[0]
+    finally:
+        if work is not None:
+            shutil.rmtree(work, ignore_errors=True)
+
+
+def _estimate(steps: int, particles: int, lammps: bool) -> float:
+    """Rough seconds of a job (for ordering and progress): per-step overhead + per particle."""
+    if lammps:
+        return 1.0 + steps * particles * 3e-7
+    return steps * (3e-5 + 3e-6 * particles)
+
+
+def _run_jobs(jobs: list[dict[str, Any]], workers: int, progress: bool) -> dict[int, Any]:
+    from drumgen.progress import Progress
+
+    total = sum(j["est"] for j in jobs)
+    scale = 1000.0 / total if total > 0 else 1.0
+    results: dict[int, Any] = {}
+    done = 0.0
+    order = sorted(jobs, key=lambda j: -j["est"])  # longest first: balances the workers
+    with Progress(total=1000, desc="accuracy study (work)", enabled=progress) as bar:
+        if workers <= 1:
+            for j in order:
+                jid, out, err = _execute(j)
+                results[jid] = (out, err)
+                done += j["est"]
+                bar.update_to(int(done * scale))
+        else:
+            with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as ex:
+                futs = {ex.submit(_execute, j): j for j in order}
+                for fut in as_completed(futs):
+                    jid, out, err = fut.result()
+                    results[jid] = (out, err)
+                    done += futs[fut]["est"]
+                    bar.update_to(int(done * scale))
+    return results
+
+
+# --------------------------------------------------------------------------------------
+# The study
+# --------------------------------------------------------------------------------------
+
+
+def _row(*, method: str, measure: str, case: str, dt: float, dt_crit: float, t_contact: float,
+         binding: str, steps: int, particles: int, err: dict[str, float] | None, wall_s: float,
+         cost: dict[str, float], status: str, note: str = "") -> dict[str, Any]:
+    c = cost.get(method, math.nan)
+    fe = steps * particles
+    row = {"method": method, "measure": measure, "case": case, "status": status, "dt": dt,
+           "dt_crit": dt_crit, "dt_over_dt_crit": dt / dt_crit, "t_contact": t_contact,
+           "dt_over_t_contact": dt / t_contact, "binding": binding, "steps": steps,
+           "particles": particles, "force_evaluations": fe, "error_unit": UNITS[measure],
+           "wall_s": wall_s, "cost_per_particle_step_s": c, "cost_model_s": fe * c,
+           "note": note, "error": math.nan}
+    if err:
+        row.update(err)
+    if status == "ok" and not math.isfinite(row["error"]):
+        row["status"] = "unresolved"
+    return row
+
+
+def _impact_jobs(cfg: StudyConfig, case: cases.ImpactCase, dense: bool, work: Path,
+                 start: int) -> list[dict[str, Any]]:
+    jobs = []
+    for method in cfg.methods:
+        for dt_nom in dt_grid(case.dt_crit(method), cfg.points, cfg.decades):
+            task = cases.ImpactTask(case, method, steps_for(case.t_end, dt_nom), dense)
+            lam = method == "lammps-verlet"
+            jid = start + len(jobs)
+            jobs.append({"id": jid, "kind": "impact-lammps" if lam else "impact-ref",
+                         "task": task, "work": str(work / f"job-{jid:04d}") if lam else None,
+                         "est": _estimate(task.n_steps, task.particles, lam)})
+    return jobs
+
+
+def run_study(out: Path, cfg: StudyConfig, *, progress: bool = True) -> dict[str, Any]:
+    """Run the study of ``cfg`` and write its outputs into ``out``; returns the result dict."""
+    from drumgen import __version__
+
+    t_start = time.perf_counter()
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    work = Path(tempfile.mkdtemp(prefix=".accuracy-work-", dir=out))
+    try:
+        return _study(out, work, cfg, progress, t_start, __version__)
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+
+
+def _study(out: Path, work: Path, cfg: StudyConfig, progress: bool, t_start: float,
+           version: str) -> dict[str, Any]:
+    meas = set(cfg.measures)
+    methods = cfg.methods
+    lammps_version = "not used"
+    if "lammps-verlet" in methods:
+        from drumgen.engines import lammps
+
+        lammps_version = lammps.version()
+    # 1. the cost per particle-step at N = 2400 (serially, before the workers start)
+    cost = measure_costs(methods, work, steps=cfg.cost_steps,
+                         lammps_steps=cfg.lammps_cost_steps)
+    # 2. jobs
+    jobs: list[dict[str, Any]] = []
+    impact = replace(cases.IMPACT, phases=cfg.phases)
+    restit = replace(cases.RESTITUTION, phases=cfg.phases)
+    info_cases: dict[str, Any] = {}
+    if meas & {"impact_position", "impact_extrema"}:
+        jobs += _impact_jobs(cfg, impact, "impact_extrema" in meas, work, len(jobs))
+        info_cases["impact"] = {"t_contact": impact.t_hertz,
+                                "dt_crit": {m: impact.dt_crit(m) for m in methods},
+                                "binding": {m: impact.binding(m) for m in methods}}
+    e_ref = math.nan
+    if "restitution" in meas:
+        e_ref, tc_r = cases.restitution_ode(restit)
+        jobs += _impact_jobs(cfg, restit, False, work, len(jobs))
+        info_cases["restitution"] = {"t_contact": tc_r,
+                                     "dt_crit": {m: restit.dt_crit(m) for m in methods},
+                                     "binding": {m: restit.binding(m) for m in methods}}
+    setup = None
+    drum_ids: dict[str, Any] = {}
+    if meas & {"drum_window", "energy_balance"} and cfg.drum is not None:
+        setup = drum.prepare(cfg.drum, methods)
+        info_cases["drum"] = {"t_contact": setup.t_contact, "dt_crit": dict(setup.dt_crit),
+                              "binding": dict(setup.binding)}
+        window = cfg.drum.window
+        study = {m: [steps_for(window, d) for d in dt_grid(setup.dt_crit[m], cfg.drum.points,
+                                                            cfg.decades)] for m in methods}
+        n_fine = max(max(v) for v in study.values())
+        n_ref = 2 * math.ceil(n_fine * cfg.drum.ref_factor / 2)  # even: the check run is n/2
+        n_grains = int(setup.packing.grain_mask.sum())
+        for key, n, te in (("ref", n_ref, False), ("check", n_ref // 2, False)):
+            jid = len(jobs)
+            jobs.append({"id": jid, "kind": "drum-ref", "est": _estimate(n, n_grains, False),
+                         "task": drum.DrumTask(setup.scene, setup.packing, "gear6", n, window,
+                                               track_energy=te)})
+            drum_ids[key] = jid
+        drum_ids["study"] = []
+        for m in methods:
+            lam = m == "lammps-verlet"
+            for n in study[m]:
+                jid = len(jobs)
+                jobs.append({"id": jid, "kind": "drum-lammps" if lam else "drum-ref",
+                             "est": _estimate(n, n_grains, lam),
+                             "work": str(work / f"job-{jid:04d}") if lam else None,
+                             "task": drum.DrumTask(setup.scene, setup.packing, m, n, window)})
+                drum_ids["study"].append(jid)
+    # 3. run them
+    results = _run_jobs(jobs, cfg.workers, progress)
+    # 4. rows
+    rows: list[dict[str, Any]] = []
+    failures = []
+    for j in jobs:
+        if not j["kind"].startswith("impact"):
+            continue
+        task: cases.ImpactTask = j["task"]
+        c = task.case
+        res, err = results[j["id"]]
+        tcon = c.t_hertz if c.gamma_n == 0 else info_cases["restitution"]["t_contact"]
+        if c.gamma_n > 0:
+            names = ["restitution"]
+        else:
+            names = [n for n in ("impact_position", "impact_extrema") if n in meas]
+            if not task.dense:
+                names = [n for n in names if n != "impact_extrema"]
+        for name in names:
+            common = {"method": task.method, "measure": name, "case": c.name, "dt": task.dt,
+                      "dt_crit": c.dt_crit(task.method), "t_contact": tcon,
+                      "binding": c.binding(task.method), "steps": task.n_steps,
+                      "particles": task.particles, "cost": cost}
+            if res is None:
+                failures.append(f"{task.method} {name} dt={task.dt:.3g}: {err}")
+                rows.append(_row(**common, err=None, wall_s=math.nan, status="failed",
+                                 note=err or ""))
+                continue
+            if name == "impact_position":
+                e = cases.position_error(task, res)
+            elif name == "impact_extrema":
+                e = cases.extrema_error(task, res)
+            else:
+                e = cases.restitution_error(task, res, e_ref)
+            rows.append(_row(**common, err=e, wall_s=res["wall_s"], status="ok"))
+    ref_error = math.nan
+    lammps_floor = math.nan
+    if setup is not None:
+        ref_out, ref_err = results[drum_ids["ref"]]
+        chk_out, _ = results[drum_ids["check"]]
+        grains = setup.packing.grain_mask
+        if ref_out is not None and chk_out is not None:
+            ref_error = drum.window_error(chk_out["x"], ref_out["x"], grains)
+        info_cases["drum"]["reference"] = {
+            "method": "gear6", "steps": int(jobs[drum_ids["ref"]]["task"].n_steps),
+            "dt": jobs[drum_ids["ref"]]["task"].dt, "error_estimate_m": ref_error,
+            "failure": ref_err}
+        lam_errs = []
+        for jid in drum_ids["study"]:
+            task: drum.DrumTask = jobs[jid]["task"]  # type: ignore[no-redef]
+            res, err = results[jid]
+            lam = task.method == "lammps-verlet"
+            common = {"method": task.method, "case": "drum", "dt": task.dt,
+                      "dt_crit": setup.dt_crit[task.method], "t_contact": setup.t_contact,
+                      "binding": setup.binding[task.method], "steps": task.n_steps,
+                      "particles": task.particles, "cost": cost}
+            for name in ("drum_window", "energy_balance"):
+                if name not in meas:
+                    continue
+                if lam and name == "energy_balance":
+                    rows.append(_row(**common, measure=name, err=None, wall_s=math.nan,
+                                     status="not run",
+                                     note="the LAMMPS deck keeps no energy ledger"))
+                    continue
+                if res is None or ref_out is None:
+                    msg = err or ref_err or "reference run failed"
+                    failures.append(f"{task.method} {name} dt={task.dt:.3g}: {msg}")
+                    rows.append(_row(**common, measure=name, err=None, wall_s=math.nan,
+                                     status="failed", note=msg))
+                    continue
+                if name == "drum_window":
+                    ew = drum.window_error(res["x"], ref_out["x"], grains)
+                    if lam:
+                        lam_errs.append(ew)
+                    rows.append(_row(**common, measure=name, err={"error": ew},
+                                     wall_s=res["wall_s"], status="law differs" if lam else "ok",
+                                     note=("the deck expresses the paper's law approximately "
+                                           "(fidelity.json): error includes the law's "
+                                           "difference") if lam else ""))
+                else:
+                    terms = drum.energy_terms(res["e0"], res["e1"])
+                    rows.append(_row(**common, measure=name, err={"error": terms["relative"]},
+                                     wall_s=res["wall_s"], status="ok",
+                                     note=f"residual {terms['residual_J']:.3e} J of "
+                                          f"{terms['scale_J']:.3e} J"))
+        if lam_errs:
+            lammps_floor = float(np.min(lam_errs))
+    df = pd.DataFrame(rows)
+    fits = _fits(df, ref_error)
+    checks = _checks(df, fits, failures)
+    info = _info(cfg, cost, info_cases, fits, df, checks, e_ref, ref_error, lammps_floor,
+                 version, lammps_version)
+    info["runtime_s"] = time.perf_counter() - t_start
+    table = write_table(rows, out / TABLE_FILE)
+    figure = out / FIGURE_FILE
+    plot(table, [m for m in MEASURES if m in meas and (m in set(table["measure"]))], figure,
+         fits)
+    summary = out / SUMMARY_FILE
+    from drumgen.atomic import write_text
+
+    info["runtime_s"] = time.perf_counter() - t_start
+    write_text(summary, summary_markdown(info, table, fits, [m for m in MEASURES if m in meas
+                                                            and m in set(table["measure"])],
+                                         methods))
+    result = {
+        "passed": all(c["passed"] for c in checks if c["counts"]),
+        "size": cfg.size,
+        "runtime_s": info["runtime_s"],
+        "table": str(out / TABLE_FILE),
+        "figure": str(figure),
+        "summary": str(summary),
+        "rows": len(rows),
+        "failed_runs": len(failures),
+        "orders": {f"{m}/{k}": {"order": f.order, "stderr": f.stderr, "n": f.n}
+                   for (m, k), f in fits.items()},
+        "cost_per_particle_step_s": cost,
+        "checks": checks,
+        "findings": info["findings"],
+    }
+    write_json(out / RESULT_FILE, result)
+    return result
+
+
+# --------------------------------------------------------------------------------------
+# Fits, checks and the words of the summary
+# --------------------------------------------------------------------------------------
+
+
+def fit_points(df: pd.DataFrame, method: str, measure: str,
+               ref_error: float = math.nan) -> tuple[np.ndarray, np.ndarray]:
+    """(dt, error) of the points a fit of (method, measure) uses (see FIT_* and FLOORS)."""
+    sub = df[(df["method"] == method) & (df["measure"] == measure) & (df["status"] == "ok")]
+    if sub.empty:
+        return np.zeros(0), np.zeros(0)
+    dt = sub["dt"].to_numpy(float)
+    err = sub["error"].to_numpy(float)
+    floor = FLOORS[measure]
+    if measure == "drum_window" and math.isfinite(ref_error):
+        floor = max(floor, 10.0 * ref_error)
+    dt_max = min(float(sub["t_contact"].iloc[0]) / FIT_CONTACT_FRACTION,
+                 FIT_CRIT_FRACTION * float(sub["dt_crit"].iloc[0]))
+    mask = fit_range_mask(dt, err, dt_max=dt_max, floor=floor)
+    return dt[mask], err[mask]
+
+
+def _fits(df: pd.DataFrame, ref_error: float) -> dict[tuple[str, str], OrderFit]:
+    out = {}
+    if df.empty:
+        return out
+    for (method, measure), _ in df.groupby(["method", "measure"]):
+        dt, err = fit_points(df, method, measure, ref_error)
+        if dt.size >= 3:
+            out[(method, measure)] = fit_order(dt, err)
+    return out
+
+
+def _checks(df: pd.DataFrame, fits: dict[tuple[str, str], OrderFit],
+            failures: list[str]) -> list[dict[str, Any]]:
+    checks = []
+    f = fits.get(("verlet", "impact_position"))
+    if f is not None:
+        checks.append({"name": "velocity Verlet's order on impact_position (dt <= t_c/40)",
+                       "value": f.order, "expected": VERLET_ORDER, "tolerance": VERLET_ORDER_TOL,
+                       "passed": f.consistent_with(VERLET_ORDER, VERLET_ORDER_TOL),
+                       "counts": True,
+                       "detail": f"{f.describe()}, expected {VERLET_ORDER} ± {VERLET_ORDER_TOL}"})
+    checks.append({"name": "every run completed", "value": len(failures), "passed": not failures,
+                   "counts": True, "detail": "no failed run" if not failures else
+                   f"{len(failures)} failed, first: {failures[0]}"})
+    worst = _lammps_agreement(df)
+    if worst is not None:
+        checks.append({"name": "LAMMPS's Verlet equals the reference's on the two-body cases",
+                       "value": worst, "tolerance": LAMMPS_AGREEMENT_REL,
+                       "passed": worst <= LAMMPS_AGREEMENT_REL, "counts": True,
+                       "detail": f"largest relative difference of the errors at the same dt "
+                                 f"{worst:.2e} (tolerance {LAMMPS_AGREEMENT_REL:g}: same "
+                                 "arithmetic up to the Hertz prefactor's operation order)"})
+    return checks
+
+
+def _lammps_agreement(df: pd.DataFrame) -> float | None:
+    worst = None
+    for measure in ("impact_position", "impact_extrema", "restitution"):
+        a = df[(df["method"] == "verlet") & (df["measure"] == measure) & (df["status"] == "ok")]
+        b = df[(df["method"] == "lammps-verlet") & (df["measure"] == measure)
+               & (df["status"] == "ok")]
+        if a.empty or b.empty:
+            continue
+        m = a.merge(b, on="steps", suffixes=("_v", "_l"))
+        ev, el = m["error_v"].to_numpy(float), m["error_l"].to_numpy(float)
+        ok = np.isfinite(ev) & np.isfinite(el) & (ev > FLOORS[measure])
+        if ok.any():
+            rel = float(np.max(np.abs(el[ok] - ev[ok]) / ev[ok]))
+            worst = rel if worst is None else max(worst, rel)
+    return worst
+
+
+def _interp_error(df: pd.DataFrame, method: str, measure: str, dt: float) -> float:
+    """The measured error of ``method`` at ``dt`` by log-log interpolation (NaN outside)."""
+    sub = df[(df["method"] == method) & (df["measure"] == measure) & (df["status"] == "ok")]
+    sub = sub[np.isfinite(sub["error"].astype(float)) & (sub["error"].astype(float) > 0)]
+    if len(sub) < 2:
+        return math.nan
+    sub = sub.sort_values("dt")
+    x, y = np.log(sub["dt"].to_numpy(float)), np.log(sub["error"].to_numpy(float))
+    lx = math.log(dt)
+    if lx < x[0] or lx > x[-1]:
+        return math.nan
+    return float(np.exp(np.interp(lx, x, y)))
+
+
+def _info(cfg: StudyConfig, cost: dict[str, float], info_cases: dict[str, Any],
+          fits: dict[tuple[str, str], OrderFit], df: pd.DataFrame, checks: list[dict[str, Any]],
+          e_ref: float, ref_error: float, lammps_floor: float, version: str,
+          lammps_version: str) -> dict[str, Any]:
+    notes = [
+        f"Two-body parameter set (declared; the reference's collision tests): R = 1 mm, "
+        f"ρ = 2500 kg/m³, sphere mass, Y = 1e4 N/m^1.5 (the paper's law), v = 0.1 m/s; "
+        f"δ_max = {cases.IMPACT.delta_max:.4g} m, t_c = {cases.IMPACT.t_hertz:.4g} s. Each run "
+        f"holds {cfg.phases} pairs whose contacts start at k/{cfg.phases} of a step; errors are "
+        "RMS over them (error_min/error_max in the table: the onset phase matters).",
+    ]
+    if "restitution" in info_cases:
+        notes.append(f"restitution: γ_N = 1.5e3 1/s, normal force floored at 0; "
+                     f"e_ODE = {e_ref:.10f} (0.2 < e < 0.9).")
+    if "drum" in info_cases and cfg.drum is not None:
+        d = info_cases["drum"]
+        ref = d.get("reference", {})
+        notes.append(
+            f"drum: {cfg.drum.grains} spheres of the `small` preset's paper law in a drum of "
+            f"R = {drum.drum_scene(cfg.drum.grains).drum.radius * 1e3:.2f} mm at Fr = "
+            f"{drum.FROUDE}, from the settled state, window {cfg.drum.window * 1e3:g} ms "
+            f"(inside tier 3's 1000 steps of 2e-6 s of agreement to 1e-12 R̄: shorter than the "
+            f"divergence horizon). Reference: Gear-6, {ref.get('steps')} steps of "
+            f"{ref.get('dt', math.nan):.3g} s ({cfg.drum.ref_factor}× below the smallest study "
+            f"step); its error, estimated by a second run at twice that step, is "
+            f"{ref_error:.2e} m = {ref_error / 1e-3:.1e} R̄ (fits use points above 10× that).")
+        if math.isfinite(lammps_floor):
+            notes.append(
+                f"drum, lammps-verlet: the deck's law differs from the paper's (torque arm "
+                f"R − ξ/2, one K for two mean grains, the wall's finite-difference velocity), so "
+                f"its drum-window error stays ≥ {lammps_floor:.2e} m at every dt (status `law "
+                f"differs`, not fitted): below that, a smaller LAMMPS step buys nothing for "
+                f"the paper's model.")
+    findings = _findings(df, fits, info_cases, cfg)
+    not_run = []
+    if "lammps-verlet" in cfg.methods and "energy_balance" in cfg.measures:
+        not_run.append("lammps-verlet × energy_balance: the LAMMPS deck keeps no energy ledger "
+                       "(rows with status `not run`).")
+    return {"size": cfg.size, "workers": cfg.workers,
+            "versions": {"drumgen": version, "lammps": lammps_version},
+            "cost_per_particle_step_s": cost, "n_cost": N_COST, "cases": info_cases,
+            "case_notes": notes, "order_notes": [], "checks": checks, "findings": findings,
+            "not_run": not_run}
+
+
+def _findings(df: pd.DataFrame, fits: dict[tuple[str, str], OrderFit],
+              info_cases: dict[str, Any], cfg: StudyConfig) -> list[str]:
+    out = []
+    f = fits.get(("verlet", "impact_position"))
+    if f is not None:
+        verdict = "reproduced" if abs(f.order - 2.0) <= VERLET_ORDER_TOL else "refuted"
+        out.append(f"Verlet's order on impact_position: before 2.0; here {f.describe()} "
+                   f"({verdict}).")
+    gears = [(m, fits.get((m, "impact_position"))) for m in ("gear4", "gear5", "gear6")]
+    gears = [(m, g) for m, g in gears if g is not None]
+    if gears:
+        inside = all(2.2 - 2 * g.stderr <= g.order <= 2.7 + 2 * g.stderr for _, g in gears)
+        txt = ", ".join(f"{m} {g.order:.2f} ± {g.stderr:.2f}" for m, g in gears)
+        out.append(f"Gear orders on impact_position: before ≈ 2.2–2.7 (the ξ^(3/2) onset caps "
+                   f"them); here {txt} ({'reproduced' if inside else 'refuted'}).")
+    if "impact" in info_cases and "impact_position" in cfg.measures:
+        tc = info_cases["impact"]["t_contact"]
+        ratios = []
+        for m in ("gear4", "gear5", "gear6"):
+            for frac in (100.0, 400.0):
+                ev = _interp_error(df, "verlet", "impact_position", tc / frac)
+                eg = _interp_error(df, m, "impact_position", tc / frac)
+                if math.isfinite(ev) and math.isfinite(eg):
+                    ratios.append(f"{m} {ev / eg:.0f}× at t_c/{frac:g}")
+        if ratios:
+            out.append("Error of Verlet over Gear's at equal dt on impact_position (before: "
+                       "≈ 100×): " + "; ".join(ratios) + ". Single contact-onset phases "
+                       "differ by up to 10× (error_min/error_max columns).")
+    for meas in ("restitution", "drum_window"):
+        parts = [f"{m} {fits[(m, meas)].order:.2f} ± {fits[(m, meas)].stderr:.2f}"
+                 for m in ("verlet", "lammps-verlet", "gear4", "gear5", "gear6")
+                 if (m, meas) in fits]
+        if parts:
+            v = fits.get(("verlet", meas))
+            verdict = ""
+            if v is not None:
+                verdict = (" — Verlet first order with velocity-dependent forces: "
+                           + ("reproduced" if abs(v.order - 1.0) <= 0.3 else "refuted"))
+            out.append(f"Orders on {meas} (velocity-dependent forces): " + ", ".join(parts)
+                       + verdict + ".")
+    for name, c in info_cases.items():
+        v, g = c["dt_crit"].get("verlet"), c["dt_crit"].get("gear6")
+        if v and g:
+            out.append(f"{name}: Gear-6 needs a {v / g:.1f}× smaller step than Verlet "
+                       f"(dt_crit {g:.3g} s vs {v:.3g} s, bound by {c['binding'].get('gear6')}).")
+    return out
+
+
+# --------------------------------------------------------------------------------------
+# Entry points
+# --------------------------------------------------------------------------------------
+
+
+def run(out: Path, full: bool = False) -> dict[str, Any]:
+    """``drumgen bench accuracy --out DIR [--full]``: the default (≤ 15 min on 2 cores) or the
+    full study; returns the result dict (``passed`` False makes the CLI exit 1)."""
+    cfg = StudyConfig.full() if full else StudyConfig.default()
+    return run_study(Path(out), cfg)
+
+
+def small_study(out: Path, *, progress: bool = False) -> dict[str, Any]:
+    """The small version for ``drumgen compare`` reports (impact_position, Verlet, Gear-6 and
+    LAMMPS's Verlet, 5 steps each, < 30 s): writes work_precision.csv/.png and summary.md into
+    ``out``; returns the result dict with ``table`` and ``figure`` (paths)."""
+    return run_study(Path(out), StudyConfig.small(), progress=progress)

@@ -1,0 +1,88 @@
+"""The committed reproduction tables regenerate: ``drumgen sweep collect`` on the per-point
+files committed under validation/paper/<mode>/<model>/points/ (observables.csv, summary.json,
+manifest.json only: no plan, scenes or dumps) reproduces the committed sweep.csv and fit.json,
+and compare_models.py reproduces claims.json from those."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from drumgen.cli import main
+
+PAPER = Path(__file__).resolve().parents[2] / "validation" / "paper"
+COMMITTED = sorted(p.parent for p in PAPER.glob("*/*/sweep.csv"))
+#: sweep.csv holds 10 significant digits (%.10g); recomputing the same doubles and writing them
+#: again can differ at most in the last digit.
+RTOL = 1e-9
+
+
+def _same_table(got: pd.DataFrame, ref: pd.DataFrame) -> None:
+    assert list(got.columns) == list(ref.columns)
+    assert len(got) == len(ref)
+    for c in ref.columns:
+        if pd.api.types.is_numeric_dtype(ref[c]):
+            np.testing.assert_allclose(got[c].to_numpy(float), ref[c].to_numpy(float),
+                                       rtol=RTOL, atol=0, equal_nan=True, err_msg=c)
+        else:
+            assert got[c].tolist() == ref[c].tolist(), c
+
+
+def _same_json(got, ref, where: str = "") -> None:  # type: ignore[no-untyped-def]
+    if isinstance(ref, dict):
+        assert set(got) == set(ref), where
+        for k in ref:
+            _same_json(got[k], ref[k], f"{where}.{k}")
+    elif isinstance(ref, list):
+        assert len(got) == len(ref), where
+        for k, (g, r) in enumerate(zip(got, ref, strict=True)):
+            _same_json(g, r, f"{where}[{k}]")
+    elif isinstance(ref, float) and not isinstance(ref, bool):
+        # fit.json/claims.json are written with repr (17 digits) from the same inputs
+        assert got == pytest.approx(ref, rel=RTOL, abs=0), where
+    else:
+        assert got == ref, where
+
+
+@pytest.mark.skipif(not COMMITTED, reason="no committed tables under validation/paper yet")
+@pytest.mark.parametrize("model_dir", COMMITTED, ids=lambda p: f"{p.parent.name}/{p.name}")
+def test_collect_on_committed_tables_reproduces_committed_numbers(model_dir: Path,
+                                                                  tmp_path: Path) -> None:
+    work = tmp_path / model_dir.name
+    points = sorted((model_dir / "points").iterdir())
+    assert len(points) >= 3
+    for p in points:
+        (work / "points" / p.name).mkdir(parents=True)
+        for name in ("observables.csv", "summary.json", "manifest.json"):
+            shutil.copy2(p / name, work / "points" / p.name / name)
+    assert main(["sweep", "collect", "--out", str(work)]) == 0
+    _same_table(pd.read_csv(work / "sweep.csv"), pd.read_csv(model_dir / "sweep.csv"))
+    got = json.loads((work / "fit.json").read_text())
+    ref = json.loads((model_dir / "fit.json").read_text())
+    _same_json(got, ref)
+    assert (work / "theta_omega.png").is_file()
+
+
+@pytest.mark.skipif(not COMMITTED, reason="no committed tables under validation/paper yet")
+@pytest.mark.parametrize("mode_dir", sorted({p.parent for p in COMMITTED}), ids=lambda p: p.name)
+def test_compare_models_reproduces_claims(mode_dir: Path, tmp_path: Path) -> None:
+    spec = importlib.util.spec_from_file_location("compare_models",
+                                                  PAPER / "compare_models.py")
+    assert spec is not None and spec.loader is not None
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    work = tmp_path / mode_dir.name
+    for model in mod.MODELS:
+        if (mode_dir / model / "sweep.csv").is_file():
+            (work / model).mkdir(parents=True)
+            for name in ("sweep.csv", "fit.json"):
+                shutil.copy2(mode_dir / model / name, work / model / name)
+    assert mod.main(["compare_models.py", str(work)]) == 0
+    _same_json(json.loads((work / "claims.json").read_text()),
+               json.loads((mode_dir / "claims.json").read_text()))

@@ -1,0 +1,143 @@
+"""The sweep folder (plan, scenes, shared start) and its Slurm array job, without running an
+engine: the start state is the generated packing (no settling, nothing in the user's cache)."""
+
+from __future__ import annotations
+
+import json
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from drumgen import sweep_plan, sweep_slurm
+from drumgen.errors import DrumgenError
+from drumgen.packing import Packing, make_packing
+from drumgen.scene import load_scene
+from drumgen.templating import DeckValueError, builtin_template_dir
+
+FROUDE = "froude=1e-4,2.5e-4,6.3e-4,1.6e-3,4e-3,1e-2"
+
+
+@pytest.fixture
+def plan(write_scene, small_dict: dict, tmp_path: Path) -> sweep_plan.Plan:
+    scene = write_scene(small_dict)
+    return sweep_plan.create(scene, [FROUDE], "lammps", 2, tmp_path / "sweep",
+                             start_state=make_packing)
+
+
+def test_plan_has_every_point_with_its_validated_scene_and_one_shared_start(
+        plan: sweep_plan.Plan, small_dict: dict) -> None:
+    data = json.loads((plan.dir / "sweep.json").read_text())
+    assert data["kind"] == "drumgen-sweep"
+    assert data["engine"] == "lammps"
+    assert data["ranks"] == 2
+    assert len(data["points"]) == 6
+    start = Packing.read(plan.dir / "start.dump", [])
+    base = load_scene(plan.dir / "base.toml")
+    ref = make_packing(base)
+    assert np.array_equal(start.x, ref.x)
+    assert np.array_equal(start.y, ref.y)
+    for k, p in enumerate(data["points"]):
+        assert p["index"] == k
+        assert p["start"] == "start.dump"  # Omega does not change the packing
+        scene = load_scene(plan.dir / p["scene"])
+        assert scene.sha256() == p["sha256"]
+        assert scene.drum.omega == p["omega_rad_per_s"] < 0
+        assert p["froude"] == pytest.approx(p["values"]["froude"], rel=1e-14)
+        assert p["particles"] == ref.n
+        assert p["steps"] == scene.run.n_steps
+        # everything but Omega is the base scene's
+        assert scene.model_copy(update={"drum": base.drum}) == base
+        assert sweep_plan.point_state(plan, p) == sweep_plan.NEW
+
+
+def test_existing_sweep_folder_is_refused(plan: sweep_plan.Plan, write_scene,
+                                          small_dict: dict) -> None:
+    with pytest.raises(DrumgenError, match=r"already holds a sweep.*--resume"):
+        sweep_plan.create(write_scene(small_dict), [FROUDE], "lammps", 1, plan.dir,
+                          start_state=make_packing)
+
+
+def test_reference_engine_is_serial(write_scene, small_dict: dict, tmp_path: Path) -> None:
+    with pytest.raises(DrumgenError, match="reference engine is serial"):
+        sweep_plan.create(write_scene(small_dict), [FROUDE], "reference", 2, tmp_path / "s",
+                          start_state=make_packing)
+    assert not (tmp_path / "s").exists()
+
+
+def test_array_job_has_one_task_per_point(plan: sweep_plan.Plan) -> None:
+    path = sweep_slurm.write_array_job(plan)
+    text = path.read_text()
+    assert path.name == "sweep_array.slurm"
+    assert path.stat().st_mode & 0o100
+    assert "#SBATCH --array=0-5\n" in text
+    assert "#SBATCH --ntasks=2\n" in text
+    minutes = sweep_slurm.time_limit_minutes(plan)
+    assert f"#SBATCH --time={minutes}\n" in text
+    # the largest point (lowest Omega, longest run) at the assumed LAMMPS rate, x1.5
+    worst = max(p["particles"] * p["steps"] for p in plan.points)
+    assert minutes == max(10, int(np.ceil(1.5 * worst / (2.0e6 * 2) / 60.0)))
+    for k, p in enumerate(plan.points):
+        assert f"#   {k}: {p['name']}\n" in text
+    assert '-m drumgen.sweep_point . --index "${SLURM_ARRAY_TASK_ID' in text
+    assert "-m drumgen.cli sweep collect --out ." in text
+    # every #SBATCH line comes before the first command
+    lines = text.splitlines()
+    first_cmd = next(i for i, line in enumerate(lines) if line and not line.startswith("#"))
+    assert all(i < first_cmd for i, line in enumerate(lines) if line.startswith("#SBATCH"))
+    if shutil.which("bash"):
+        res = subprocess.run(["bash", "-n", str(path)], capture_output=True, text=True,
+                             check=False)
+        assert res.returncode == 0, res.stderr
+
+
+def test_every_template_value_passes_num_or_word() -> None:
+    text = (builtin_template_dir() / sweep_slurm.TEMPLATE).read_text()
+    exprs = re.findall(r"\{\{(.*?)\}\}", text)
+    assert exprs
+    for e in exprs:
+        assert re.search(r"\|\s*(num|word)\s*$", e), e
+
+
+def test_a_tampered_plan_cannot_inject_into_the_script(plan: sweep_plan.Plan) -> None:
+    data = dict(plan.data)
+    data["points"] = [dict(p) for p in plan.points]
+    data["points"][1]["name"] = "x\nrm -rf ~"
+    with pytest.raises(DeckValueError, match="only letters, digits"):
+        sweep_slurm.render_array_job(sweep_plan.Plan(plan.dir, data))
+
+
+def test_collect_before_any_run_writes_the_table_and_an_underdetermined_fit(
+        plan: sweep_plan.Plan) -> None:
+    from drumgen.sweep_collect import collect
+
+    table, fit = collect(plan.dir)
+    assert table["point"].tolist() == [p["name"] for p in plan.points]
+    assert (table["status"] == "pending").all()
+    assert table["theta_mean_deg"].isna().all()
+    assert fit["status"] == "underdetermined"
+    assert fit["points_used"] == []
+    saved = json.loads((plan.dir / "fit.json").read_text())
+    assert saved["status"] == "underdetermined"
+    assert saved["theta_c_deg"] is None  # NaN is written as null
+    assert (plan.dir / "sweep.csv").is_file()
+
+
+def test_cli_job_slurm_plans_and_runs_nothing(write_scene, small_dict: dict, tmp_path: Path,
+                                              capsys: pytest.CaptureFixture[str]) -> None:
+    from drumgen.cli import main
+
+    small_dict.pop("settle")  # start = the generated packing: no engine runs in this test
+    out = tmp_path / "sweep"
+    rc = main(["sweep", str(write_scene(small_dict)), "--vary", "froude=1e-3,1e-2",
+               "--vary", "contact.mu=0.3,0.5", "--engine", "lammps", "--ranks", "4",
+               "--job", "slurm", "--out", str(out)])
+    assert rc == 0
+    assert "sbatch --parsable sweep_array.slurm" in capsys.readouterr().out
+    text = (out / "sweep_array.slurm").read_text()
+    assert "#SBATCH --array=0-3\n" in text  # 2 x 2 points
+    assert "#SBATCH --ntasks=4\n" in text
+    assert not list((out / "points").iterdir())

@@ -1,0 +1,61 @@
+#!/bin/bash
+# The paper reproduction's sweeps (validation/paper/REPORT.md), resumable: run it again to
+# continue after an interruption; finished points are never rerun.
+#
+#   validation/paper/run_sweeps.sh [full|pilot] [RUNS_DIR]
+#
+# For each model (MODELS, default "spheres clumps") it writes the scenes from the presets
+# (make_scenes.py: "full" = the presets unchanged; "pilot" = 1/6 of the grains in a drum
+# 1/sqrt(6) the radius), runs `drumgen sweep` over the Froude window below with LAMMPS
+# (RANKS ranks per point, JOBS points at a time), collects it (`drumgen sweep collect`) and
+# copies the small tables and plots into validation/paper/<mode>/<model>/ (commit_tables.py);
+# finally compare_models.py writes the spheres-against-clumps figures and claims.json.
+# The runs (dumps: GBs for the full run) stay in RUNS_DIR (default $DRUMGEN_PAPER_RUNS or
+# ~/drumgen-paper-runs).
+#
+# Omega: the sweep sets |Omega| by the Froude number Fr = Omega^2 R_drum / g (keeping the
+# presets' clockwise sense) and the run length by a number of drum revolutions per point.
+set -euo pipefail
+MODE="${1:-full}"
+RUNS="${2:-${DRUMGEN_PAPER_RUNS:-$HOME/drumgen-paper-runs}}/$MODE"
+HERE="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+PYTHON="${PYTHON:-python3}"
+DRUMGEN="${DRUMGEN:-drumgen}"
+RANKS="${RANKS:-2}"
+JOBS="${JOBS:-1}"
+MODELS="${MODELS:-spheres clumps}"
+
+# The Froude window: 6 values, logarithmically spaced from 1e-4 to 1e-2.
+FROUDE=(1e-4 2.5e-4 6.3e-4 1.6e-3 4e-3 1e-2)
+case "$MODE" in
+    # full: at least one revolution at the lowest Omega, several at the highest.
+    full)  REVS=(1 1.5 2 3 3 4) ; SUFFIX="" ;;
+    # pilot: what one session's budget allowed on a shared 2-core machine.
+    pilot) REVS=(0.4 0.5 0.6 0.8 1 1.5) ; SUFFIX="-pilot" ;;
+    *) echo "run_sweeps.sh: mode '$MODE' (allowed: full, pilot)" >&2; exit 2 ;;
+esac
+ZIP=""
+for k in "${!FROUDE[@]}"; do
+    ZIP="${ZIP:+$ZIP,}${FROUDE[$k]}:${REVS[$k]}"
+done
+
+mkdir -p "$RUNS"
+"$PYTHON" "$HERE/make_scenes.py" "$RUNS/scenes"
+for model in $MODELS; do
+    out="$RUNS/$model"
+    rc=0
+    if [ -f "$out/sweep.json" ]; then
+        "$DRUMGEN" sweep --resume "$out" --jobs "$JOBS" || rc=$?
+    else
+        "$DRUMGEN" sweep "$RUNS/scenes/$model$SUFFIX.toml" --vary "froude+revolutions=$ZIP" \
+            --engine lammps --ranks "$RANKS" --jobs "$JOBS" --out "$out" || rc=$?
+    fi
+    # 1: some point did not complete (collected as such); anything else (2 bad input,
+    # 130 interrupted) stops here.
+    if [ "$rc" -ne 0 ] && [ "$rc" -ne 1 ]; then
+        exit "$rc"
+    fi
+    "$DRUMGEN" sweep collect --out "$out"
+    "$PYTHON" "$HERE/commit_tables.py" "$out" "$HERE/$MODE/$model"
+done
+"$PYTHON" "$HERE/compare_models.py" "$HERE/$MODE"
