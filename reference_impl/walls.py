@@ -145,9 +145,16 @@ class SmoothDrum:
         gap = gap[index]
         d1 = d1[index]
         d2 = d2[index]
-        scale = 1.0 - self.R / r
-        delx = d1 * scale  # vector from the surface point to the centre
-        dely = d2 * scale
+        if self.convention == "liggghts_primitive":
+            # LIGGGHTS's operation order (primitive_wall_definitions.h, fix_wall_gran.cpp):
+            # fact = (R - |d|)/|d|, delta = -d fact, en = delta / (R_i - xi)
+            fact = (self.R - r) / r
+            delx = -d1 * fact
+            dely = -d2 * fact
+        else:
+            scale = 1.0 - self.R / r
+            delx = d1 * scale  # vector from the surface point to the centre
+            dely = d2 * scale
         xg = x[index]
         yg = y[index]
         if self.convention == "lammps":
@@ -157,11 +164,11 @@ class SmoothDrum:
             xs, ys = _rotate(cx, cy, xs, ys, math.sin(theta), math.cos(theta))
             delx = xg - xs
             dely = yg - ys
-        rinv = 1.0 / gap
+        xi = radius[index] - gap
+        rinv = 1.0 / (radius[index] - xi) if self.convention == "liggghts_primitive" else 1.0 / gap
         n = np.empty((index.size, 2))
         n[:, 0] = delx * rinv
         n[:, 1] = dely * rinv
-        xi = radius[index] - gap
         w = self.angular_velocity(step, dt, setup)
         vw = np.zeros((index.size, 2))
         if w != 0.0:

@@ -27,7 +27,7 @@ import tempfile
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field, replace
-from multiprocessing import get_context
+from multiprocessing import get_all_start_methods, get_context
 from pathlib import Path
 from typing import Any
 
@@ -171,21 +171,25 @@ def _run_jobs(jobs: list[dict[str, Any]], workers: int, progress: bool) -> dict[
     results: dict[int, Any] = {}
     done = 0.0
     order = sorted(jobs, key=lambda j: -j["est"])  # longest first: balances the workers
-    with Progress(total=1000, desc="accuracy study (work)", enabled=progress) as bar:
-        if workers <= 1:
+    if workers <= 1:
+        with Progress(total=1000, desc="accuracy study (work)", enabled=progress) as bar:
             for j in order:
                 jid, out, err = _execute(j)
                 results[jid] = (out, err)
                 done += j["est"]
                 bar.update_to(int(done * scale))
-        else:
-            with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as ex:
-                futs = {ex.submit(_execute, j): j for j in order}
-                for fut in as_completed(futs):
-                    jid, out, err = fut.result()
-                    results[jid] = (out, err)
-                    done += futs[fut]["est"]
-                    bar.update_to(int(done * scale))
+        return results
+    # fork where the platform has it (no main-module guard needed in the caller's script); the
+    # pool starts before the progress bar's thread exists
+    ctx = get_context("fork" if "fork" in get_all_start_methods() else "spawn")
+    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as ex:
+        futs = {ex.submit(_execute, j): j for j in order}
+        with Progress(total=1000, desc="accuracy study (work)", enabled=progress) as bar:
+            for fut in as_completed(futs):
+                jid, out, err = fut.result()
+                results[jid] = (out, err)
+                done += futs[fut]["est"]
+                bar.update_to(int(done * scale))
     return results
 
 

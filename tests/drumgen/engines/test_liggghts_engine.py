@@ -193,11 +193,6 @@ def test_forces_agree_with_the_reference_liggghts_law(tmp_path: Path) -> None:
     assert check.passed, check.summary()
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "reference_impl.walls 'liggghts_primitive' computes the wall normal in another operation "
-    "order than LIGGGHTS (en = -d fact / (R_i - xi), fact = (R - |d|)/|d|): 9-12 eps on wall "
-    "grains of the settled bed (0.6 eps with LIGGGHTS's order, measured); remove this mark "
-    "when the reference matches"))
 def test_forces_on_the_settled_small_bed(tmp_path: Path) -> None:
     """Tier 1 on the shared settled state of the `small` preset (LAMMPS settles it; cached),
     read as the `liggghts` law (the very same deck as the paper scene's)."""
