@@ -144,7 +144,8 @@ class Grains(_Strict):
     ``radius_truncate_sd`` standard deviations by redrawing), ``density`` (kg/m³).
     Clumps: ``side_mean`` L (m), ``side_sd``, ``side_truncate_sd``, ``side_to_radius`` L/r (> 2),
     ``spoke_damping_mass``: which sphere's mass m_i enters γ_Sp m_i/2 on the spokes
-    (``corner`` or ``middle``; edges join two corners).
+    (``corner`` or ``middle``; edges join two corners); ``clump_body``: ``springs`` (the paper's
+    deformable grains) or ``rigid`` (rigid bodies, for comparison).
     ``shape_2d``: ``sphere`` (m = 4/3 π r³ ρ, I = 0.4 m r²) or ``disc`` with ``thickness`` (m)
     (m = π r² t ρ, I = ½ m r²). ``explicit``: grains listed one by one instead of a packing.
     """
@@ -159,6 +160,7 @@ class Grains(_Strict):
     side_truncate_sd: PositiveFloat = 2.0
     side_to_radius: PositiveFloat | None = None
     spoke_damping_mass: Literal["corner", "middle"] = "corner"
+    clump_body: Literal["springs", "rigid"] = "springs"
     density: PositiveFloat
     shape_2d: Literal["sphere", "disc"] = "sphere"
     thickness: PositiveFloat | None = None
