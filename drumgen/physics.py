@@ -456,6 +456,10 @@ def packing_rates(scene: Scene, packing: Packing, *, contact_gap: float = 0.0) -
     return rates
 
 
+#: Most grains in :func:`reference_bed` (a patch of the bed: the rates are local).
+REFERENCE_BED_MAX = 1500
+
+
 def reference_bed(scene: Scene) -> Packing:
     """A dense model bed for the dt guard without a settled packing: monodisperse grains of
     the smallest radius on a touching hexagonal lattice (coordination 6) in the lower half of
@@ -474,6 +478,11 @@ def reference_bed(scene: Scene) -> Packing:
     xs, ys = xs.ravel(), ys.ravel()
     keep = (np.hypot(xs, ys) <= big) & (ys <= 0)
     xs, ys = xs[keep], ys[keep]
+    if xs.size > REFERENCE_BED_MAX:
+        # the largest rates are local: a patch around the bottom (with its wall contacts)
+        # has the spectrum's top of the whole bed
+        near = np.argsort(np.hypot(xs, ys + scene.drum.radius), kind="stable")[:REFERENCE_BED_MAX]
+        xs, ys = xs[near], ys[near]
     k = xs.size
     rad = np.full(k, r_lo)
     mass = np.array([derived.mass(scene, r_lo)] * k)

@@ -576,15 +576,32 @@ def _findings(df: pd.DataFrame, fits: dict[tuple[str, str], OrderFit],
         tc = info_cases["impact"]["t_contact"]
         ratios = []
         for m in ("gear4", "gear5", "gear6"):
-            for frac in (100.0, 400.0):
+            parts = []
+            for frac in (40.0, 100.0, 200.0):
                 ev = _interp_error(df, "verlet", "impact_position", tc / frac)
                 eg = _interp_error(df, m, "impact_position", tc / frac)
                 if math.isfinite(ev) and math.isfinite(eg):
-                    ratios.append(f"{m} {ev / eg:.0f}× at t_c/{frac:g}")
+                    parts.append(f"{ev / eg:.1f}× at t_c/{frac:g}")
+            fv, fg = fits.get(("verlet", "impact_position")), fits.get((m, "impact_position"))
+            if fv is not None and fg is not None and fg.order > fv.order:
+                # ratio(dt) = exp(cv − cg) dt^(pv − pg) = 100
+                dt100 = math.exp((math.log(100.0) - (fv.log_constant - fg.log_constant))
+                                 / (fv.order - fg.order))
+                parts.append(f"100× only at dt ≈ t_c/{tc / dt100:.0f} by the fits")
+            if parts:
+                ratios.append(f"{m}: " + ", ".join(parts))
         if ratios:
             out.append("Error of Verlet over Gear's at equal dt on impact_position (before: "
-                       "≈ 100×): " + "; ".join(ratios) + ". Single contact-onset phases "
-                       "differ by up to 10× (error_min/error_max columns).")
+                       "≈ 100×): " + "; ".join(ratios) + ". The ratio grows like "
+                       "dt^(p_Verlet − p_Gear).")
+        same = [_interp_error(df, m, "impact_position", tc / 100.0)
+                for m in ("gear4", "gear5", "gear6")]
+        same = [x for x in same if math.isfinite(x)]
+        if len(same) >= 2:
+            out.append(f"At equal dt the Gears' impact_position errors agree to within "
+                       f"{max(same) / min(same):.2f}× (at t_c/100): the contact onset, not the "
+                       "number of stored values, sets them; single onset phases differ by up "
+                       "to 10× (error_min/error_max columns).")
     for meas in ("restitution", "drum_window"):
         parts = [f"{m} {fits[(m, meas)].order:.2f} ± {fits[(m, meas)].stderr:.2f}"
                  for m in ("verlet", "lammps-verlet", "gear4", "gear5", "gear6")

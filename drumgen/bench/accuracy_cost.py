@@ -69,43 +69,56 @@ def dense_bed(scene: Any) -> Any:
                    wall_types=[], box=box_for(scene))
 
 
-def reference_cost(method: str, *, steps: int = 40, warmup: int = 5) -> float:
-    """Seconds per particle-step of the reference with ``method`` on the cost bed."""
+def reference_costs(methods: tuple[str, ...], *, steps: int = 40, warmup: int = 5,
+                    repeats: int = 3) -> dict[str, float]:
+    """Seconds per particle-step of the reference with each of ``methods`` on the cost bed:
+    the fastest of ``repeats`` blocks of ``steps`` steps, the methods taking turns block by
+    block (so that a busy moment of a shared machine does not favour one of them)."""
     from drumgen.bench.accuracy_drum import with_method
     from drumgen.engines.reference import build_integrator, build_system
     from reference_impl.simulation import Simulation
 
-    scene = with_method(cost_scene(steps), method)
-    bed = dense_bed(scene)
-    system = build_system(scene, bed, track_energy=False)
-    sim = Simulation(system, build_integrator(scene, DT_COST))
-    sim.run(warmup)
-    t0 = time.perf_counter()
-    sim.run(steps)
-    return (time.perf_counter() - t0) / (steps * bed.n)
+    sims = {}
+    for m in methods:
+        scene = with_method(cost_scene(steps), m)
+        bed = dense_bed(scene)
+        system = build_system(scene, bed, track_energy=False)
+        sims[m] = (Simulation(system, build_integrator(scene, DT_COST)), bed.n)
+        sims[m][0].run(warmup)
+    best = dict.fromkeys(methods, math.inf)
+    for _ in range(repeats):
+        for m, (sim, n) in sims.items():
+            t0 = time.perf_counter()
+            sim.run(steps)
+            best[m] = min(best[m], (time.perf_counter() - t0) / (steps * n))
+    return best
 
 
-def lammps_cost(work: Path, *, steps: int = 2000) -> float:
-    """Seconds per particle-step of LAMMPS (one rank) on the cost bed, from its loop time."""
+def lammps_cost(work: Path, *, steps: int = 2000, repeats: int = 2) -> float:
+    """Seconds per particle-step of LAMMPS (one rank) on the cost bed, from its loop time (the
+    fastest of ``repeats`` runs)."""
     from drumgen.engines import lammps
 
     scene = cost_scene(steps)
     bed = dense_bed(scene)
-    with contextlib.redirect_stderr(io.StringIO()):
-        manifest = lammps.run(scene, work, packing=bed, progress=False)
-    if not manifest.get("completed"):
-        raise RuntimeError(f"LAMMPS cost run incomplete: {manifest.get('failure')}")
-    return float(manifest["loop_s"]) / (steps * bed.n)
+    best = math.inf
+    for k in range(repeats):
+        with contextlib.redirect_stderr(io.StringIO()):
+            manifest = lammps.run(scene, work / f"run-{k}", packing=bed, progress=False)
+        if not manifest.get("completed"):
+            raise RuntimeError(f"LAMMPS cost run incomplete: {manifest.get('failure')}")
+        best = min(best, float(manifest["loop_s"]) / (steps * bed.n))
+    return best
 
 
 def measure_costs(methods: tuple[str, ...], work: Path, *, steps: int = 40,
                   lammps_steps: int = 2000) -> dict[str, float]:
-    """c (s per particle-step) for every method; the reference's methods once each, LAMMPS
-    from its loop time (``work``: a scratch folder for the deck)."""
-    out: dict[str, float] = {}
-    for m in methods:
-        if m == "lammps-verlet":
-            out[m] = lammps_cost(work / "lammps-cost", steps=lammps_steps)
-        else:
-            out[m] = reference_cost(integrator_of(m), steps=steps)
-    return out
+    """c (s per particle-step) for every method: the reference's integrators by
+    :func:`reference_costs`, LAMMPS from its loop time (``work``: a scratch folder)."""
+    ref = tuple(m for m in methods if m != "lammps-verlet")
+    by_integrator = reference_costs(tuple(dict.fromkeys(integrator_of(m) for m in ref)),
+                                    steps=steps) if ref else {}
+    out = {m: by_integrator[integrator_of(m)] for m in ref}
+    if "lammps-verlet" in methods:
+        out["lammps-verlet"] = lammps_cost(work / "lammps-cost", steps=lammps_steps)
+    return {m: out[m] for m in methods}
