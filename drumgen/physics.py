@@ -293,11 +293,22 @@ def pair_rates(scene: Scene) -> list[Rate]:
 
 
 def _clump_rates(scene: Scene, eff: Effects) -> list[Rate]:
-    """Bond rates from the eigenvalues of one grain's 10×10 mass-normalised stiffness and
-    damping matrices (the smallest grain), plus contacts on it."""
+    """Rates of one grain's own modes: the eigenvalues of its 10×10 mass-normalised stiffness
+    M^-1/2 K M^-1/2 (ω², rad²/s²) and damping M^-1/2 C M^-1/2 (1/s) for the smallest grain
+    (the lightest spheres on the same springs: the fastest modes).
+
+    K and C hold the 8 springs (α; γ_b = γ_Sp m/2 with the scene's mass per bond) and, because
+    a corner and the middle sphere touch exactly at rest, the 4 corner-middle contacts in their
+    compressed state: whenever a spoke shortens, its contact adds the contact law's tangent
+    stiffness (Y for the linear law) and its dashpot γ_N m_eff along the spoke. With the
+    preset's α = Y the contacts raise the largest frequency by 15 % and the damping rate by
+    29 % over the springs alone (checked by a grain's stability at dt just below and above the
+    limit, tests/drumgen/clumps). Rigid grains (``clump_body = "rigid"``) have no own modes."""
     from drumgen.packing import CLUMP_BONDS, clump_layout
 
     g = scene.grains
+    if g.clump_body == "rigid":
+        return []
     assert g.side_to_radius is not None
     assert scene.bonds is not None
     r_lo, _ = _radius_range(scene)
@@ -307,22 +318,34 @@ def _clump_rates(scene: Scene, eff: Effects) -> list[Rate]:
     k_mat = np.zeros((10, 10))
     c_mat = np.zeros((10, 10))
     spoke_mass = masses[0] if g.spoke_damping_mass == "corner" else masses[4]
+    damped = eff.has("bond_damping")
+    m_cm = masses[0] * masses[4] / (masses[0] + masses[4])
+    xi = largest_expected_overlap(scene, m_cm, scene.contact.youngs)
+    k_contact = _tangent_stiffness(scene.contact.law, scene.contact.youngs, xi)
+    c_contact = scene.contact.gamma_n * m_cm if eff.has("normal_damping") else 0.0
     for a, b, frac in CLUMP_BONDS:
         d = offs[a] - offs[b]
         n = d / np.linalg.norm(d)
         nn = np.outer(n, n)
-        gamma_b = scene.bonds.gamma_sp * (masses[0] if frac == 1.0 else spoke_mass) / 2.0
-        for mat, coef in ((k_mat, scene.bonds.alpha), (c_mat, gamma_b)):
-            for p, q, s in ((a, a, 1), (b, b, 1), (a, b, -1), (b, a, -1)):
-                mat[2 * p:2 * p + 2, 2 * q:2 * q + 2] += s * coef * nn
+        spoke = frac != 1.0
+        gamma_b = scene.bonds.gamma_sp * (spoke_mass if spoke else masses[0]) / 2.0
+        k = scene.bonds.alpha + (k_contact if spoke else 0.0)
+        c = (gamma_b if damped else 0.0) + (c_contact if spoke else 0.0)
+        for mat, coef in ((k_mat, k), (c_mat, c)):
+            for p, q, sgn in ((a, a, 1), (b, b, 1), (a, b, -1), (b, a, -1)):
+                mat[2 * p:2 * p + 2, 2 * q:2 * q + 2] += sgn * coef * nn
     minv = np.repeat(1.0 / np.sqrt(masses), 2)
     k_n = minv[:, None] * k_mat * minv[None, :]
     c_n = minv[:, None] * c_mat * minv[None, :]
     w_max = math.sqrt(max(np.linalg.eigvalsh(k_n).max(), 0.0))
-    out = [Rate("bonds", "spring", w_max, "largest eigenfrequency of one grain's springs")]
-    if eff.has("bond_damping"):
-        out.append(Rate("bond_damping", "damping", float(np.linalg.eigvalsh(c_n).max()),
-                        "largest eigenvalue of one grain's bond damping"))
+    out = [Rate("bonds", "spring", w_max,
+                "largest eigenfrequency of one grain: springs + compressed corner-middle "
+                "contacts")]
+    lam = float(np.linalg.eigvalsh(c_n).max())
+    if lam > 0:
+        out.append(Rate("bond_damping", "damping", lam,
+                        "largest eigenvalue of one grain's damping: bond dashpots + "
+                        "corner-middle contact dashpots"))
     return out
 
 

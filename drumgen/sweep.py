@@ -209,6 +209,12 @@ def run_sweep(args: argparse.Namespace) -> int:
               f"  jid=$(sbatch --parsable {path.name})\n"
               f"  sbatch --dependency=afterany:$jid --array=0 --ntasks=1 {path.name} collect")
         return 0
+    import os
+
+    cores = os.cpu_count() or 1
+    if isinstance(jobs, int) and jobs * plan.ranks > cores:
+        sys.stderr.write(f"warning: --jobs {jobs} x {plan.ranks} rank(s) = {jobs * plan.ranks} "
+                         f"processes on {cores} cores (the points will share cores)\n")
     states = execute(plan, jobs)
     rc = _report(plan, states)
     if rc == 0:

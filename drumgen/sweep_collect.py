@@ -256,7 +256,7 @@ def plot_summary(table: pd.DataFrame, path: str) -> None:
 
     fr = table["froude"].to_numpy(float)
     panels = [("theta_mean_deg", "Θ (deg)"), ("intermittency_cv", "CV of v̄"),
-              ("n_cells_mean", "cells (mean)"), ("surface_s_shape_mean", "S-shape")]
+              ("n_cells_mean", "cells (mean)"), ("surface_s_shape_mean", "S-shape (−c₃R²)")]
     panels = [(c, lab) for c, lab in panels if c in table and table[c].notna().any()]
     fig, axes = plt.subplots(len(panels), 1, sharex=True, figsize=(6.0, 1.9 * len(panels) + 0.8),
                              squeeze=False)
@@ -271,4 +271,5 @@ def plot_summary(table: pd.DataFrame, path: str) -> None:
         ax.set_ylabel(label)
         ax.set_xscale("log")
     axes[-1, 0].set_xlabel("Froude number Ω² R / g")
+    fig.tight_layout()
     plots.save(fig, path)

@@ -64,7 +64,8 @@ def fit_order(dt: Sequence[float] | np.ndarray, error: Sequence[float] | np.ndar
         bad = ~np.isfinite(arr) | (arr <= 0)
         if bad.any():
             k = int(np.flatnonzero(bad)[0])
-            raise DrumgenError(f"fit_order: {name}[{k}] = {float(arr[k])!r} (allowed: finite and > 0)")
+            raise DrumgenError(
+                f"fit_order: {name}[{k}] = {float(arr[k])!r} (allowed: finite and > 0)")
     lx, ly = np.log(x), np.log(y)
     if x.size < 2 or np.ptp(lx) == 0:
         raise DrumgenError(f"fit_order: {x.size} points with {np.unique(x).size} distinct dt "

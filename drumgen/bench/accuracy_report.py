@@ -53,7 +53,7 @@ def write_table(rows: Sequence[dict[str, Any]], path: Path) -> pd.DataFrame:
     df = pd.DataFrame([{c: r.get(c, math.nan if c not in ("note",) else "") for c in COLUMNS}
                        for r in rows], columns=list(COLUMNS))
     with atomic_path(Path(path)) as tmp:
-        df.to_csv(tmp, index=False, float_format="%.6e")
+        df.to_csv(tmp, index=False)  # shortest round-trip repr: the table is exact
     return df
 
 
@@ -109,9 +109,29 @@ def _fmt(x: float, spec: str = ".3g") -> str:
     return "—" if x is None or not math.isfinite(x) else format(x, spec)
 
 
-def cheapest_tables(df: pd.DataFrame, measures: Sequence[str],
-                    methods: Sequence[str]) -> dict[str, list[dict[str, Any]]]:
-    """Per measure and decade level: the cheapest point overall and per method."""
+def extrapolated_cost(df: pd.DataFrame, method: str, measure: str, level: float,
+                      fit: OrderFit | None) -> float:
+    """Modelled cost (s) for ``method`` to reach ``level`` below its finest measured point, by
+    its fitted order (dt = (level / C)^(1/p), cost ∝ 1/dt from the finest point); NaN without
+    a fit or when the fit does not decrease."""
+    if fit is None or fit.order <= 0:
+        return math.nan
+    sub = df[(df["measure"] == measure) & (df["method"] == method) & (df["status"] == "ok")]
+    if sub.empty:
+        return math.nan
+    fine = sub.loc[sub["dt"].idxmin()]
+    dt_need = math.exp((math.log(level) - fit.log_constant) / fit.order)
+    if not dt_need < float(fine["dt"]):
+        return math.nan
+    return float(fine["cost_model_s"]) * float(fine["dt"]) / dt_need
+
+
+def cheapest_tables(df: pd.DataFrame, measures: Sequence[str], methods: Sequence[str],
+                    fits: dict[tuple[str, str], OrderFit] | None = None,
+                    ) -> dict[str, list[dict[str, Any]]]:
+    """Per measure and decade level: the cheapest measured point overall, and per method its
+    cheapest measured cost or, beyond its finest step, the cost extrapolated by its fit
+    (``per_method[m] = (cost, extrapolated)``)."""
     out: dict[str, list[dict[str, Any]]] = {}
     for measure in measures:
         sub = df[(df["measure"] == measure) & (df["status"] == "ok")]
@@ -119,13 +139,24 @@ def cheapest_tables(df: pd.DataFrame, measures: Sequence[str],
         table = []
         for level in decade_levels([float(r["error"]) for r in rows]):
             best = cheapest(rows, level)
-            per = {}
+            per: dict[str, tuple[float, bool]] = {}
             for m in methods:
                 c = cheapest([r for r in rows if r["method"] == m], level)
-                per[m] = None if c is None else c.cost_model_s
+                if c is not None:
+                    per[m] = (c.cost_model_s, False)
+                else:
+                    per[m] = (extrapolated_cost(df, m, measure, level,
+                                                (fits or {}).get((m, measure))), True)
             table.append({"level": level, "best": best, "per_method": per})
         out[measure] = table
     return out
+
+
+def _cell(value: tuple[float, bool]) -> str:
+    cost, extrapolated = value
+    if not math.isfinite(cost):
+        return "—"
+    return f"~{cost:.3g}" if extrapolated else f"{cost:.3g}"
 
 
 def summary_markdown(info: dict[str, Any], df: pd.DataFrame,
@@ -157,8 +188,9 @@ def summary_markdown(info: dict[str, Any], df: pd.DataFrame,
         "for every method) × c, the cost per particle-step measured in this run on a dense bed "
         "of N = 2400 grains (the `poeschel1995-spheres` drum): the reference's integrators "
         "through the scene path, LAMMPS (1 rank) from its loop time. `wall_s` is the measured "
-        "time loop of each run itself (LAMMPS: its `Loop time`), dominated by start-up and "
-        "per-call overhead for two bodies.")
+        "time loop of each run itself (LAMMPS: its `Loop time`, which includes writing the "
+        "per-step dump the dense output needs), dominated by start-up and per-call overhead "
+        "for two bodies.")
     add("")
     add("| method | c (s per particle-step) | particle-steps/s |")
     add("|---|---|---|")
@@ -209,9 +241,11 @@ def summary_markdown(info: dict[str, Any], df: pd.DataFrame,
     add("## Cheapest method and dt per accuracy level")
     add("")
     add("For each level, the measured point with error ≤ level and the smallest cost_model_s "
-        "(over status `ok` rows); the per-method columns give each method's cheapest cost "
-        "(s, modelled) reaching the level (— : no point of that method reached it).")
-    tables = cheapest_tables(df, measures, methods)
+        "(over status `ok` rows). The per-method columns give each method's cheapest modelled "
+        "cost (s) reaching the level; `~` marks a cost extrapolated by the method's fitted "
+        "order beyond its finest step (dt_crit/100: the study does not go further), — : "
+        "neither measured nor extrapolable.")
+    tables = cheapest_tables(df, measures, methods, fits)
     for meas in measures:
         add("")
         add(f"### {meas} [{UNITS[meas]}]")
@@ -221,7 +255,7 @@ def summary_markdown(info: dict[str, Any], df: pd.DataFrame,
         add("|---|---|---|---|---|---|" + "---|" * len(methods))
         for row in tables[meas]:
             b = row["best"]
-            per = " | ".join(_fmt(row["per_method"][m]) for m in methods)
+            per = " | ".join(_cell(row["per_method"][m]) for m in methods)
             if b is None:
                 add(f"| {row['level']:.0e} | — | | | | | {per} |")
             else:

@@ -160,7 +160,7 @@ def handmade_scene(scene: Scene, engine: str) -> tuple[Scene, dict[str, int]]:
             branch = "sliding" if (a + b) % 2 == 0 else "viscous"
             cx = (a - (n_side - 1) / 2.0) * spacing
             cy = (b - 0.5) * spacing
-            ri, rj = r_bar * (1.0 + 0.1 * rng.uniform(-1, 1)), r_bar * (1.0 + 0.1 * rng.uniform(-1, 1))
+            ri, rj = (r_bar * (1.0 + 0.1 * rng.uniform(-1, 1)) for _ in range(2))
             phi = rng.uniform(0, 2 * math.pi)
             n = np.array([math.cos(phi), math.sin(phi)])
             t = np.array([-n[1], n[0]])

@@ -119,9 +119,10 @@ def command(entry: str, *, ranks: int = 1, log: str = LOG_FILE) -> list[str]:
 
 def execute(deck: Deck, *, entry: str | None = None, ranks: int = 1, log: str = LOG_FILE,
             total: int = 0, initial: int = 0, progress: bool = True,
-            desc: str = "lammps") -> tuple[LammpsOutput, int, float]:
+            desc: str = "lammps", monitor: Any = None) -> tuple[LammpsOutput, int, float]:
     """Run LAMMPS on ``deck`` (working directory = the deck folder) and stream its output.
-    Returns (parsed output, exit code, wall seconds)."""
+    ``monitor`` (a :class:`drumgen.watch.EngineMonitor`) sees every line and stops LAMMPS at
+    its first violation. Returns (parsed output, exit code, wall seconds)."""
     from drumgen.progress import Progress
 
     cmd = command(entry or deck.entry.name, ranks=ranks, log=log)
@@ -139,6 +140,11 @@ def execute(deck: Deck, *, entry: str | None = None, ranks: int = 1, log: str = 
                 step = parser.feed(line)
                 if step is not None:
                     bar.update_to(step)
+                if monitor is not None and monitor.feed(line) is not None:
+                    from drumgen.watch import stop_process
+
+                    stop_process(proc)
+                    break
             rc = proc.wait()
         except BaseException:
             proc.terminate()
@@ -297,9 +303,13 @@ def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int =
             wall_types=list(packing.wall_types))
     manifest["completed"] = False
     rundir.write_manifest(out, manifest)
+    from drumgen.watch import EngineMonitor, Watch
+
+    monitor = EngineMonitor(Watch(scene, packing), out / DUMP_FILE)
     try:
         result, rc, wall = execute(deck, entry=entry, ranks=ranks, log=log, total=n_steps,
-                                   initial=start, progress=progress, desc=f"lammps {scene.name}")
+                                   initial=start, progress=progress, desc=f"lammps {scene.name}",
+                                   monitor=monitor)
     except KeyboardInterrupt:
         rundir.finish(out, manifest, completed=False,
                       failure="interrupted (continue with drumgen run --resume)")
@@ -312,7 +322,12 @@ def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int =
     manifest["wall_s"] = float(manifest.get("wall_s") or 0.0) + wall
     manifest["loop_s"] = float(manifest.get("loop_s") or 0.0) + result.loop_s
     manifest["steps"] = start + result.loop_steps if result.loop_steps else (result.step or start)
-    failure = failure_message(result, deck, rc)
+    watched = monitor.finish()
+    manifest["watch"] = monitor.describe(
+        "LAMMPS thermo_modify lost error (LAMMPS's default): a lost atom is an ERROR")
+    if watched is not None:
+        manifest["steps"] = monitor.watch.last_step or manifest["steps"]
+    failure = watched or failure_message(result, deck, rc)
     completed = failure is None and result.completed
     if failure is None and not completed:
         failure = (f"incomplete: LAMMPS stopped at step {manifest['steps']} of {n_steps} without "
@@ -320,7 +335,7 @@ def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int =
     if completed:
         manifest["steps"] = n_steps
     manifest = rundir.finish(out, manifest, completed=completed, failure=failure)
-    if result.errors:
+    if result.errors and watched is None:
         raise EngineError(failure)
     return manifest
 

@@ -109,7 +109,8 @@ def write_data(path: Path, scene: Scene, packing: Packing, *, n_types: int,
     """Write the data file of ``packing`` to ``path`` (atomically).
 
     ``n_types``: atom types of the deck (grain types + the wall type); ``bonds``: the clumps'
-    bonds (then ``atom_style bpm/sphere``); ``zero_wall_velocity``: wall spheres at rest (settling
+    bonds (then ``atom_style bpm/sphere``; rigid clumps pass an empty table: molecule ids, no
+    Bonds section); ``zero_wall_velocity``: wall spheres at rest (settling
     with the drum at rest)."""
     clumps = bonds is not None
     n = packing.n
@@ -121,7 +122,7 @@ def write_data(path: Path, scene: Scene, packing: Packing, *, n_types: int,
         f"{n} atoms",
         f"{n_types} atom types",
     ]
-    if clumps:
+    if clumps and bonds.rows.shape[0]:
         lines += [f"{bonds.rows.shape[0]} bonds", f"{len(bonds.gamma)} bond types"]
     lines += [
         "",
@@ -153,7 +154,8 @@ def write_data(path: Path, scene: Scene, packing: Packing, *, n_types: int,
     for k in range(n):
         extra = f" {g17(xr[k])} {g17(yr[k])}" if clumps else ""
         lines.append(f"{packing.id[k]} {g17(packing.mass[k])}{extra}")
-    if clumps:
+    if clumps and bonds.rows.shape[0]:
+        # rigid clumps have no bonds (an empty Bonds section is a read_data error)
         lines += ["", "Bonds", ""]
         for b, (a1, a2, t) in enumerate(bonds.rows, start=1):
             lines.append(f"{b} {t} {a1} {a2}")

@@ -11,15 +11,18 @@ working directory, so no user path (spaces, quotes) ever appears in a deck.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from drumgen import derived
 from drumgen.atomic import write_json, write_text
-from drumgen.contact import fidelity_table
+from drumgen.contact import Fidelity, fidelity_table
 from drumgen.contact import lammps as catalogue
 from drumgen.engines._deck import Deck
-from drumgen.engines.lammps_data import EXTRAS_SECTION, bond_table, write_data
+from drumgen.engines.lammps_data import EXTRAS_SECTION, BondTable, bond_table, write_data
 from drumgen.packing import Packing, n_grain_types, wall_type
 from drumgen.physics import active_effects
 from drumgen.scene import ALWAYS_COLUMNS, EXTRA_COLUMNS, Scene
@@ -91,6 +94,93 @@ def _law_summary(scene: Scene, coeffs: dict[str, Any]) -> str:
     return f"Scene law: {what}; {how}. Verdicts per term: fidelity.json."
 
 
+def is_rigid(scene: Scene) -> bool:
+    """True for rigid clumps (``grains.clump_body = "rigid"``): ``fix rigid/small molecule``,
+    no bonds, no contacts inside a grain (``neigh_modify exclude molecule/intra all``)."""
+    return scene.grains.model == "clumps" and scene.grains.clump_body == "rigid"
+
+
+def data_bonds(scene: Scene, packing: Packing) -> BondTable | None:
+    """The bonds written to the data file: the springs of deformable clumps, an empty table for
+    rigid clumps (molecule ids, no Bonds section), None for spheres."""
+    if scene.grains.model != "clumps":
+        return None
+    table = bond_table(scene, packing)
+    if is_rigid(scene):
+        return replace(table, rows=table.rows[:0], gamma=[], kind=[])
+    return table
+
+
+def rigid_coefficients(scene: Scene, coeffs: dict[str, Any]) -> dict[str, Any]:
+    """The contact coefficients of rigid clumps: LAMMPS's granular pair style takes m_eff from
+    the rigid bodies' masses (``fix rigid/small`` exports them), the scene's law from the two
+    spheres' masses, so each pair's dashpot eta is scaled per atom-type pair by
+    m_eff(spheres)/m_eff(bodies) of the mean clump
+    (:func:`drumgen.engines.liggghts_clumps.rigid_damping_factors`). Exact for corner-corner,
+    middle-middle and wall pairs (every clump has the same sphere/body mass ratios, L/r being
+    fixed); corner-middle pairs of two grains of different size are approximate
+    (:func:`rigid_fidelity` measures it)."""
+    from drumgen.engines.liggghts_clumps import rigid_damping_factors
+
+    factors = rigid_damping_factors(scene, coeffs["n_types"])
+    pairs = [replace(p, eta=p.eta * float(factors[p.i - 1, p.j - 1]),
+                     note=f"{p.note}; rigid bodies: eta x {float(factors[p.i - 1, p.j - 1]):.6g} "
+                     "(m_eff of spheres / of bodies)")
+             for p in coeffs["pairs"]]
+    return {**coeffs, "pairs": pairs}
+
+
+def rigid_meff_ratio(scene: Scene, packing: Packing, i: np.ndarray, j: np.ndarray
+                     ) -> np.ndarray:
+    """Per contact (atom indices ``i``, ``j`` of the packing): the deck's dashpot mass
+    factor x m_eff(bodies) over the scene's m_eff(spheres) (1 = exact)."""
+    from drumgen.engines.liggghts_clumps import rigid_damping_factors
+
+    nt = n_grain_types(scene) + (1 if wall_type(scene) else 0)
+    factors = rigid_damping_factors(scene, nt)
+    grain = packing.grain_mask
+    body = np.zeros(packing.n)
+    for m in np.unique(packing.mol[packing.mol > 0]):
+        sel = packing.mol == m
+        body[sel] = packing.mass[sel].sum()
+    mi = np.where(grain[i], packing.mass[i], np.inf)
+    mj = np.where(grain[j], packing.mass[j], np.inf)
+    bi = np.where(grain[i], body[i], np.inf)
+    bj = np.where(grain[j], body[j], np.inf)
+
+    def meff(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        return np.where(np.isinf(a), b, np.where(np.isinf(b), a, a * b / (a + b)))
+
+    f = factors[packing.type[i] - 1, packing.type[j] - 1]
+    return f * meff(bi, bj) / meff(mi, mj)
+
+
+def rigid_fidelity(scene: Scene, packing: Packing) -> Fidelity:
+    """The verdict on rigid clumps' normal dashpot (see :func:`rigid_coefficients`), measured
+    over the packing's pairs of spheres of different grains closer than one corner radius."""
+    from drumgen.physics import _contact_pairs
+
+    g = packing.grain_mask
+    r_c = float(packing.radius[packing.type == 1].mean()) if (packing.type == 1).any() else 0.0
+    pairs = _contact_pairs(packing.x, packing.y, packing.radius, r_c) if packing.n > 1 else (
+        np.zeros((0, 2), np.int64))
+    i, j = pairs[:, 0], pairs[:, 1]
+    keep = ~((packing.mol[i] == packing.mol[j]) & (packing.mol[i] > 0)) & (g[i] | g[j])
+    i, j = i[keep], j[keep]
+    if i.size == 0:
+        return Fidelity("rigid_bodies", "approximate", None,
+                        "fix rigid/small: m_eff of bodies, eta corrected per type pair for the "
+                        "mean clump (no neighbouring pairs in the packing to measure)")
+    dev = np.abs(rigid_meff_ratio(scene, packing, i, j) - 1.0)
+    verdict = "exact" if float(dev.max()) <= 1e-12 else "approximate"
+    return Fidelity("rigid_bodies", verdict, float(dev.max()) if verdict != "exact" else None,
+                    f"fix rigid/small: LAMMPS's dashpot uses m_eff of the bodies, eta corrected "
+                    f"per type pair for the mean clump; over {i.size} neighbouring sphere pairs "
+                    f"of different grains the dashpot mass is within {dev.max():.3g} of the "
+                    "spheres' m_eff (exact for equal grains; corner-middle pairs of grains of "
+                    "different size differ)")
+
+
 def context(scene: Scene, packing: Packing, *, phase: str = "run", resume: bool = False,
             restart_file: str | None = None) -> dict[str, Any]:
     """The template context of a deck. ``phase``: "run" (the drum turns as the scene says),
@@ -121,11 +211,14 @@ def context(scene: Scene, packing: Packing, *, phase: str = "run", resume: bool 
         # pair cutoff (largest pair + skin).
         side_max = float(packing.radius[packing.type == 1].max()) * scene.grains.side_to_radius  # type: ignore[operator]
         comm_cutoff = max(1.5 * side_max, 2.0 * float(packing.radius.max())) + 1.01 * skin
-    includes = ["contact.in"] + (["bonds.in"] if clumps else [])
+    rigid = is_rigid(scene)
+    includes = ["contact.in"] + (["bonds.in"] if clumps and not rigid else [])
     bonds = None
-    if clumps:
+    if clumps and not rigid:
         table = bond_table(scene, packing)
         bonds = {"alpha": table.alpha, "gamma": table.gamma, "kind": table.kind}
+    if rigid:
+        coeffs = rigid_coefficients(scene, coeffs)
     ctx: dict[str, Any] = {
         "scene_name": scene.name,
         "sha": scene.sha256(),
@@ -140,6 +233,7 @@ def context(scene: Scene, packing: Packing, *, phase: str = "run", resume: bool 
         "resume": resume,
         "restart_file": restart_file or RESTART_FILES[0],
         "clumps": clumps,
+        "rigid": rigid,
         "data_file": DATA_FILE,
         "extras_section": EXTRAS_SECTION,
         "n_atoms": packing.n,
@@ -212,15 +306,17 @@ def render_deck(scene: Scene, out: Path, packing: Packing, *, phase: str = "run"
         template, entry = "lammps/in.drum.j2", RESUME_ENTRY if resume else ENTRY
     write_text(out / entry, render_template(template, ctx, templates))
     write_text(out / "contact.in", render_template("lammps/contact.in.j2", ctx, templates))
-    if ctx["clumps"]:
+    if ctx["clumps"] and not ctx["rigid"]:
         write_text(out / "bonds.in", render_template("lammps/bonds.in.j2", ctx, templates))
     data = ()
     if write_data_file and not resume:
-        table = bond_table(scene, packing) if ctx["clumps"] else None
+        table = data_bonds(scene, packing)
         write_data(out / DATA_FILE, scene, packing, n_types=ctx["contact"]["n_types"], bonds=table,
                    zero_wall_velocity=phase == "settle")
         data = (DATA_FILE,)
     rows = tuple(catalogue.fidelity(scene, packing))
+    if ctx["rigid"]:
+        rows = (*rows, rigid_fidelity(scene, packing))
     write_json(out / FIDELITY_FILE, {"engine": "lammps", "law": scene.contact.law,
                                      "terms": [r.as_dict() for r in rows]})
     return Deck(dir=out, entry=out / entry, includes=tuple(ctx["includes"]), data=data,

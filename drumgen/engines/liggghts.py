@@ -299,10 +299,12 @@ class Execution:
 
 def execute(deck_dir: Path, *, ranks: int = 1, total_steps: int | None = None,
             progress: bool = False, desc: str = "liggghts",
-            timeout: float | None = None) -> Execution:
+            timeout: float | None = None, monitor: Any = None) -> Execution:
     """Run ``in.drum`` in ``deck_dir`` (its working directory) and follow its output; the
     screen output is kept in ``liggghts.out`` beside the deck (undecodable bytes replaced:
-    LIGGGHTS 3.8.0 sometimes prints freed memory after an ERROR line)."""
+    LIGGGHTS 3.8.0 sometimes prints freed memory after an ERROR line). ``monitor`` (a
+    :class:`drumgen.watch.EngineMonitor`) sees every line and stops LIGGGHTS at its first
+    violation."""
     from drumgen.progress import Progress
 
     cmd = [*launcher(ranks), binary(), "-in", ENTRY, "-echo", "screen", "-log", LOG_FILE]
@@ -325,6 +327,11 @@ def execute(deck_dir: Path, *, ranks: int = 1, total_steps: int | None = None,
                 bar.update_to(state.step)
             if deadline is not None and time.perf_counter() > deadline:
                 proc.kill()
+                break
+            if monitor is not None and monitor.feed(line) is not None:
+                from drumgen.watch import stop_process
+
+                stop_process(proc)
                 break
         rc = proc.wait()
     return Execution(returncode=rc, wall_s=time.perf_counter() - start, log=state)
@@ -378,15 +385,24 @@ def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int =
         wall_types=wall_types, dt_crit_s=report.dt_crit, fidelity=FIDELITY_FILE,
         log=LOG_FILE)
     rundir.write_manifest(out, manifest)
-    ex = execute(out, ranks=ranks, total_steps=scene.run.n_steps, progress=progress)
-    failure = failure_message(ex, deck)
+    from drumgen.watch import EngineMonitor, Watch
+
+    monitor = EngineMonitor(Watch(scene, packing), out / DUMP_FILE)
+    ex = execute(out, ranks=ranks, total_steps=scene.run.n_steps, progress=progress,
+                 monitor=monitor)
+    watched = monitor.finish()
+    manifest["watch"] = monitor.describe("the deck's thermo_modify lost error: a lost atom is "
+                                         "an ERROR")
+    failure = watched or failure_message(ex, deck)
     manifest["wall_s"] = ex.wall_s
     manifest["steps"] = ex.log.loops[-1][2] if ex.log.loops else (ex.log.step or 0)
+    if watched is not None:
+        manifest["steps"] = monitor.watch.last_step or manifest["steps"]
     manifest["loop_s"] = sum(loop[0] for loop in ex.log.loops)
     manifest["warnings"] = ex.log.warnings
     manifest["dumps"] = [DUMP_FILE] if (out / DUMP_FILE).exists() else []
     done = rundir.finish(out, manifest, completed=failure is None, failure=failure)
-    if failure is not None and not failure.startswith("incomplete"):
+    if failure is not None and not failure.startswith("incomplete") and watched is None:
         raise EngineError(failure)
     return done
 

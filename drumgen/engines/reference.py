@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 
 from drumgen import derived, physics, rundir
+from drumgen import watch as run_watch
 from drumgen.dumps import DumpWriter, truncate_after
 from drumgen.errors import DrumgenError
 from drumgen.outputs import dump_columns
@@ -130,12 +131,26 @@ def _law_params(scene: Scene, packing: Packing) -> tuple[Any, Any, str]:
     raise DrumgenError(f"contact.law: {law!r} has no reference translation")
 
 
-def build_system(scene: Scene, packing: Packing, *, track_energy: bool = True) -> Any:
-    """The :class:`reference_impl.system.System` of a scene started from ``packing``."""
+def is_rigid(scene: Scene) -> bool:
+    """Rigid clumps (``grains.clump_body = "rigid"``): no springs, no contacts inside a grain,
+    every grain a rigid body (:mod:`reference_impl.rigid`)."""
+    return scene.grains.model == "clumps" and scene.grains.clump_body == "rigid"
+
+
+def build_system(scene: Scene, packing: Packing, *, track_energy: bool = True,
+                 rigid_meff: str = "spheres") -> Any:
+    """The :class:`reference_impl.system.System` of a scene started from ``packing``.
+
+    Clumps: deformable grains (``grains.clump_body = "springs"``, the paper's) get the eight
+    damped springs per grain and keep the contacts between spheres of one grain; rigid grains
+    (``"rigid"``) get a :class:`reference_impl.rigid.RigidClumpSystem` (no springs, contacts
+    inside a grain excluded) with m_eff from the spheres (``rigid_meff = "spheres"``, the scene's
+    law) or from the bodies (``"bodies"``, what LAMMPS and LIGGGHTS compute)."""
     from reference_impl.system import FREE, PRESCRIBED, Particles, System
     from reference_impl.walls import RigidRotation, SmoothDrum
 
     eff = physics.active_effects(scene)
+    rigid = is_rigid(scene)
     wall_mask = ~packing.grain_mask
     motion = np.where(wall_mask, PRESCRIBED, FREE).astype(np.int64)
     fixed_grains = packing.fixed & packing.grain_mask
@@ -145,7 +160,8 @@ def build_system(scene: Scene, packing: Packing, *, track_energy: bool = True) -
     rot = eff.has("rotation")
     parts = Particles(
         x=np.column_stack([packing.x, packing.y]), radius=packing.radius, mass=mass,
-        v=np.column_stack([packing.vx, packing.vy]), omega=packing.omegaz if rot else None,
+        v=np.column_stack([packing.vx, packing.vy]),
+        omega=packing.omegaz if rot or rigid else None,
         type=packing.type, mol=packing.mol, motion=motion,
         inertia_factor=derived.inertia_factor(scene),
     )
@@ -167,30 +183,46 @@ def build_system(scene: Scene, packing: Packing, *, track_energy: bool = True) -
         prescribed.append(RigidRotation(idx, np.column_stack([packing.x[idx], packing.y[idx]]),
                                         omega=0.0))
     bonds = None
-    if eff.has("bonds"):
+    if eff.has("bonds") and not rigid:
         bonds = _bonds(scene, packing, eff)
     gravity = (0.0, -scene.gravity) if eff.has("gravity") else None
     skin = scene.run.skin if scene.run.skin is not None else 0.2 * scene.grains.mean_radius()
-    return System(parts, contact=grain, wall=wall, wall_contact=wall_params if wall else None,
-                  gravity=gravity, bonds=bonds, prescribed=prescribed or None, skin=skin,
-                  rotation=rot, track_energy=track_energy)
+    system = System(parts, contact=grain, wall=wall, wall_contact=wall_params if wall else None,
+                    gravity=gravity, bonds=bonds, prescribed=prescribed or None, skin=skin,
+                    rotation=rot, exclude_same_mol=rigid, track_energy=track_energy)
+    if rigid:
+        from reference_impl.rigid import RigidClumpSystem
+
+        if scene.run.integrator != "verlet":
+            raise DrumgenError(f"run.integrator: {scene.run.integrator!r} with rigid clumps "
+                               "(allowed: verlet; the rigid-body step is velocity Verlet)")
+        return RigidClumpSystem(system, meff=rigid_meff)
+    return system
 
 
 def _bonds(scene: Scene, packing: Packing, eff: physics.Effects) -> Any:
     """The clumps' springs: α (C − r) + γ_b v_rel along each bond, γ_b = γ_Sp m/2 with m the
-    corner's mass (edges) or the scene's choice (spokes); rest lengths from the packing."""
+    corner's mass (edges) or the scene's choice (spokes). Rest lengths C from each grain's rest
+    shape (:func:`drumgen.engines.lammps_data.rest_shape`: a settled start state is deformed),
+    computed as √(dx dx + dy dy) from the rest-shape positions, as LAMMPS's bpm/spring takes r0
+    and as :class:`reference_impl.bonds.Bonds` measures r, so a grain at rest shape feels no
+    spring force at all."""
+    from drumgen.engines.lammps_data import rest_shape
     from reference_impl.bonds import Bonds
 
     assert scene.bonds is not None
     gsp = scene.bonds.gamma_sp if eff.has("bond_damping") else 0.0
+    xr, yr = rest_shape(scene, packing)
     ii, jj, rest, gam = [], [], [], []
     for m in np.unique(packing.mol[packing.mol > 0]):
         members = np.flatnonzero(packing.mol == m)
+        members = members[np.argsort(packing.id[members], kind="stable")]
         for a, b, frac in CLUMP_BONDS:
             ia, ib = members[a], members[b]
             ii.append(ia)
             jj.append(ib)
-            rest.append(math.hypot(packing.x[ia] - packing.x[ib], packing.y[ia] - packing.y[ib]))
+            dx, dy = xr[ia] - xr[ib], yr[ia] - yr[ib]
+            rest.append(math.sqrt(dx * dx + dy * dy))
             if frac == 1.0:
                 m_i = packing.mass[ia]
             else:
@@ -295,7 +327,15 @@ def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int =
     tick = math.gcd(dump_every, 1000 if n_total >= 1000 else max(1, n_total))
     if ck_every:
         tick = math.gcd(tick, ck_every)
+    # the runtime watch (drumgen.watch) checks the state at least every WATCH_EVERY steps
+    tick = math.gcd(tick, run_watch.WATCH_EVERY)
+    watch = run_watch.Watch(scene, start)
     box = start.box
+
+    def watch_state(s: Any) -> str | None:
+        ledger = s.energy()["wall_work_J"] if system.track_energy else None
+        return watch.check(s.step, run_watch.sim_arrays(s, start), time_s=s.step * s.dt,
+                           wall_work_J=ledger)
 
     def write_frame(s: Any) -> None:
         writer.write_frame(s.step, box, frame_arrays(s, start), time=s.step * s.dt)
@@ -312,6 +352,9 @@ def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int =
     bar = Progress(n_total, f"reference {scene.name}", enabled=progress, initial=sim.step)
 
     def callback(s: Any) -> None:
+        if (s.step % run_watch.WATCH_EVERY == 0 or s.step == n_total) and (
+                watch_state(s) is not None):
+            raise run_watch.WatchStop(watch.failure)
         if s.step % dump_every == 0:
             write_frame(s)
         if ck_every and s.step % ck_every == 0:
@@ -323,10 +366,19 @@ def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int =
     failure: str | None = None
     t0 = time.perf_counter()
     try:
+        if watch_state(sim) is not None:  # the start state itself
+            raise run_watch.WatchStop(watch.failure)
         sim.run(n_total - sim.step, every=tick, callback=callback)
     except KeyboardInterrupt:
         failure = f"interrupted at step {sim.step}"
         save_checkpoint(sim)
+    except run_watch.WatchStop as stop:
+        failure = str(stop)
+    except (ArithmeticError, ValueError, IndexError, MemoryError):
+        # a state gone wrong can crash the force loop (NaN cell indices) before the next check
+        failure = watch_state(sim)
+        if failure is None:
+            raise
     finally:
         wall = time.perf_counter() - t0
         bar.close()
@@ -335,6 +387,9 @@ def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int =
     manifest["steps"] = int(sim.step)
     manifest["wall_s"] = wall_before + wall
     manifest["timestep_s"] = scene.run.dt
+    wall_work = "energy ledger" if system.track_energy else "sampled wall-work bound"
+    manifest["watch"] = watch.describe(
+        f"simulation state every {run_watch.WATCH_EVERY} steps ({wall_work})")
     done = failure is None and sim.step >= n_total
     if done and ck_every == 0 and ck_path.exists():
         ck_path.unlink()

@@ -33,13 +33,16 @@ def test_verlet_is_second_order_on_the_impact(tmp_path):
     assert res["orders"]["verlet/impact_position"]["order"] == pytest.approx(fit.order, abs=1e-9)
     assert res["passed"] is True
     # the dt grid runs from dt_crit down two decades
-    ratio = df["dt_over_dt_crit"]
-    assert ratio.max() == pytest.approx(1.0, rel=1e-3)  # snapped to t_end / n: below 1e-3
-    assert ratio.min() == pytest.approx(0.01, rel=1e-2)
+    # (snapped to dt = t_end / n with n = ceil(t_end / dt_nominal): within 1/n below nominal)
+    top = df.loc[df["dt_over_dt_crit"].idxmax()]
+    assert 1.0 - 1.0 / top["steps"] < top["dt_over_dt_crit"] <= 1.0
+    low = df.loc[df["dt_over_dt_crit"].idxmin()]
+    assert 0.01 * (1.0 - 1.0 / low["steps"]) < low["dt_over_dt_crit"] <= 0.01 * (1 + 1e-12)
     assert set(REQUIRED) <= set(df.columns)
     # the cost model is force evaluations (steps × particles) × the measured c at N = 2400
     c = res["cost_per_particle_step_s"]["verlet"]
-    assert np.allclose(df["cost_model_s"], df["force_evaluations"] * c, rtol=1e-5)  # %.6e
+    # float64 round-off of one product
+    assert np.allclose(df["cost_model_s"], df["force_evaluations"] * c, rtol=1e-12)
     assert (df["force_evaluations"] == df["steps"] * df["particles"]).all()
     for name in (accuracy.TABLE_FILE, accuracy.FIGURE_FILE, accuracy.SUMMARY_FILE):
         assert (tmp_path / name).stat().st_size > 0
