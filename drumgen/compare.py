@@ -184,6 +184,7 @@ def run_compare(scene_path: Path, engines: list[str] | str, out: Path,
         _log(f"tier 4: {len(t4_jobs)} runs in {workers} worker processes")
     try:
         _tiers_1_to_3(res, scene, packing, names, tier_list, runs, bool(t4_jobs))
+        _accuracy(res)  # while the tier-4 runs go on
         if pool is not None:
             _tier4(res, scene, names, futures, runs, t4_start)
     except KeyboardInterrupt:
@@ -194,7 +195,6 @@ def run_compare(scene_path: Path, engines: list[str] | str, out: Path,
         if pool is not None:
             pool.shutdown(wait=True)
     _fidelity(res, scene, packing, names)
-    _accuracy(res)
     res.timings_s["total"] = time.perf_counter() - t_start
     _write(res)
     _print_result(res)
@@ -225,9 +225,14 @@ def _tiers_1_to_3(res: Results, scene: Scene, packing: Packing, names: list[str]
         from drumgen.crossval.tier3 import run_tier3
 
         t0 = time.perf_counter()
-        # with tier 4 the horizon comes from its runs (same start, longer)
+        # with tier 4 the horizon comes from its runs (same start, the scene's run length);
+        # without, it is searched over the scene's run length (at most HORIZON_STEPS)
+        from drumgen.crossval.tier3 import HORIZON_STEPS
+
         chk, data = run_tier3(scene, packing, names, runs / "tier3",
-                              horizon_steps=0 if have_t4 else None, log=_log)
+                              horizon_steps=0 if have_t4 else min(HORIZON_STEPS,
+                                                                  scene.run.n_steps),
+                              log=_log)
         res.checks += chk
         res.tier3 = data
         res.timings_s["tier 3"] = time.perf_counter() - t0
@@ -308,6 +313,7 @@ def _accuracy(res: Results) -> None:
     except DrumgenError as exc:
         res.accuracy_note = f"The small accuracy study failed: {exc}"
     res.timings_s["accuracy study"] = time.perf_counter() - t0
+    _log(f"accuracy study: {res.timings_s['accuracy study']:.1f} s")
 
 
 def _counts(checks: list[C.Check]) -> str:

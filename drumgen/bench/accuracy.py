@@ -196,6 +196,17 @@ def _row(*, method: str, measure: str, case: str, dt: float, dt_crit: float, t_c
     return row
 
 
+#: Status of a LAMMPS run that drumgen's runtime watch (:mod:`drumgen.watch`) stopped: the
+#: product refuses that step (e.g. an energy gain at the stability limit), an outcome of the
+#: study rather than a failure of it.
+WATCH_STOPPED = "stopped by watch"
+
+
+def failure_status(message: str | None) -> str:
+    """``stopped by watch`` for a run the runtime watch stopped, else ``failed``."""
+    return WATCH_STOPPED if message and "incomplete: watch:" in message else "failed"
+
+
 def _impact_jobs(cfg: StudyConfig, case: cases.ImpactCase, dense: bool, work: Path,
                  start: int) -> list[dict[str, Any]]:
     jobs = []
@@ -305,8 +316,10 @@ def _study(out: Path, work: Path, cfg: StudyConfig, progress: bool, t_start: flo
                       "binding": c.binding(task.method), "steps": task.n_steps,
                       "particles": task.particles, "cost": cost}
             if res is None:
-                failures.append(f"{task.method} {name} dt={task.dt:.3g}: {err}")
-                rows.append(_row(**common, err=None, wall_s=math.nan, status="failed",
+                status = failure_status(err)
+                if status == "failed":
+                    failures.append(f"{task.method} {name} dt={task.dt:.3g}: {err}")
+                rows.append(_row(**common, err=None, wall_s=math.nan, status=status,
                                  note=err or ""))
                 continue
             if name == "impact_position":
@@ -347,9 +360,11 @@ def _study(out: Path, work: Path, cfg: StudyConfig, progress: bool, t_start: flo
                     continue
                 if res is None or ref_out is None:
                     msg = err or ref_err or "reference run failed"
-                    failures.append(f"{task.method} {name} dt={task.dt:.3g}: {msg}")
+                    status = failure_status(err) if ref_out is not None else "failed"
+                    if status == "failed":
+                        failures.append(f"{task.method} {name} dt={task.dt:.3g}: {msg}")
                     rows.append(_row(**common, measure=name, err=None, wall_s=math.nan,
-                                     status="failed", note=msg))
+                                     status=status, note=msg))
                     continue
                 if name == "drum_window":
                     ew = drum.window_error(res["x"], ref_out["x"], grains)

@@ -3,10 +3,10 @@
 Parameter set (declared, the test set of ``tests/reference_impl/test_collisions.py``): R = 1 mm,
 ρ = 2500 kg/m³, sphere mass m = 4/3 π R³ ρ, m_eff = m/2, the paper's law with Y = 1e4 N/m^{3/2}
 (the literal SI reading), impact speed v = 0.1 m/s (relative). Without damping
-(``impact``): δ_max = (5 m_eff v²/(4Y))^{2/5} = 3.37e-5 m and t_c = c δ_max / v = 1.08 ms with
+(``impact``): δ_max = (5 m_eff v²/(4Y))^{2/5} = 3.36e-5 m and t_c = c δ_max / v = 0.989 ms with
 c = 2√π Γ(7/5)/Γ(9/10) (:data:`drumgen.derived.HERTZ_TC_CONSTANT`). With damping
 (``restitution``): γ_N = 1.5e3 1/s and the normal force floored at zero, which gives
-e = 0.47 at 0.1 m/s (0.2 < e < 0.9), against ``solve_ivp`` (DOP853, rtol 1e-12) of
+e = 0.494 at 0.1 m/s (0.2 < e < 0.9), against ``solve_ivp`` (DOP853, rtol 1e-12) of
 m_eff ξ'' = −max(Y ξ^{3/2} + γ_N m_eff ξ', 0).
 
 The contact onset ξ^{3/2} makes the error of a single run depend on where inside a step the

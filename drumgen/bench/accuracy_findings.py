@@ -166,6 +166,13 @@ def summary_info(cfg: StudyConfig, cost: dict[str, float], info_cases: dict[str,
                 f"the paper's model.")
     findings = _findings(df, fits, info_cases, cfg)
     not_run = []
+    stopped = df[df["status"] == "stopped by watch"] if "status" in df else df.iloc[0:0]
+    for _, r in stopped.drop_duplicates(["method", "case", "dt"]).iterrows():
+        why = str(r["note"]).split("watch: ", 1)[-1]
+        not_run.append(f"{r['method']} on {r['case']} at dt = {r['dt']:.3g} s "
+                       f"(dt/dt_crit = {r['dt_over_dt_crit']:.2f}): stopped by drumgen's runtime "
+                       f"watch, as `drumgen run` would be ({why}); the reference's runs have no "
+                       "watch here, so their point at this dt is in the table.")
     if "lammps-verlet" in cfg.methods and "energy_balance" in cfg.measures:
         not_run.append("lammps-verlet × energy_balance: the LAMMPS deck keeps no energy ledger "
                        "(rows with status `not run`).")

@@ -83,12 +83,13 @@ class OdeSolution:
 
 
 def solve(scene: Scene, packing: Packing, t_end: float, *, max_step: float,
-          t_eval: np.ndarray | None = None,
+          t_eval: np.ndarray | None = None, rtol: float = RTOL,
           stop: Callable[[np.ndarray, np.ndarray], float] | None = None) -> OdeSolution:
     """Integrate ``packing``'s grains from t = 0 to ``t_end`` (s). ``max_step`` (s): the
     largest step, a fraction of the contact time (a grain pair that starts just touching has
     zero force, and the solver's first-step guess would otherwise jump deep into the overlap).
-    ``t_eval``: output times (default: the start and the end). ``stop(x, v) -> float``: a
+    ``t_eval``: output times (default: the start and the end); ``rtol``: relative tolerance
+    (default :data:`RTOL`). ``stop(x, v) -> float``: a
     terminal event, crossing zero from above (e.g. the overlap of a pair, which ends its
     contact)."""
     from scipy.integrate import solve_ivp
@@ -133,7 +134,7 @@ def solve(scene: Scene, packing: Packing, t_end: float, *, max_step: float,
         ev.terminal = True  # type: ignore[attr-defined]
         ev.direction = -1  # type: ignore[attr-defined]
         events = [ev]
-    sol = solve_ivp(rhs, (0.0, t_end), y0a, method="DOP853", rtol=RTOL, atol=atol,
+    sol = solve_ivp(rhs, (0.0, t_end), y0a, method="DOP853", rtol=rtol, atol=atol,
                     events=events, dense_output=True, max_step=max_step,
                     first_step=max_step / 100.0)
     if sol.status < 0:

@@ -33,6 +33,9 @@ TOL_SOURCE = ("issue 6 bound: per grain 8 eps sum|F_term| (a few roundings per t
 
 #: Factor between a hand-made contact's tangential speed and the transition speed.
 BRANCH_FACTOR = 20.0
+#: Smallest drum radius of the hand-made scene (in mean radii): room for the grid of pairs
+#: (±11 R̄) clear of the wall contacts. The wall's coefficients are computed for that drum.
+HANDMADE_DRUM_RADII = 25.0
 #: Hand-made overlap (in mean radii) and normal speed (in units of the transition speed).
 HANDMADE_OVERLAP = 0.01
 HANDMADE_NORMAL = 0.2
@@ -124,8 +127,9 @@ def random_state_for(engine: str, scene: Scene, packing: Packing, seed: int) -> 
 
 
 def handmade_scene(scene: Scene, engine: str) -> tuple[Scene, dict[str, int]]:
-    """A scene of isolated hand-made contacts with ``scene``'s contact and wall parameters:
-    grain pairs on a grid in the drum's middle and grains pressed into the smooth wall, each
+    """A scene of isolated hand-made contacts with ``scene``'s contact and wall parameters (in a
+    drum of at least 25 R̄): grain pairs on a grid in the middle and grains pressed into the
+    smooth wall, each
     contact with overlap 0.01 R̄, a normal speed ±0.2 v* and a tangential surface speed
     v*/20 (viscous branch) or 20 v* (Coulomb branch), v* = μ F_el / (γ_S m_eff) the transition
     speed of the paper's law (the decks' tangential dashpots equal γ_S m_eff at the reference
@@ -188,9 +192,9 @@ def handmade_scene(scene: Scene, engine: str) -> tuple[Scene, dict[str, int]]:
                 viscous += branch == "viscous"
             k += 1
     n_wall = 0
+    rd = max(scene.drum.radius, HANDMADE_DRUM_RADII * r_bar)
     if scene.drum.wall == "smooth" and scene.drum.wall_contact is not None:
         wc = scene.drum.wall_contact
-        rd = scene.drum.radius
         omega = scene.drum.omega if eff.has("drum_rotation") else 0.0
         for k in range(8):
             branch = "sliding" if k % 2 == 0 else "viscous"
@@ -220,6 +224,7 @@ def handmade_scene(scene: Scene, engine: str) -> tuple[Scene, dict[str, int]]:
             n_wall += 1
     data = scene.model_dump(mode="json")
     data["name"] = f"{scene.name}-handmade"
+    data["drum"]["radius"] = rd
     g = data["grains"]
     for key in ("count", "radius_sd"):
         g.pop(key, None)

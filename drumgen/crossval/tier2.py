@@ -54,6 +54,9 @@ FLOOR = 1e-8
 RICHARDSON_FACTOR = 4.0
 #: Largest ODE step as a fraction of the contact time (the adaptive solver takes smaller ones).
 ODE_STEPS = 20
+#: Relative tolerance of the drag case's ODE (a lasting contact; the compared errors are
+#: >= 1e-7 of their scale).
+DRAG_RTOL = 1e-10
 #: Duration of the drag case (s) and its frames.
 DRAG_DURATION = 0.02
 DRAG_FRAMES = 100
@@ -397,7 +400,9 @@ def measure_ode(case: str, scene: Scene, packing: Packing) -> dict[str, np.ndarr
         t = np.arange(0, scene.run.n_steps + 1, every) * dt
         tc = derived.hertz_contact_time(packing.mass[0], scene.drum.wall_contact.youngs,
                                         abs(scene.drum.omega) * scene.drum.radius)
-        sol = ode.solve(scene, packing, float(t[-1]), t_eval=t, max_step=tc / ODE_STEPS)
+        # a lasting contact: rtol 1e-10 is 1e-3 of the tightest tolerance compared here
+        sol = ode.solve(scene, packing, float(t[-1]), t_eval=t, max_step=tc / ODE_STEPS,
+                        rtol=DRAG_RTOL)
         rr = r[0]
         vw = abs(scene.drum.omega) * scene.drum.radius
         return {"x": sol.x[:, 0, 0] / rr, "y": sol.x[:, 0, 1] / rr,

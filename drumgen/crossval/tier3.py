@@ -117,6 +117,10 @@ def run_tier3(scene: Scene, packing: Packing, engines: list[str], work: Path, *,
                           horizon_time_s=None if horizon is None else horizon * scene.run.dt,
                           at_step_1000=value)
         checks.append(chk)
-        log(f"tier 3 {engine}: {chk.status} (max |dx| = {value:.3g} R_mean; horizon "
-            f"{horizon if horizon is not None else '> ' + str(horizon_steps)} steps)")
+        if horizon_steps > 0:
+            where = (f"horizon {horizon} steps" if horizon is not None
+                     else f"horizon > {horizon_steps} steps")
+        else:
+            where = "horizon from the tier-4 runs"
+        log(f"tier 3 {engine}: {chk.status} (max |dx| = {value:.3g} R_mean; {where})")
     return checks, data

@@ -50,7 +50,8 @@ def summary_rows(checks: list[Check], engines: list[str], tiers: list[int]) -> l
             if cell is None:
                 row.append("-")
             else:
-                row.append(f"{cell['status']} ({cell['n']} checks, worst margin "
+                n = cell["n"]
+                row.append(f"{cell['status']} ({n} check{'s' if n != 1 else ''}, worst margin "
                            f"{_g(cell['worst_margin'], 2)})")
         rows.append(row)
     return rows
@@ -207,14 +208,25 @@ def _horizon(h: int | None, dt: float) -> str:
 
 
 def _accuracy(doc: Document, acc: dict[str, Any], out: Path) -> None:
-    """Render the accuracy study's dict: scalars as a table, lists of row dicts as tables,
-    PNG paths as images."""
+    """Render the accuracy study's dict (drumgen.bench.accuracy.small_study): scalars as a
+    table, dicts of dicts and lists of row dicts as tables, lists of strings as bullets, PNG
+    paths as images."""
+    del out
     scalars = [[k, _g(v)] for k, v in acc.items() if isinstance(v, int | float | str | bool)
                and not (isinstance(v, str) and v.endswith(".png"))]
     if scalars:
         doc.table(["quantity", "value"], scalars)
     for k, v in acc.items():
-        if isinstance(v, list) and v and all(isinstance(r, dict) for r in v):
+        if isinstance(v, dict) and v and all(isinstance(r, dict) for r in v.values()):
+            cols = list(dict.fromkeys(c for r in v.values() for c in r))
+            doc.h(2, k)
+            doc.table(["", *cols], [[str(name), *(_g(r.get(c)) for c in cols)]
+                                    for name, r in v.items()])
+        elif isinstance(v, list) and v and all(isinstance(x, str) and not x.endswith(".png")
+                                               for x in v):
+            doc.h(2, k)
+            doc.ul(v)
+        elif isinstance(v, list) and v and all(isinstance(r, dict) for r in v):
             cols = list(dict.fromkeys(c for r in v for c in r))
             doc.h(2, k)
             doc.table(cols, [[_g(r.get(c)) for c in cols] for r in v])

@@ -74,7 +74,8 @@ def test_collect_on_committed_tables_reproduces_committed_numbers(model_dir: Pat
 def test_compare_models_reproduces_claims(mode_dir: Path, tmp_path: Path) -> None:
     spec = importlib.util.spec_from_file_location("compare_models",
                                                   PAPER / "compare_models.py")
-    assert spec is not None and spec.loader is not None
+    assert spec is not None
+    assert spec.loader is not None
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     work = tmp_path / mode_dir.name

@@ -81,13 +81,17 @@ def test_small_study_and_lammps_agreement(tmp_path):
     df = pd.read_csv(res["table"])
     assert list(df.columns) == list(COLUMNS)
     assert set(df["method"]) == {"verlet", "gear6", "lammps-verlet"}
-    assert (df["status"] == "ok").all()
+    # every run gave a point, except LAMMPS runs that drumgen's runtime watch stops (an energy
+    # gain at a step next to the stability limit): recorded, not failed
+    assert set(df["status"]) <= {"ok", accuracy.WATCH_STOPPED}
+    assert (df[df["method"] != "lammps-verlet"]["status"] == "ok").all()
     chk = {c["name"]: c for c in res["checks"]}
     agree = chk["LAMMPS's Verlet equals the reference's on the two-body cases"]
     assert agree["passed"], agree["detail"]
     assert res["passed"] is True
 
 
+@pytest.mark.lammps  # the drum's settled start state comes from the LAMMPS settler (cached)
 def test_drum_window_errors_shrink_with_the_step(tmp_path):
     """A tiny drum window: errors against the shared Gear-6 run and the energy residual both
     fall as dt falls, and the reference's own error estimate is below every study error."""

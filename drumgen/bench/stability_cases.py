@@ -1,0 +1,388 @@
+"""The hard cases of the stability suite: which scene, which engines and integrators, what each
+row expects, and how its named figure is computed and judged.
+
+Every case is a scene file in ``validation/hard_cases/`` (see its README.md). A *job* is one
+row of the table: case × engine × integrator. Integrators: the reference runs ``verlet`` and
+``gear`` (the scene's Gear, 6 stored values as in the paper); LAMMPS and LIGGGHTS are velocity
+Verlet only, so their ``gear`` rows are ``not_applicable``.
+
+Gear's time step: ``min(run.dt, GEAR_DT_FRACTION · dt_crit)`` with dt_crit the dt guard's limit
+for Gear on the start state, and the run made longer to keep its simulated duration (case 6
+keeps its number of steps; case 4 sets dt from the tangential limit itself).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from drumgen.bench import stability_figures as fig
+
+ENGINES = ("reference", "lammps", "liggghts")
+INTEGRATORS = ("verlet", "gear")
+
+#: Gear rows run at this fraction of Gear's dt_crit (below the guard's warning at 0.5).
+GEAR_DT_FRACTION = 0.45
+
+OUTCOMES = ("stable", "refused", "rejected", "not_applicable", "unstable")
+
+
+@dataclass(frozen=True)
+class Case:
+    """One case (a scene file and how to judge it). ``variant``: what the suite changes for the
+    row (``dt_factor`` × the tangential limit, ``allow_unstable``); ``keep_steps``: Gear keeps
+    the number of steps rather than the duration; ``rotating``: keep the reference's energy
+    ledger (the exact wall work for the watch)."""
+
+    key: str
+    title: str
+    scene: str
+    expected: str
+    figure: str
+    figure_expected: str
+    evaluate: Callable[..., tuple[str, bool, dict[str, Any]]] | None = None
+    variant: dict[str, Any] = field(default_factory=dict)
+    keep_steps: bool = False
+    rotating: bool = False
+    full_scene: str | None = None
+
+
+# --------------------------------------------------------------------------------------
+# Evaluators: (scene, series, run info) -> (figure text, figure ok, numbers)
+# --------------------------------------------------------------------------------------
+
+
+def _g(x: float) -> str:
+    return f"{x:.3g}"
+
+
+def eval_head_on(scene: Any, s: fig.Series, info: dict[str, Any]) -> tuple[str, bool, dict]:
+    """δ_max against the undamped Hertz closed form and the kinetic energy after the contact.
+    Tolerance (both): (π dt / t_c)², the leading term of the integrators' error over one
+    contact (Verlet's O((ω dt)²) at ω = π / t_c), plus the sampling error of the maximum from a
+    dump every step, ½ ξ'' (dt/2)² / δ_max."""
+    from drumgen import derived
+
+    dt = info["dt"]
+    m = s["mass"][0]
+    m_eff = m[0] * m[1] / (m[0] + m[1])
+    v_rel = abs(s["vx"][0, 0] - s["vx"][0, 1])
+    y = scene.contact.youngs
+    closed = derived.hertz_delta_max(m_eff, y, v_rel)
+    t_c = derived.hertz_contact_time(m_eff, y, v_rel)
+    xi = fig.pair_overlap(s, 0, 1)
+    dmax = float(xi.max())
+    sampling = 0.5 * (y * closed**1.5 / m_eff) * (dt / 2) ** 2 / closed
+    tol = (math.pi * dt / t_c) ** 2 + sampling
+    k = fig.kinetic(s, info["inertia_factor"])
+    gain = float(k[-1] / k[0] - 1.0)
+    separated = bool(xi[-1] < 0)
+    err = dmax / closed - 1.0
+    ok = abs(err) <= tol and gain <= tol and separated
+    text = (f"delta_max/closed - 1 = {_g(err)} (delta_max = {_g(dmax / s['radius'][0, 0])} R); "
+            f"KE_end/KE_0 - 1 = {_g(gain)}")
+    return text, ok, {"delta_max_m": dmax, "closed_m": closed, "rel_err": err, "gain": gain,
+                      "tol": tol, "separated": separated}
+
+
+def eval_size_ratio(scene: Any, s: fig.Series, info: dict[str, Any]) -> tuple[str, bool, dict]:
+    """The small grain's largest speed against the energy bound sqrt(2 max_t E(t) / m_small),
+    E(t) = KE(0) + PE(0) − PE(t) (no wall work: the drum is at rest), and the dt guard's pair
+    rate: it must be sqrt(z k / m_eff) with m_eff = ½ m(r_min), z = max_coordination(r_max,
+    r_min), i.e. the small grain's mass (1e-12: the same float operations)."""
+    from drumgen import derived, physics
+
+    r = s["radius"][0]
+    small = int(np.argmin(r))
+    m = s["mass"][0]
+    speed = np.hypot(s["vx"][:, small], s["vy"][:, small])
+    ke0 = float(fig.kinetic(s, info["inertia_factor"])[0])
+    pe = scene.gravity * (s["mass"] * s["y"]).sum(axis=1)
+    budget = float(np.max(ke0 + pe[0] - pe))
+    bound = math.sqrt(2.0 * max(budget, 0.0) / m[small])
+    vmax = float(speed.max())
+    rep = physics.critical_time_step(scene)
+    rate = next(lim.rate for lim in rep.limits if lim.effect == "normal_elastic")
+    r_lo, r_hi = physics._radius_range(scene)
+    z = physics.max_coordination(r_hi, r_lo)
+    m_small = derived.mass(scene, r_lo)
+    xi = physics.largest_expected_overlap(scene, 0.5 * m_small, scene.contact.youngs)
+    k = 1.5 * scene.contact.youngs * math.sqrt(xi)
+    expected_rate = math.sqrt(z * k / (0.5 * m_small))
+    m_large = derived.mass(scene, r_hi)
+    ratio = rate / expected_rate
+    ok = vmax <= bound and abs(ratio - 1.0) <= 1e-12 and r_lo == float(r.min())
+    text = (f"v_small_max = {_g(vmax)} m/s (bound {_g(bound)}); guard pair rate / "
+            f"sqrt(z k / (m_small/2)) = {ratio:.12g} (z = {z}; with m_large it would be "
+            f"{_g(math.sqrt(m_large / m_small))} x lower)")
+    return text, ok, {"v_small_max": vmax, "v_bound": bound, "guard_rate": rate,
+                      "guard_rate_ratio": ratio, "z": z}
+
+
+def _ke_floor(scene: Any, s: fig.Series, info: dict[str, Any]) -> float:
+    return fig.roundoff_ke(s["mass"][0], scene.drum.radius, info["omega_max"])
+
+
+def eval_decay(scene: Any, s: fig.Series, info: dict[str, Any]) -> tuple[str, bool, dict]:
+    """Case 3: kinetic energy over 20 blocks of frames: no block maximum above the previous one
+    (blocks at round-off excepted, :func:`fig.roundoff_ke`)."""
+    k = fig.kinetic(s, info["inertia_factor"])
+    floor = _ke_floor(scene, s, info)
+    maxima = fig.block_maxima(k[1:], 20)
+    n_up = fig.rises(maxima, floor)
+    decades = math.log10(k[0] / max(k[-1], 1e-300)) if k[0] > 0 else math.inf
+    ok = n_up == 0
+    text = (f"block-maximum rises = {n_up} of {maxima.size - 1}; KE {_g(k[0])} -> {_g(k[-1])} J "
+            f"({decades:.1f} decades; round-off {_g(floor)} J)")
+    return text, ok, {"rises": n_up, "ke0_J": float(k[0]), "ke_end_J": float(k[-1]),
+                      "floor_J": floor, "block_maxima_J": maxima.tolist()}
+
+
+def eval_slip(expect_zero: bool) -> Callable[..., tuple[str, bool, dict]]:
+    """Case 4: the false slip of the one grain over the last 200 steps (:func:`fig.false_slip`).
+    Below the limit: ≤ 1e-12 of the wall speed |Ω| R_drum (round-off of a speed ~5e-2 m/s is
+    ~1e-17 m/s; smooth motion contributes (ω dt)² of its own size); above: > 1e-9 of it."""
+
+    def ev(scene: Any, s: fig.Series, info: dict[str, Any]) -> tuple[str, bool, dict]:
+        slip = fig.false_slip(s, 0)
+        v_wall = abs(scene.drum.omega) * scene.drum.radius
+        rel = slip / v_wall
+        ok = rel <= 1e-12 if expect_zero else rel > 1e-9
+        text = (f"false slip = {_g(slip)} m/s = {_g(rel)} of the wall speed "
+                f"(dt = {info['dt_factor']:g} x tangential limit {_g(info['dt_limit'])} s)")
+        return text, ok, {"false_slip_m_per_s": slip, "relative": rel,
+                          "dt_limit_s": info["dt_limit"], "binding": info["binding"]}
+
+    return ev
+
+
+def eval_oblique(scene: Any, s: fig.Series, info: dict[str, Any]) -> tuple[str, bool, dict]:
+    """Case 5: per pair, max over frames of (kinetic + rotational + elastic) energy over its
+    initial value, minus 1. Tolerance (π dt / t_c)² with t_c the Hertz contact time at 1 m/s
+    (the integrators' energy error over a contact; slower normal approach means longer
+    contacts and a smaller error)."""
+    from drumgen import derived
+
+    k_i = info["inertia_factor"]
+    m = s["mass"]
+    e = 0.5 * m * (s["vx"] ** 2 + s["vy"] ** 2) + 0.5 * k_i * m * s["radius"] ** 2 * s[
+        "omegaz"] ** 2
+    n_pairs = s["x"].shape[1] // 2
+    m0 = m[0, 0]
+    t_c = derived.hertz_contact_time(m0 / 2, scene.contact.youngs, 1.0)
+    tol = (math.pi * info["dt"] / t_c) ** 2
+    gains = []
+    for p in range(n_pairs):
+        i, j = 2 * p, 2 * p + 1
+        ep = e[:, i] + e[:, j] + fig.hertz_energy(scene.contact.youngs, fig.pair_overlap(s, i, j))
+        gains.append(float(ep.max() / ep[0] - 1.0))
+    worst = int(np.argmax(gains))
+    angles = info.get("angles") or list(range(n_pairs))
+    ok = max(gains) <= tol
+    text = (f"max energy gain = {_g(max(gains))} (pair at {angles[worst]} deg); tolerance "
+            f"{_g(tol)}")
+    return text, ok, {"gains": gains, "tol": tol, "angles": angles}
+
+
+def eval_bed_at_rest(scene: Any, s: fig.Series, info: dict[str, Any]) -> tuple[str, bool, dict]:
+    """Case 6: kinetic energy falls ≥ 10 decades from E0 or to round-off; no block-maximum
+    rise above round-off (20 blocks); no grain beyond R_drum − R_i + ξ_max (ξ_max = 2 × the
+    hydrostatic overlap); centre of mass drift < 1e-9 m over the second half."""
+    from drumgen import derived
+
+    k = fig.kinetic(s, info["inertia_factor"])
+    floor = _ke_floor(scene, s, info)
+    decades = math.log10(k[0] / max(k[-1], 1e-300))
+    reached = "10 decades" if decades >= 10 else ("round-off" if k[-1] <= floor else "neither")
+    maxima = fig.block_maxima(k[1:], 20)
+    n_up = fig.rises(maxima, floor)
+    xi_max = 2.0 * derived.hydrostatic_overlap_ratio(scene) * scene.grains.mean_radius()
+    d = np.hypot(s["x"], s["y"])
+    beyond = float(np.max(d - (scene.drum.radius - s["radius"] + xi_max)))
+    cx, cy = fig.com(s)
+    half = s.n_frames // 2
+    drift = float(np.max(np.hypot(cx[half:] - cx[half], cy[half:] - cy[half])))
+    ok = reached != "neither" and n_up == 0 and beyond <= 0 and drift < 1e-9
+    text = (f"KE {_g(k[0])} -> {_g(k[-1])} J: {decades:.1f} decades ({reached}; round-off "
+            f"{_g(floor)} J); block-maximum rises = {n_up}; max(d - (R_drum - R_i + xi_max)) = "
+            f"{_g(beyond)} m; COM drift (2nd half) = {_g(drift)} m")
+    return text, ok, {"ke0_J": float(k[0]), "ke_end_J": float(k[-1]), "decades": decades,
+                      "reached": reached, "rises": n_up, "floor_J": floor, "xi_max_m": xi_max,
+                      "beyond_m": beyond, "com_drift_m": drift}
+
+
+def eval_rejected(field_name: str) -> Callable[..., tuple[str, bool, dict]]:
+    """Case 7a/b: the validation error is one line and names ``field_name``."""
+
+    def ev(message: str) -> tuple[str, bool, dict]:
+        one_line = "\n" not in message.strip()
+        ok = one_line and field_name in message
+        short = message if len(message) <= 160 else message[:157] + "..."
+        return f"error: {short}", ok, {"message": message}
+
+    return ev
+
+
+def eval_resolved(scene: Any, s: fig.Series, info: dict[str, Any]) -> tuple[str, bool, dict]:
+    """Case 7c: largest grain speed against the energy bound sqrt(2 (E_el(0) + Σ m g (y_i +
+    R_drum − R_i)) / m_min) (drum at rest: no wall work), and the deepest overlap at the end
+    ≤ 2 × the hydrostatic overlap (resolved)."""
+    from drumgen import derived
+
+    m = s["mass"][0]
+    r = s["radius"][0]
+    y = scene.contact.youngs
+    xi_pairs = []
+    n = r.size
+    for i in range(n):
+        for j in range(i + 1, n):
+            xi_pairs.append(float(fig.pair_overlap(s, i, j)[0]))
+    wall0 = np.hypot(s["x"][0], s["y"][0]) + r - scene.drum.radius
+    e_el = float(fig.hertz_energy(y, np.array(xi_pairs)).sum()
+                 + fig.hertz_energy(scene.drum.wall_contact.youngs, wall0).sum())
+    pe_max = float(np.sum(m * scene.gravity * (s["y"][0] + scene.drum.radius - r)))
+    ke0 = float(fig.kinetic(s, info["inertia_factor"])[0])
+    bound = math.sqrt(2.0 * (e_el + pe_max + ke0) / m.min())
+    vmax = float(np.max(np.hypot(s["vx"], s["vy"])))
+    end = fig.max_overlap_fraction(s, -1, scene.drum.radius)
+    limit = 2.0 * derived.hydrostatic_overlap_ratio(scene)
+    start = fig.max_overlap_fraction(s, 0, scene.drum.radius)
+    ok = vmax <= bound and end <= limit
+    text = (f"v_max = {_g(vmax)} m/s (bound {_g(bound)}); deepest overlap {_g(start)} R -> "
+            f"{_g(end)} R (limit {_g(limit)} R)")
+    return text, ok, {"v_max": vmax, "v_bound": bound, "elastic0_J": e_el,
+                      "overlap_start": start, "overlap_end": end, "overlap_limit": limit}
+
+
+def eval_centrifuge(scene: Any, s: fig.Series, info: dict[str, Any]) -> tuple[str, bool, dict]:
+    """Case 8: fraction of grains co-rotating within 5 % in each of the last 5 frames (the
+    smallest counts); Fr = Ω² R / g."""
+    from drumgen import derived
+
+    fr = derived.froude(scene)
+    fracs = [fig.corotating_fraction(s, scene.drum.omega, k) for k in range(-5, 0)]
+    worst = min(fracs)
+    ok = fr > 1 and worst >= 0.9
+    text = f"co-rotating within 5 %: {worst * 100:.0f} % of the grains (Fr = {fr:.2f})"
+    return text, ok, {"fractions": fracs, "froude": fr}
+
+
+def eval_momentum(scene: Any, s: fig.Series, info: dict[str, Any]) -> tuple[str, bool, dict]:
+    """Case 9a: total momentum drift relative to Σ m |v(0)| against n_steps × ε (one rounding
+    of the momentum scale per step, accumulated linearly: a worst case)."""
+    drift = fig.momentum_drift(s)
+    tol = info["steps"] * fig.EPS
+    ok = drift <= tol
+    text = f"|P - P0| / sum m|v0| = {_g(drift)} (round-off bound n_steps eps = {_g(tol)})"
+    return text, ok, {"drift": drift, "tol": tol}
+
+
+def eval_settle_level(scene: Any, s: fig.Series, info: dict[str, Any]
+                      ) -> tuple[str, bool, dict]:
+    """Case 9b: kinetic energy per grain at the end < 1e-9 J and |Θ| ≤ atan(2 R̄ / L), L the
+    chord of the free surface of the settled bed (:func:`drumgen.derived.bed_depth`)."""
+    from drumgen import derived
+    from drumgen.observables.theta import theta_rad
+
+    k = fig.kinetic(s, info["inertia_factor"])
+    n = s["x"].shape[1]
+    ke_end = float(k[-1] / n)
+    th = theta_rad(s["x"][-1], s["y"][-1], s["mass"][-1], scene.drum.omega, scene.drum.radius)
+    h = derived.bed_depth(scene)
+    rd = scene.drum.radius
+    chord = 2.0 * math.sqrt(max(rd**2 - (rd - h) ** 2, 0.0))
+    tol = math.atan(2.0 * scene.grains.mean_radius() / chord)
+    ok = ke_end < 1e-9 and abs(th) <= tol
+    text = (f"Theta = {math.degrees(th):.3g} deg (|Theta| <= {math.degrees(tol):.3g}); KE per "
+            f"grain at the end {_g(ke_end)} J (peak {_g(float(k.max() / n))})")
+    return text, ok, {"theta_deg": math.degrees(th), "tol_deg": math.degrees(tol),
+                      "ke_per_grain_end_J": ke_end}
+
+
+def eval_single_file(scene: Any, s: fig.Series, info: dict[str, Any]) -> tuple[str, bool, dict]:
+    """Case 10: overlaps of the single file in the last frame against (k m g / K_eff)^{2/3},
+    K_eff from the engine's own coefficients (``info['k_eff']``: pair, wall), to 1e-9."""
+    ov = fig.single_file_overlaps(s, -1, scene.drum.radius)
+    n = ov.size
+    m = float(s["mass"][0, 0])
+    g = scene.gravity
+    k_pair, k_wall = info["k_eff"]
+    expect = np.array([(k * m * g / k_pair) ** (2.0 / 3.0) for k in range(1, n)]
+                      + [(n * m * g / k_wall) ** (2.0 / 3.0)])
+    err = float(np.max(np.abs(ov / expect - 1.0)))
+    ok = err <= 1e-9
+    text = f"max |xi_k / (k m g / K_eff)^(2/3) - 1| = {_g(err)} over {n} contacts"
+    return text, ok, {"overlaps_m": ov.tolist(), "expected_m": expect.tolist(), "max_rel": err}
+
+
+# --------------------------------------------------------------------------------------
+# The cases
+# --------------------------------------------------------------------------------------
+
+
+def cases(full: bool = False) -> list[Case]:
+    """The suite's cases, in table order."""
+    out = [
+        Case("01", "1 head-on impact to 10 % overlap", "01_head_on.toml", "stable",
+             "delta_max vs closed form; KE gain", "|delta_max/closed - 1| and KE gain <= "
+             "(pi dt/t_c)^2 + sampling", eval_head_on),
+        Case("02", "2 size ratio 10", "02_size_ratio.toml", "stable",
+             "v_small_max; guard mass", "v_small_max <= energy bound; guard rate uses m_small",
+             eval_size_ratio),
+        Case("03", "3 overdamped normal contacts, resting bed", "03_overdamped_bed.toml",
+             "stable", "block-maximum rises of KE", "0 rises above round-off", eval_decay),
+        Case("04a", "4 tangential limit, dt = 0.9 limit", "04_tangential_limit.toml", "stable",
+             "false slip", "<= 1e-12 of the wall speed", eval_slip(True),
+             variant={"dt_factor": 0.9}, keep_steps=True, rotating=True),
+        Case("04b", "4 tangential limit, dt = 1.1 limit (guard)", "04_tangential_limit.toml",
+             "refused", "dt guard", "refused", None, variant={"dt_factor": 1.1},
+             keep_steps=True, rotating=True),
+        Case("04c", "4 tangential limit, dt = 1.1 limit, --allow-unstable-dt",
+             "04_tangential_limit.toml", "stable", "false slip",
+             "> 1e-9 of the wall speed (bounded by the Coulomb cap)", eval_slip(False),
+             variant={"dt_factor": 1.1, "allow_unstable": True}, keep_steps=True,
+             rotating=True),
+        Case("05", "5 oblique impacts 0-89 deg with friction", "05_oblique.toml", "stable",
+             "max energy gain over angles", "<= (pi dt/t_c)^2", eval_oblique,
+             full_scene="05_oblique_full.toml"),
+        Case("06", "6 bed at rest, long run", "06_bed_at_rest.toml", "stable",
+             "KE decay, rises, wall, COM drift",
+             ">= 10 decades or round-off; 0 rises; inside R - R_i + xi_max; drift < 1e-9 m",
+             eval_bed_at_rest, keep_steps=True, full_scene="06_bed_at_rest_full.toml"),
+        Case("07a", "7a grain overlapping the wall", "07a_overlap_wall.toml", "rejected",
+             "validation error", "one line naming grains.explicit[0]",
+             eval_rejected("grains.explicit[0]")),
+        Case("07b", "7b grains overlapping each other", "07b_overlap_pair.toml", "rejected",
+             "validation error", "one line naming grains.explicit[1]",
+             eval_rejected("grains.explicit[1]")),
+        Case("07c", "7c overlaps allowed and resolved", "07c_overlap_allowed.toml", "stable",
+             "v_max; final overlap", "v_max <= energy bound; final overlap <= 2 x hydrostatic",
+             eval_resolved),
+        Case("08", "8 centrifuging drum (Fr = 3)", "08_centrifuge.toml", "stable",
+             "co-rotating fraction", ">= 90 % within 5 %", eval_centrifuge, rotating=True),
+        Case("09a", "9a zero gravity, no wall", "09a_free_momentum.toml", "stable",
+             "momentum drift", "<= n_steps eps", eval_momentum),
+        Case("09b", "9b gravity, drum at rest", "09b_settle_level.toml", "stable",
+             "Theta; settled", "|Theta| <= atan(2R/L); KE/grain < 1e-9 J", eval_settle_level),
+        Case("10", "10 single file on the drum bottom", "10_single_file.toml", "stable",
+             "overlaps vs (k m g/K_eff)^(2/3)", "<= 1e-9 relative", eval_single_file),
+    ]
+    if full:
+        out = [Case(**{**c.__dict__, "scene": c.full_scene}) if c.full_scene else c
+               for c in out]
+    return out
+
+
+def hard_cases_dir() -> Path:
+    """``validation/hard_cases`` of the source tree (or ``$DRUMGEN_HARD_CASES``)."""
+    import os
+
+    env = os.environ.get("DRUMGEN_HARD_CASES")
+    if env:
+        return Path(env)
+    return Path(__file__).resolve().parents[2] / "validation" / "hard_cases"
