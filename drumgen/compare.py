@@ -120,24 +120,35 @@ def _workers() -> int:
         return max(1, os.cpu_count() or 1)
 
 
+def cpu_seconds() -> float:
+    """CPU time (user + system, s) of this process and of its finished children."""
+    import resource
+
+    own = resource.getrusage(resource.RUSAGE_SELF)
+    kids = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
+
+
 def tier4_job(name: str, engine: str, scene: Scene, out: str, packing: Packing
-              ) -> tuple[str, float, str | None]:
-    """One tier-4 run and its observables (in a worker process): (name, wall s, error)."""
+              ) -> tuple[str, float, float, str | None]:
+    """One tier-4 run and its observables (in a worker process): (name, wall s, CPU s,
+    error)."""
     import warnings
 
     from drumgen.crossval.runs import run
     from drumgen.crossval.tier4 import NEEDED
     from drumgen.observables.run import observe_run
 
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), cpu_seconds()
+    err = None
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             run(engine, scene, Path(out), packing)
             observe_run(Path(out), names=list(NEEDED))
     except DrumgenError as exc:
-        return name, time.perf_counter() - t0, str(exc)
-    return name, time.perf_counter() - t0, None
+        err = str(exc)
+    return name, time.perf_counter() - t0, cpu_seconds() - c0, err
 
 
 def run_compare(scene_path: Path, engines: list[str] | str, out: Path,
@@ -147,7 +158,7 @@ def run_compare(scene_path: Path, engines: list[str] | str, out: Path,
     from drumgen.scene import load_scene
     from drumgen.settle import start_state
 
-    t_start = time.perf_counter()
+    t_start, c_start = time.perf_counter(), cpu_seconds()
     scene_path = Path(scene_path)
     names = parse_engines(engines)
     tier_list = parse_tiers(tiers)
@@ -196,6 +207,7 @@ def run_compare(scene_path: Path, engines: list[str] | str, out: Path,
             pool.shutdown(wait=True)
     _fidelity(res, scene, packing, names)
     res.timings_s["total"] = time.perf_counter() - t_start
+    res.cpu_s["total (this process and every child)"] = cpu_seconds() - c_start
     _write(res)
     _print_result(res)
     return res.passed
@@ -206,25 +218,27 @@ def _tiers_1_to_3(res: Results, scene: Scene, packing: Packing, names: list[str]
     if 1 in tiers:
         from drumgen.crossval.tier1 import run_tier1
 
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), cpu_seconds()
         chk, results = run_tier1(scene, packing, names, runs / "tier1")
         res.checks += chk
         res.tier1 = results
         res.timings_s["tier 1"] = time.perf_counter() - t0
+        res.cpu_s["tier 1"] = cpu_seconds() - c0
         _log(f"tier 1: {_counts(chk)} ({res.timings_s['tier 1']:.1f} s)")
     if 2 in tiers:
         from drumgen.crossval.tier2 import run_tier2
 
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), cpu_seconds()
         chk, data = run_tier2(scene, names, runs / "tier2", log=_log)
         res.checks += chk
         res.tier2 = data
         res.timings_s["tier 2"] = time.perf_counter() - t0
+        res.cpu_s["tier 2"] = cpu_seconds() - c0
         _log(f"tier 2: {_counts(chk)} ({res.timings_s['tier 2']:.1f} s)")
     if 3 in tiers:
         from drumgen.crossval.tier3 import run_tier3
 
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), cpu_seconds()
         # with tier 4 the horizon comes from its runs (same start, the scene's run length);
         # without, it is searched over the scene's run length (at most HORIZON_STEPS)
         from drumgen.crossval.tier3 import HORIZON_STEPS
@@ -236,6 +250,7 @@ def _tiers_1_to_3(res: Results, scene: Scene, packing: Packing, names: list[str]
         res.checks += chk
         res.tier3 = data
         res.timings_s["tier 3"] = time.perf_counter() - t0
+        res.cpu_s["tier 3"] = cpu_seconds() - c0
         _log(f"tier 3: {_counts(chk)} ({res.timings_s['tier 3']:.1f} s)")
 
 
@@ -246,12 +261,14 @@ def _tier4(res: Results, scene: Scene, names: list[str], futures: list[Future], 
     errors: dict[str, str] = {}
     dirs: dict[str, Path] = {}
     for f in futures:
-        name, wall, err = f.result()
+        name, wall, cpu, err = f.result()
         dirs[name] = runs / "tier4" / name
         res.timings_s[f"tier 4 run {name}"] = wall
+        res.cpu_s[f"tier 4 run {name}"] = cpu
         if err:
             errors[name] = err
-        _log(f"tier 4 run {name}: {'failed: ' + err if err else 'done'} ({wall:.1f} s)")
+        _log(f"tier 4 run {name}: {'failed: ' + err if err else 'done'} ({wall:.1f} s wall, "
+             f"{cpu:.1f} s CPU)")
     chk, data = tier4.evaluate(names, dirs, errors, log=_log)
     res.checks += chk
     res.tier4 = data
@@ -301,7 +318,7 @@ def _fidelity(res: Results, scene: Scene, packing: Packing, names: list[str]) ->
 
 
 def _accuracy(res: Results) -> None:
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), cpu_seconds()
     try:
         from drumgen.bench.accuracy import small_study  # type: ignore[attr-defined]
     except ImportError:
@@ -313,6 +330,7 @@ def _accuracy(res: Results) -> None:
     except DrumgenError as exc:
         res.accuracy_note = f"The small accuracy study failed: {exc}"
     res.timings_s["accuracy study"] = time.perf_counter() - t0
+    res.cpu_s["accuracy study"] = cpu_seconds() - c0
     _log(f"accuracy study: {res.timings_s['accuracy study']:.1f} s")
 
 
@@ -327,6 +345,7 @@ def _write(res: Results) -> None:
     C.write(res.out / COMPARISON_JSON, res.checks, scene=res.scene.name,
             scene_sha256=res.scene.sha256(), engines=res.engines, tiers=res.tiers,
             versions=res.versions, passed=res.passed, timings_s=res.timings_s,
+            cpu_s=res.cpu_s,
             horizon_steps=(res.tier3.horizon if res.tier3 is not None else None))
     write(res)
 
@@ -336,5 +355,6 @@ def _print_result(res: Results) -> None:
     for c in bad:
         print(c.line())
     n = len(res.checks)
+    cpu = next(iter(v for k, v in res.cpu_s.items() if k.startswith("total")), float("nan"))
     print(f"{res.out}: {n - len(bad)} of {n} checks passed; report {res.out / 'report.html'} "
-          f"({res.timings_s['total']:.0f} s)")
+          f"({res.timings_s['total']:.0f} s wall, {cpu:.0f} s CPU)")

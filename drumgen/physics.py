@@ -292,18 +292,31 @@ def pair_rates(scene: Scene) -> list[Rate]:
     return rates
 
 
-def _clump_rates(scene: Scene, eff: Effects) -> list[Rate]:
-    """Rates of one grain's own modes: the eigenvalues of its 10×10 mass-normalised stiffness
-    M^-1/2 K M^-1/2 (ω², rad²/s²) and damping M^-1/2 C M^-1/2 (1/s) for the smallest grain
-    (the lightest spheres on the same springs: the fastest modes).
+#: An undamped clump's corner-middle contacts (touching exactly at rest) switch on and off at
+#: every oscillation, and velocity Verlet then pumps energy in well below its linear limit:
+#: measured on one undamped grain over 1e5 steps, bounded (×1.4) at 0.1 and 0.2 of 2/ω_max,
+#: growing ×5-500 at 0.4-0.5 (tests/drumgen/clumps/test_dt_guard.py). Damping removes it.
+UNDAMPED_CLUMP_FRACTION = 0.2
 
-    K and C hold the 8 springs (α; γ_b = γ_Sp m/2 with the scene's mass per bond) and, because
-    a corner and the middle sphere touch exactly at rest, the 4 corner-middle contacts in their
-    compressed state: whenever a spoke shortens, its contact adds the contact law's tangent
-    stiffness (Y for the linear law) and its dashpot γ_N m_eff along the spoke. With the
-    preset's α = Y the contacts raise the largest frequency by 15 % and the damping rate by
-    29 % over the springs alone (checked by a grain's stability at dt just below and above the
-    limit, tests/drumgen/clumps). Rigid grains (``clump_body = "rigid"``) have no own modes."""
+
+def _clump_rates(scene: Scene, eff: Effects) -> list[Rate]:
+    """Rates of one grain's own modes, for the smallest grain (the lightest spheres on the same
+    springs: the fastest modes). Its 10×10 stiffness K and damping C hold the 8 springs (α;
+    γ_b = γ_Sp m/2 with the scene's mass per bond) and, because a corner and the middle sphere
+    touch exactly at rest, the 4 corner-middle contacts in their compressed state: whenever a
+    spoke shortens, its contact adds the contact law's tangent stiffness (Y for the linear law)
+    and its dashpot γ_N m_eff along the spoke (with the preset's α = Y they raise the largest
+    frequency by 15 % and the damping rate by 29 %).
+
+    Velocity Verlet (LAMMPS's order): the springs and dashpots of one grain are stiff and
+    damped at once, and the step is stable only while (ω dt)² + 2 λ dt ≲ 4 per mode, below both
+    separate limits. The "bonds" rate is then 2/dt_max, dt_max the largest dt at which one step
+    of the grain's linear system (the map on x, v, f) has spectral radius ≤ 1 (bisection; the
+    preset's grain: 0.74 of 2/ω_max). Measured on one grain: stable at 0.97 dt_max and up to
+    1.1 dt_max, blowing up at 1.2 dt_max. An undamped grain gets ω_max /
+    :data:`UNDAMPED_CLUMP_FRACTION` (switching contacts). Gear: the largest eigenfrequency of
+    M^-1/2 K M^-1/2 and the largest eigenvalue of M^-1/2 C M^-1/2 as separate rates (their
+    combination is not covered). Rigid grains (``clump_body = "rigid"``) have no own modes."""
     from drumgen.packing import CLUMP_BONDS, clump_layout
 
     g = scene.grains
@@ -334,19 +347,61 @@ def _clump_rates(scene: Scene, eff: Effects) -> list[Rate]:
         for mat, coef in ((k_mat, k), (c_mat, c)):
             for p, q, sgn in ((a, a, 1), (b, b, 1), (a, b, -1), (b, a, -1)):
                 mat[2 * p:2 * p + 2, 2 * q:2 * q + 2] += sgn * coef * nn
-    minv = np.repeat(1.0 / np.sqrt(masses), 2)
+    m_dof = np.repeat(masses, 2)
+    minv = 1.0 / np.sqrt(m_dof)
     k_n = minv[:, None] * k_mat * minv[None, :]
     c_n = minv[:, None] * c_mat * minv[None, :]
     w_max = math.sqrt(max(np.linalg.eigvalsh(k_n).max(), 0.0))
-    out = [Rate("bonds", "spring", w_max,
-                "largest eigenfrequency of one grain: springs + compressed corner-middle "
-                "contacts")]
     lam = float(np.linalg.eigvalsh(c_n).max())
+    what = "one grain: springs + compressed corner-middle contacts"
+    if scene.run.integrator != "verlet":
+        out = [Rate("bonds", "spring", w_max, f"largest eigenfrequency of {what}")]
+    elif lam > 0:
+        dt_max = _verlet_limit(m_dof, k_mat, c_mat, 2.0 / w_max)
+        out = [Rate("bonds", "spring", 2.0 / dt_max,
+                    f"2/dt_max of velocity Verlet on {what} + dashpots (stiff and damped at "
+                    f"once; omega_max = {w_max:.4g} rad/s, lambda_max = {lam:.4g}/s)")]
+    else:
+        out = [Rate("bonds", "spring", w_max / UNDAMPED_CLUMP_FRACTION,
+                    f"omega_max / {UNDAMPED_CLUMP_FRACTION:g} of {what}, undamped: contacts "
+                    "switching at every oscillation pump energy into velocity Verlet")]
     if lam > 0:
         out.append(Rate("bond_damping", "damping", lam,
                         "largest eigenvalue of one grain's damping: bond dashpots + "
                         "corner-middle contact dashpots"))
     return out
+
+
+def _verlet_limit(m_dof: np.ndarray, k_mat: np.ndarray, c_mat: np.ndarray,
+                  upper: float) -> float:
+    """The largest dt ≤ ``upper`` (s) at which one velocity-Verlet step (LAMMPS's order: the
+    dashpots see the half-step velocity) of M ẍ = −K x − C ẋ has spectral radius ≤ 1 + 1e-6
+    (the rigid-body modes' exact 1 carries ~1e-8 of numerical noise), by bisection (40 halvings:
+    1e-12 relative)."""
+    n = m_dof.size
+
+    def radius(dt: float) -> float:
+        # the map on the scaled state (x, dt v, dt² f/M): well conditioned
+        a = np.zeros((3 * n, 3 * n))
+        for col, e in enumerate(np.eye(3 * n)):
+            x, v, f = e[:n], e[n:2 * n] / dt, e[2 * n:] * m_dof / dt**2
+            vh = v + 0.5 * dt * f / m_dof
+            x1 = x + dt * vh
+            f1 = -k_mat @ x1 - c_mat @ vh
+            a[:, col] = np.concatenate([x1, dt * (vh + 0.5 * dt * f1 / m_dof),
+                                        dt**2 * f1 / m_dof])
+        return float(np.abs(np.linalg.eigvals(a)).max())
+
+    if radius(upper) <= 1.0 + 1e-6:
+        return upper
+    lo, hi = 0.0, upper
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        if radius(mid) <= 1.0 + 1e-6:
+            lo = mid
+        else:
+            hi = mid
+    return lo
 
 
 # --------------------------------------------------------------------------------------

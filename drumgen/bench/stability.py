@@ -29,7 +29,7 @@ import time
 import traceback
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
-from multiprocessing import get_context
+from multiprocessing import get_all_start_methods, get_context
 from pathlib import Path
 from typing import Any
 
@@ -44,6 +44,7 @@ from drumgen.bench.stability_cases import (
     Case,
     cases,
     hard_cases_dir,
+    tangential_start,
 )
 
 TABLE_CSV = "stability.csv"
@@ -57,10 +58,15 @@ COLUMNS = ("case", "engine", "integrator", "outcome", "expected", "figure", "fig
 class Job:
     """One row to run: a case on one engine with one integrator."""
 
-    case: Case
+    key: str
+    full: bool
     engine: str
     integrator: str
     start: str | None  # a packing dump (settled start state) or None: the scene's packing
+
+    @property
+    def case(self) -> Case:
+        return next(c for c in cases(self.full) if c.key == self.key)
 
     @property
     def slug(self) -> str:
@@ -175,7 +181,10 @@ def _run_and_judge(job: Job, scene: Any, work: Path, t0: float) -> dict[str, Any
     case = job.case
     packing = (Packing.read(job.start, wall_types_of(scene)) if job.start
                else make_packing(scene))
+    if case.key.startswith("04"):
+        packing = tangential_start(scene, packing, job.engine)
     scene_v, info = _variant(scene, job, packing)
+    info["engine"] = job.engine
     out = work / job.slug
     if out.exists():
         shutil.rmtree(out)
@@ -227,12 +236,12 @@ _COST = {"06": 60, "08": 40, "10": 12, "09b": 12, "02": 8, "03": 8, "07c": 6, "0
          "09a": 2, "04a": 1, "04b": 1, "04c": 1}
 
 
-def _jobs(selected: list[Case], starts: dict[str, str | None]) -> list[Job]:
-    jobs = [Job(c, e, i, starts.get(c.key)) for c in selected for e in ENGINES
+def _jobs(selected: list[Case], starts: dict[str, str | None], full: bool) -> list[Job]:
+    jobs = [Job(c.key, full, e, i, starts.get(c.key)) for c in selected for e in ENGINES
             for i in INTEGRATORS]
 
     def cost(j: Job) -> float:
-        c = _COST.get(j.case.key, 1)
+        c = _COST.get(j.key, 1)
         if j.engine != "reference":
             c *= 0.1 if j.integrator == "verlet" else 0.0
         elif j.integrator == "gear":
@@ -301,13 +310,14 @@ def run(out: Path, full: bool = False, *, keys: list[str] | None = None,
     work = out / "runs"
     work.mkdir(exist_ok=True)
     starts = _starts(selected, scene_dir, work)
-    jobs = _jobs(selected, starts)
+    jobs = _jobs(selected, starts, full)
     n_workers = workers or int(os.environ.get("DRUMGEN_BENCH_WORKERS", "2"))
     rows: list[dict[str, Any]] = []
     if n_workers <= 1:
         rows = [run_job(j, str(scene_dir), str(work)) for j in jobs]
     else:
-        with ProcessPoolExecutor(max_workers=n_workers, mp_context=get_context("spawn")) as ex:
+        ctx = get_context("fork" if "fork" in get_all_start_methods() else "spawn")
+        with ProcessPoolExecutor(max_workers=n_workers, mp_context=ctx) as ex:
             futures = [ex.submit(run_job, j, str(scene_dir), str(work)) for j in jobs]
             rows = [f.result() for f in futures]
     order = {c.key: k for k, c in enumerate(selected)}

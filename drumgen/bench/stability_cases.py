@@ -144,21 +144,45 @@ def eval_decay(scene: Any, s: fig.Series, info: dict[str, Any]) -> tuple[str, bo
 
 
 def eval_slip(expect_zero: bool) -> Callable[..., tuple[str, bool, dict]]:
-    """Case 4: the false slip of the one grain over the last 200 steps (:func:`fig.false_slip`).
-    Below the limit: ≤ 1e-12 of the wall speed |Ω| R_drum (round-off of a speed ~5e-2 m/s is
-    ~1e-17 m/s; smooth motion contributes (ω dt)² of its own size); above: > 1e-9 of it."""
+    """Case 4: the mean |slip| of the one grain over the last 200 steps, in the engine's own
+    convention (:func:`fig.wall_slip`). Below the limit the slip relaxes to 0 (≤ 1e-9 of the
+    wall speed |Ω| R_drum: what is left is the grain's residual rolling swing, ~1e-12 of it
+    after LAMMPS's setup kick, ~1e-15 otherwise); above it the false steady slip stays
+    (≥ 1e-6 of the wall speed; ENGINES.md measured 7e-6 m/s = 1.5e-4 of it at 1.1 x)."""
 
     def ev(scene: Any, s: fig.Series, info: dict[str, Any]) -> tuple[str, bool, dict]:
-        slip = fig.false_slip(s, 0)
+        conv = "liggghts_primitive" if info["engine"] == "liggghts" else "surface"
+        slip_t = fig.wall_slip(s, 0, scene.drum.omega, scene.drum.radius, conv)
+        slip = float(np.mean(np.abs(slip_t[-200:])))
         v_wall = abs(scene.drum.omega) * scene.drum.radius
         rel = slip / v_wall
-        ok = rel <= 1e-12 if expect_zero else rel > 1e-9
-        text = (f"false slip = {_g(slip)} m/s = {_g(rel)} of the wall speed "
+        ok = rel <= 1e-9 if expect_zero else rel >= 1e-6
+        text = (f"mean |slip| (last 200 steps) = {_g(slip)} m/s = {_g(rel)} of the wall speed "
                 f"(dt = {info['dt_factor']:g} x tangential limit {_g(info['dt_limit'])} s)")
-        return text, ok, {"false_slip_m_per_s": slip, "relative": rel,
-                          "dt_limit_s": info["dt_limit"], "binding": info["binding"]}
+        return text, ok, {"slip_m_per_s": slip, "relative": rel, "initial_slip": float(
+            slip_t[0]), "dt_limit_s": info["dt_limit"], "binding": info["binding"]}
 
     return ev
+
+
+def tangential_start(scene: Any, packing: Any, engine: str) -> Any:
+    """Case 4's start state for ``engine``: the scene file's grain (reference, LAMMPS: contact
+    radius R, wall speed Ω R_drum), or for LIGGGHTS the same construction from its own steady
+    spin ω_ss = Ω (R_drum − R + ξ) / (R − ξ/2): ω0 = ω_ss (1 − 1e-3), vx0 = I (ω0 − ω_ss) /
+    (m a) with a = R − ξ/2 (angular momentum about the contact point as in the steady state)."""
+    from drumgen import derived
+
+    if engine != "liggghts":
+        return packing
+    r = float(packing.radius[0])
+    d = math.hypot(float(packing.x[0]), float(packing.y[0]))
+    xi = d + r - scene.drum.radius
+    a = r - xi / 2
+    w_ss = scene.drum.omega * (scene.drum.radius - r + xi) / a
+    w0 = w_ss - 1e-3 * w_ss
+    vx0 = derived.inertia_factor(scene) * r * r * (w0 - w_ss) / a
+    return packing.with_state(packing.x.copy(), packing.y.copy(), np.array([vx0]),
+                              packing.vy.copy(), np.array([w0]))
 
 
 def eval_oblique(scene: Any, s: fig.Series, info: dict[str, Any]) -> tuple[str, bool, dict]:
@@ -230,10 +254,9 @@ def eval_rejected(field_name: str) -> Callable[..., tuple[str, bool, dict]]:
 
 def eval_resolved(scene: Any, s: fig.Series, info: dict[str, Any]) -> tuple[str, bool, dict]:
     """Case 7c: largest grain speed against the energy bound sqrt(2 (E_el(0) + Σ m g (y_i +
-    R_drum − R_i)) / m_min) (drum at rest: no wall work), and the deepest overlap at the end
-    ≤ 2 × the hydrostatic overlap (resolved)."""
-    from drumgen import derived
-
+    R_drum − R_i)) / m_min) (drum at rest: no wall work; all stored and potential energy in the
+    lightest grain), and the deepest overlap at the end below a tenth of the deepest initial one
+    (resolved)."""
     m = s["mass"][0]
     r = s["radius"][0]
     y = scene.contact.youngs
@@ -249,9 +272,9 @@ def eval_resolved(scene: Any, s: fig.Series, info: dict[str, Any]) -> tuple[str,
     ke0 = float(fig.kinetic(s, info["inertia_factor"])[0])
     bound = math.sqrt(2.0 * (e_el + pe_max + ke0) / m.min())
     vmax = float(np.max(np.hypot(s["vx"], s["vy"])))
-    end = fig.max_overlap_fraction(s, -1, scene.drum.radius)
-    limit = 2.0 * derived.hydrostatic_overlap_ratio(scene)
     start = fig.max_overlap_fraction(s, 0, scene.drum.radius)
+    end = fig.max_overlap_fraction(s, -1, scene.drum.radius)
+    limit = 0.1 * start
     ok = vmax <= bound and end <= limit
     text = (f"v_max = {_g(vmax)} m/s (bound {_g(bound)}); deepest overlap {_g(start)} R -> "
             f"{_g(end)} R (limit {_g(limit)} R)")
@@ -337,14 +360,14 @@ def cases(full: bool = False) -> list[Case]:
         Case("03", "3 overdamped normal contacts, resting bed", "03_overdamped_bed.toml",
              "stable", "block-maximum rises of KE", "0 rises above round-off", eval_decay),
         Case("04a", "4 tangential limit, dt = 0.9 limit", "04_tangential_limit.toml", "stable",
-             "false slip", "<= 1e-12 of the wall speed", eval_slip(True),
+             "mean slip", "<= 1e-9 of the wall speed", eval_slip(True),
              variant={"dt_factor": 0.9}, keep_steps=True, rotating=True),
         Case("04b", "4 tangential limit, dt = 1.1 limit (guard)", "04_tangential_limit.toml",
              "refused", "dt guard", "refused", None, variant={"dt_factor": 1.1},
              keep_steps=True, rotating=True),
         Case("04c", "4 tangential limit, dt = 1.1 limit, --allow-unstable-dt",
-             "04_tangential_limit.toml", "stable", "false slip",
-             "> 1e-9 of the wall speed (bounded by the Coulomb cap)", eval_slip(False),
+             "04_tangential_limit.toml", "stable", "mean slip",
+             ">= 1e-6 of the wall speed (bounded by the Coulomb cap)", eval_slip(False),
              variant={"dt_factor": 1.1, "allow_unstable": True}, keep_steps=True,
              rotating=True),
         Case("05", "5 oblique impacts 0-89 deg with friction", "05_oblique.toml", "stable",
@@ -361,7 +384,7 @@ def cases(full: bool = False) -> list[Case]:
              "validation error", "one line naming grains.explicit[1]",
              eval_rejected("grains.explicit[1]")),
         Case("07c", "7c overlaps allowed and resolved", "07c_overlap_allowed.toml", "stable",
-             "v_max; final overlap", "v_max <= energy bound; final overlap <= 2 x hydrostatic",
+             "v_max; final overlap", "v_max <= energy bound; final overlap <= initial / 10",
              eval_resolved),
         Case("08", "8 centrifuging drum (Fr = 3)", "08_centrifuge.toml", "stable",
              "co-rotating fraction", ">= 90 % within 5 %", eval_centrifuge, rotating=True),

@@ -108,22 +108,21 @@ def roundoff_ke(mass: np.ndarray, drum_radius: float, omega_max: float) -> float
     return float(0.5 * np.sum(mass) * v * v)
 
 
-def false_slip(s: Series, index: int, last: int = 200) -> float:
-    """The false slip (m/s) of atom ``index`` on the wall: the step-to-step part of its contact
-    velocity along the wall, u = v·t̂ + R ω (t̂ = ẑ × n̂, n̂ the outward radial direction), as the
-    rms of the second difference (u_{k+1} − 2 u_k + u_{k−1})/4 over the ``last`` frames (one
-    frame per step). A steady, converged slip gives 0 up to round-off; the limit cycle above the
-    tangential stability limit alternates from step to step and gives its amplitude. Smooth
-    motion (the rolling grain's slow pendulum swing, ~20 rad/s) contributes (ω dt)² of itself."""
-    x, y = s["x"][-last - 2:, index], s["y"][-last - 2:, index]
-    vx, vy = s["vx"][-last - 2:, index], s["vy"][-last - 2:, index]
-    w = s["omegaz"][-last - 2:, index]
-    r = s["radius"][-last - 2:, index]
+def wall_slip(s: Series, index: int, omega: float, drum_radius: float,
+              convention: str = "surface") -> np.ndarray:
+    """Slip (m/s) of atom ``index`` on a smooth drum wall turning at ``omega``, per frame, as the
+    engine's law sees it: the grain's contact velocity along the wall, v·t̂ + a ω (t̂ = ẑ × n̂,
+    n̂ the outward radial direction), minus the wall's speed there. ``surface`` (the reference's
+    exact wall, LAMMPS's region): a = R, wall speed Ω R_drum (at the surface point);
+    ``liggghts_primitive``: a = R − ξ/2, wall speed Ω |x| (at the grain centre)."""
+    x, y = s["x"][:, index], s["y"][:, index]
     d = np.hypot(x, y)
-    tx, ty = -y / d, x / d
-    u = vx * tx + vy * ty + r * w
-    d2 = (u[2:] - 2 * u[1:-1] + u[:-2]) / 4.0
-    return float(np.sqrt(np.mean(d2 * d2)))
+    r = s["radius"][:, index]
+    vt = s["vx"][:, index] * (-y / d) + s["vy"][:, index] * (x / d)
+    if convention == "liggghts_primitive":
+        xi = d + r - drum_radius
+        return vt + (r - xi / 2) * s["omegaz"][:, index] - omega * d
+    return vt + r * s["omegaz"][:, index] - omega * drum_radius
 
 
 def corotating_fraction(s: Series, omega: float, frame: int, tol: float = 0.05,

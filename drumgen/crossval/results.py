@@ -18,7 +18,8 @@ class Results:
     :class:`~drumgen.crossval.tier4.Tier4Data`); ``fidelity`` (engine -> the deck's verdict
     rows), ``law_differences`` (engine -> measured term differences), ``accuracy`` (the small
     accuracy study's dict, or None with ``accuracy_note``), ``timings_s`` (phase -> wall s),
-    ``versions`` (engine -> version)."""
+    ``cpu_s`` (phase -> CPU s, the engines' processes included), ``versions`` (engine ->
+    version)."""
 
     scene: Scene
     scene_path: Path
@@ -35,6 +36,7 @@ class Results:
     accuracy: dict[str, Any] | None = None
     accuracy_note: str = ""
     timings_s: dict[str, float] = field(default_factory=dict)
+    cpu_s: dict[str, float] = field(default_factory=dict)
     versions: dict[str, str] = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)
 

@@ -39,7 +39,13 @@ DEFAULT_CLUMP_MODEL = "bonds"
 
 
 def clump_model(scene: Scene) -> str:
-    """``engines.liggghts.clump_model`` if the scene has it, else :data:`DEFAULT_CLUMP_MODEL`."""
+    """The LIGGGHTS variant of the scene's clumps: ``rigid`` for rigid grains
+    (``grains.clump_body = "rigid"``: ``fix rigid molecule``, the scene's own model up to the
+    dashpot masses); for the paper's deformable grains (``"springs"``) the scene's
+    ``engines.liggghts.clump_model`` (default :data:`DEFAULT_CLUMP_MODEL`: undamped harmonic
+    bonds), both approximations of damped springs."""
+    if getattr(scene.grains, "clump_body", "springs") == "rigid":
+        return "rigid"
     value = getattr(scene.engines.liggghts, "clump_model", None) or DEFAULT_CLUMP_MODEL
     if value not in CLUMP_MODELS:
         from drumgen.errors import SceneError

@@ -199,7 +199,12 @@ def build(res: Results) -> Document:
     doc.table(CHECK_HEADER, check_rows(res.checks))
     if res.timings_s:
         doc.h(2, "Wall time per phase")
-        doc.table(["phase", "wall (s)"], [[k, _g(v, 4)] for k, v in res.timings_s.items()])
+        doc.p("Tiers 1-3 and the accuracy study run in the main process while the tier-4 runs "
+              "go on in worker processes; CPU seconds include the engines' processes.")
+        doc.table(["phase", "wall (s)", "CPU (s)"],
+                  [[k, _g(v, 4), _g(res.cpu_s.get(k), 4)] for k, v in res.timings_s.items()]
+                  + [[k, "-", _g(v, 4)] for k, v in res.cpu_s.items()
+                     if k not in res.timings_s])
     return doc
 
 

@@ -174,17 +174,22 @@ def perturbed(packing: Packing, y0: np.ndarray) -> Packing:
     return pk
 
 
-def initial_state(right: np.ndarray, modes: np.ndarray, dt: float, amplitude: float,
-                  seed: int = 0) -> np.ndarray:
-    """(x, v) (20,) of a real combination of the discrete modes ``modes`` (random complex
-    weights; right eigenvectors in :func:`verlet_map`'s scaled variables), scaled to a largest
-    displacement of ``amplitude`` (m)."""
+def initial_state(packing: Packing, speed: float, seed: int = 0) -> np.ndarray:
+    """(x, v) (20,) of a kick: the grain at its rest shape, its spheres moving with seeded
+    random velocities of scale ``speed`` (m/s) from which the rigid-body motion (the centre of
+    mass's velocity and the rotation about it) is removed, so that only deformation modes are
+    excited. (Starting at rest shape keeps the runs' energy budget, which counts the initial
+    kinetic energy, exact.)"""
     rng = np.random.default_rng(seed)
-    y = np.zeros(30)
-    for k in modes:
-        y += np.real((rng.normal() + 1j * rng.normal()) * right[:, k])
-    y *= amplitude / np.abs(y[:10]).max()
-    return np.concatenate([y[:10], y[10:20] / dt])
+    g = np.flatnonzero(packing.grain_mask)
+    m = packing.mass[g]
+    x = np.column_stack([packing.x[g], packing.y[g]])
+    v = rng.normal(size=(g.size, 2)) * speed
+    v -= (m[:, None] * v).sum(axis=0) / m.sum()
+    d = x - (m[:, None] * x).sum(axis=0) / m.sum()
+    w = (m * (d[:, 0] * v[:, 1] - d[:, 1] * v[:, 0])).sum() / (m * (d * d).sum(axis=1)).sum()
+    v -= w * np.column_stack([-d[:, 1], d[:, 0]])
+    return np.concatenate([np.zeros(2 * g.size), v.ravel()])
 
 
 def modal_series(states: np.ndarray, left: np.ndarray, k: int) -> np.ndarray:
