@@ -162,6 +162,10 @@ def run_compare(scene_path: Path, engines: list[str] | str, out: Path,
     scene_path = Path(scene_path)
     names = parse_engines(engines)
     tier_list = parse_tiers(tiers)
+    if not any(e != "reference" for e in names) and 2 not in tier_list:
+        raise DrumgenError(f"--tiers {','.join(map(str, tier_list))} with --engines "
+                           f"{','.join(names)}: no check to run (tiers 1, 3 and 4 compare a deck "
+                           "engine, lammps or liggghts, with the reference)")
     scene = load_scene(scene_path)
     _check_scene(scene, scene_path)
     if 4 in tier_list:

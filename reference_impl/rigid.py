@@ -13,14 +13,21 @@ free single spheres meet through the ordinary contact law of :class:`~reference_
 Per step, velocity Verlet in the order of LAMMPS's ``fix rigid/small`` (2D: the orientation is
 one angle θ, rotated exactly):
 
-    initial:  V += dtf/M F;  X += dt V;  L += dtf τ;  ω = L/I;  θ += dt ω;
-              x_i = X + R(θ) d_i,  v_i = V + ω ẑ × (x_i − X)            (set_xv)
+    initial:  V += dtf/M F;  X += dt V;  L += dtf τ;  ω = L/I;  q ← rotated by ω dt;
+              x_i = X + R(q) d_i,  v_i = V + ω ẑ × (x_i − X)            (set_xv)
     forces:   f_i on every sphere; F = Σ f_i,  τ = Σ (x_i − X) × f_i + Σ τ_i
     final:    V += dtf/M F;  L += dtf τ;  ω = L/I;  v_i = V + ω ẑ × (x_i − X)   (set_v)
 
 with dtf = dt/2 and d_i the body-frame offsets (the spheres' offsets from the centre of mass at
-the start, θ = 0). The setup evaluation computes the forces with the atoms' velocities as given,
-then sets them to the rigid motion (LAMMPS's ``setup``: the setup forces see the raw velocities).
+the start). The orientation is the unit quaternion q = (cos θ/2, sin θ/2) of a rotation about z
+(R(q): cos θ = q0² − q3², sin θ = 2 q0 q3, LAMMPS's ``q_to_exyz``), turned each step either
+exactly (``rotation = "exact"``: q times (cos ω dt/2, sin ω dt/2)) or by LAMMPS's Richardson
+iteration (``"richardson"``, ``MathExtra::richardson`` in 2D: a full step and two half steps of
+dq/dt = ½ ω q, each normalised, combined as 2 q_half − q_full; its error is O((ω dt)³) per
+step), for step-by-step agreement with ``fix rigid/small``.
+
+The setup evaluation computes the forces with the atoms' velocities as given, then sets them
+to the rigid motion (LAMMPS's ``setup``: the setup forces see the raw velocities).
 The initial V and L come from the atoms: V = Σ m_i v_i / M, L = Σ m_i (x_i − X) × v_i + Σ I_i ω_i.
 
 :class:`RigidClumpSystem` wraps an atom-level :class:`~reference_impl.system.System` and presents
@@ -47,6 +54,7 @@ from .state import State
 from .system import FREE, PRESCRIBED, Particles, System
 
 MEFF_MODES = ("spheres", "bodies")
+ROTATIONS = ("exact", "richardson")
 
 
 class RigidBodies:
@@ -107,11 +115,16 @@ class RigidClumpSystem:
     """An atom-level :class:`System` whose molecules move as rigid bodies (module docstring).
 
     ``system``: the atom-level system; build it with ``exclude_same_mol=True`` and no bonds.
-    ``meff``: ``"spheres"`` or ``"bodies"`` (module docstring).
+    ``meff``: ``"spheres"`` or ``"bodies"``; ``rotation``: ``"exact"`` or ``"richardson"``
+    (module docstring).
     """
 
-    def __init__(self, system: System, *, meff: str = "spheres") -> None:
+    def __init__(self, system: System, *, meff: str = "spheres",
+                 rotation: str = "exact") -> None:
         require(meff in MEFF_MODES, "meff", meff, f"allowed: {', '.join(MEFF_MODES)}")
+        require(rotation in ROTATIONS, "rotation", rotation,
+                f"allowed: {', '.join(ROTATIONS)}")
+        self.rotation_scheme = rotation
         nb = system.neighbours
         require(
             nb is None or nb.mol is not None,
@@ -151,18 +164,21 @@ class RigidClumpSystem:
 
     @property
     def effects(self) -> list[str]:
-        return [*self.inner.effects, f"rigid_bodies({self.bodies.n}, m_eff {self.meff})"]
+        return [*self.inner.effects,
+                f"rigid_bodies({self.bodies.n}, m_eff {self.meff}, {self.rotation_scheme})"]
 
     # ------------------------------------------------------------------ state
 
     def initial_state(self) -> State:
         """The atoms as given, plus the body state in ``State.extra``: ``body_x`` (2, B),
-        ``body_v`` (2, B), ``body_theta`` (B,), ``body_L`` (B,), ``body_f`` (2, B),
+        ``body_v`` (2, B), ``body_q`` (2, B: q0, q3), ``body_L`` (B,), ``body_f`` (2, B),
         ``body_t`` (B,)."""
         st = self.inner.initial_state()
         b = self.bodies
         vcm, ang = b.initial_motion(self.inner.particles)
-        st.extra.update(body_x=b.x0.copy(), body_v=vcm, body_theta=np.zeros(b.n), body_L=ang,
+        q = np.zeros((2, b.n))
+        q[0] = 1.0
+        st.extra.update(body_x=b.x0.copy(), body_v=vcm, body_q=q, body_L=ang,
                         body_f=np.zeros((2, b.n)), body_t=np.zeros(b.n))
         return st
 
@@ -187,8 +203,9 @@ class RigidClumpSystem:
         """Atom positions, velocities (and spins) from the bodies."""
         b = self.bodies
         e = st.extra
-        th = e["body_theta"][b.body]
-        c, s = np.cos(th), np.sin(th)
+        q0, q3 = e["body_q"][0][b.body], e["body_q"][1][b.body]
+        c = q0 * q0 - q3 * q3
+        s = 2.0 * q0 * q3
         dx = c * b.offsets[0] - s * b.offsets[1]
         dy = s * b.offsets[0] + c * b.offsets[1]
         st.X[0, b.atoms] = e["body_x"][0, b.body] + dx
@@ -241,8 +258,32 @@ class RigidClumpSystem:
         e = st.extra
         self._kick(st)
         e["body_x"] += self._dt * e["body_v"]
-        e["body_theta"] += self._dt * self.omega(st)
+        self._rotate(e["body_q"], self.omega(st), self._dt)
         self.set_xv(st)
+
+    def _rotate(self, q: np.ndarray, w: np.ndarray, dt: float) -> None:
+        """Turn the orientations q (2, B) by ω dt in place (exact, or Richardson)."""
+        if self.rotation_scheme == "exact":
+            c, s = np.cos(0.5 * w * dt), np.sin(0.5 * w * dt)
+            q0, q3 = q[0].copy(), q[1].copy()
+            q[0] = c * q0 - s * q3
+            q[1] = s * q0 + c * q3
+            _normalise(q)
+            return
+        # MathExtra::richardson with dtq = dt/2; wq = (0, ω ẑ) ⊗ q = (−ω q3, 0, 0, ω q0)
+        dtq = 0.5 * dt
+        full = np.vstack([q[0] + dtq * (-w * q[1]), q[1] + dtq * (w * q[0])])
+        _normalise(full)
+        half = np.vstack([q[0] + 0.5 * dtq * (-w * q[1]), q[1] + 0.5 * dtq * (w * q[0])])
+        _normalise(half)
+        # ω at the half step from L and the half-step orientation: L/I in 2D
+        h0, h3 = half[0].copy(), half[1].copy()
+        half[0] = h0 + 0.5 * dtq * (-w * h3)
+        half[1] = h3 + 0.5 * dtq * (w * h0)
+        _normalise(half)
+        q[0] = 2.0 * half[0] - full[0]
+        q[1] = 2.0 * half[1] - full[1]
+        _normalise(q)
 
     def compute_forces(self, st: State, dt: float, setup: bool = False) -> None:
         """Atom forces (the inner system), body force and torque; outside a setup evaluation
@@ -279,3 +320,9 @@ class RigidClumpSystem:
 
     def potential_energy(self, st: State) -> dict[str, float]:
         return self.inner.potential_energy(st)
+
+
+def _normalise(q: np.ndarray) -> None:
+    """q /= |q| in place (LAMMPS's ``qnormalize``: norm = 1/sqrt(q0² + q3²), q *= norm)."""
+    norm = 1.0 / np.sqrt(q[0] * q[0] + q[1] * q[1])
+    q *= norm

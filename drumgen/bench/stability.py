@@ -185,6 +185,7 @@ def _run_and_judge(job: Job, scene: Any, work: Path, t0: float) -> dict[str, Any
         packing = tangential_start(scene, packing, job.engine)
     scene_v, info = _variant(scene, job, packing)
     info["engine"] = job.engine
+    info["grains"] = packing.grain_mask
     out = work / job.slug
     if out.exists():
         shutil.rmtree(out)
@@ -271,10 +272,19 @@ def _starts(selected: list[Case], scene_dir: Path, work: Path) -> dict[str, str 
         if c.scene not in done:
             path = work / "starts" / f"{Path(c.scene).stem}.dump"
             path.parent.mkdir(parents=True, exist_ok=True)
-            start_state(scene).write(path)
+            start_state(frictionless(scene) if c.settle_frictionless else scene).write(path)
             done[c.scene] = str(path)
         out[c.key] = done[c.scene]
     return out
+
+
+def frictionless(scene: Any) -> Any:
+    """``scene`` with μ = γ_S = 0 for grains and wall (for settling a bed that can rest)."""
+    c = scene.contact.model_copy(update={"mu": 0.0, "gamma_s": 0.0})
+    wc = scene.drum.wall_contact
+    drum = scene.drum if wc is None else scene.drum.model_copy(
+        update={"wall_contact": wc.model_copy(update={"mu": 0.0, "gamma_s": 0.0})})
+    return scene.model_copy(update={"contact": c, "drum": drum})
 
 
 def markdown(df: pd.DataFrame, summary: dict[str, Any]) -> str:

@@ -37,7 +37,8 @@ class Case:
     """One case (a scene file and how to judge it). ``variant``: what the suite changes for the
     row (``dt_factor`` × the tangential limit, ``allow_unstable``); ``keep_steps``: Gear keeps
     the number of steps rather than the duration; ``rotating``: keep the reference's energy
-    ledger (the exact wall work for the watch)."""
+    ledger (the exact wall work for the watch); ``settle_frictionless``: the start state is the
+    scene settled with μ = 0 (grains and wall), see 06_bed_at_rest.toml."""
 
     key: str
     title: str
@@ -50,6 +51,7 @@ class Case:
     keep_steps: bool = False
     rotating: bool = False
     full_scene: str | None = None
+    settle_frictionless: bool = False
 
 
 # --------------------------------------------------------------------------------------
@@ -125,20 +127,21 @@ def eval_size_ratio(scene: Any, s: fig.Series, info: dict[str, Any]) -> tuple[st
 
 
 def _ke_floor(scene: Any, s: fig.Series, info: dict[str, Any]) -> float:
-    return fig.roundoff_ke(s["mass"][0], scene.drum.radius, info["omega_max"])
+    return fig.roundoff_ke(s["mass"][0][info["grains"]], scene.drum.radius, info["omega_max"])
 
 
 def eval_decay(scene: Any, s: fig.Series, info: dict[str, Any]) -> tuple[str, bool, dict]:
-    """Case 3: kinetic energy over 20 blocks of frames: no block maximum above the previous one
-    (blocks at round-off excepted, :func:`fig.roundoff_ke`)."""
-    k = fig.kinetic(s, info["inertia_factor"])
+    """Case 3: kinetic energy of the grains over 20 blocks of frames: no block maximum above the
+    previous one (blocks at round-off excepted, :func:`fig.roundoff_ke`)."""
+    g = info["grains"]
+    k = fig.kinetic(s, info["inertia_factor"], g)
     floor = _ke_floor(scene, s, info)
     maxima = fig.block_maxima(k[1:], 20)
     n_up = fig.rises(maxima, floor)
-    decades = math.log10(k[0] / max(k[-1], 1e-300)) if k[0] > 0 else math.inf
+    decades = math.log10(maxima[0] / max(maxima[-1], 1e-300))
     ok = n_up == 0
-    text = (f"block-maximum rises = {n_up} of {maxima.size - 1}; KE {_g(k[0])} -> {_g(k[-1])} J "
-            f"({decades:.1f} decades; round-off {_g(floor)} J)")
+    text = (f"block-maximum rises = {n_up} of {maxima.size - 1}; block maxima {_g(maxima[0])} -> "
+            f"{_g(maxima[-1])} J ({decades:.1f} decades; round-off {_g(floor)} J)")
     return text, ok, {"rises": n_up, "ke0_J": float(k[0]), "ke_end_J": float(k[-1]),
                       "floor_J": floor, "block_maxima_J": maxima.tolist()}
 
@@ -214,30 +217,35 @@ def eval_oblique(scene: Any, s: fig.Series, info: dict[str, Any]) -> tuple[str, 
 
 
 def eval_bed_at_rest(scene: Any, s: fig.Series, info: dict[str, Any]) -> tuple[str, bool, dict]:
-    """Case 6: kinetic energy falls ≥ 10 decades from E0 or to round-off; no block-maximum
-    rise above round-off (20 blocks); no grain beyond R_drum − R_i + ξ_max (ξ_max = 2 × the
-    hydrostatic overlap); centre of mass drift < 1e-9 m over the second half."""
+    """Case 6: kinetic energy (grains) falls ≥ 10 decades from E0 (the first block's maximum)
+    or to round-off (:func:`fig.roundoff_ke`); no block-maximum rise above round-off (20
+    blocks); no grain beyond R_drum − R_i + ξ_max (ξ_max = 2 × the hydrostatic overlap);
+    centre-of-mass drift < 1e-9 m over the second half."""
     from drumgen import derived
 
-    k = fig.kinetic(s, info["inertia_factor"])
+    g = info["grains"]
+    k = fig.kinetic(s, info["inertia_factor"], g)
     floor = _ke_floor(scene, s, info)
-    decades = math.log10(k[0] / max(k[-1], 1e-300))
-    reached = "10 decades" if decades >= 10 else ("round-off" if k[-1] <= floor else "neither")
     maxima = fig.block_maxima(k[1:], 20)
+    e0, e_end = float(maxima[0]), float(maxima[-1])
+    decades = math.log10(e0 / max(e_end, 1e-300))
+    reached = ("round-off" if e_end <= floor else "10 decades") if (
+        decades >= 10 or e_end <= floor) else "neither"
     n_up = fig.rises(maxima, floor)
     xi_max = 2.0 * derived.hydrostatic_overlap_ratio(scene) * scene.grains.mean_radius()
-    d = np.hypot(s["x"], s["y"])
-    beyond = float(np.max(d - (scene.drum.radius - s["radius"] + xi_max)))
-    cx, cy = fig.com(s)
+    d = np.hypot(s["x"][:, g], s["y"][:, g])
+    beyond = float(np.max(d - (scene.drum.radius - s["radius"][:, g] + xi_max)))
+    cx, cy = fig.com(s, g)
     half = s.n_frames // 2
     drift = float(np.max(np.hypot(cx[half:] - cx[half], cy[half:] - cy[half])))
     ok = reached != "neither" and n_up == 0 and beyond <= 0 and drift < 1e-9
-    text = (f"KE {_g(k[0])} -> {_g(k[-1])} J: {decades:.1f} decades ({reached}; round-off "
-            f"{_g(floor)} J); block-maximum rises = {n_up}; max(d - (R_drum - R_i + xi_max)) = "
-            f"{_g(beyond)} m; COM drift (2nd half) = {_g(drift)} m")
-    return text, ok, {"ke0_J": float(k[0]), "ke_end_J": float(k[-1]), "decades": decades,
+    text = (f"KE (block maxima) {_g(e0)} -> {_g(e_end)} J: {decades:.1f} decades, reached "
+            f"{reached} (round-off {_g(floor)} J); rises = {n_up}; max(d - (R_drum - R_i + "
+            f"xi_max)) = {_g(beyond)} m; COM drift (2nd half) = {_g(drift)} m")
+    return text, ok, {"e0_J": e0, "e_end_J": e_end, "decades": decades,
                       "reached": reached, "rises": n_up, "floor_J": floor, "xi_max_m": xi_max,
-                      "beyond_m": beyond, "com_drift_m": drift}
+                      "beyond_m": beyond, "com_drift_m": drift,
+                      "block_maxima_J": maxima.tolist()}
 
 
 def eval_rejected(field_name: str) -> Callable[..., tuple[str, bool, dict]]:
@@ -288,7 +296,8 @@ def eval_centrifuge(scene: Any, s: fig.Series, info: dict[str, Any]) -> tuple[st
     from drumgen import derived
 
     fr = derived.froude(scene)
-    fracs = [fig.corotating_fraction(s, scene.drum.omega, k) for k in range(-5, 0)]
+    fracs = [fig.corotating_fraction(s, scene.drum.omega, k, mask=info["grains"])
+             for k in range(-5, 0)]
     worst = min(fracs)
     ok = fr > 1 and worst >= 0.9
     text = f"co-rotating within 5 %: {worst * 100:.0f} % of the grains (Fr = {fr:.2f})"
@@ -312,8 +321,8 @@ def eval_settle_level(scene: Any, s: fig.Series, info: dict[str, Any]
     from drumgen import derived
     from drumgen.observables.theta import theta_rad
 
-    k = fig.kinetic(s, info["inertia_factor"])
-    n = s["x"].shape[1]
+    k = fig.kinetic(s, info["inertia_factor"], info["grains"])
+    n = int(np.sum(info["grains"]))
     ke_end = float(k[-1] / n)
     th = theta_rad(s["x"][-1], s["y"][-1], s["mass"][-1], scene.drum.omega, scene.drum.radius)
     h = derived.bed_depth(scene)
@@ -358,7 +367,8 @@ def cases(full: bool = False) -> list[Case]:
              "v_small_max; guard mass", "v_small_max <= energy bound; guard rate uses m_small",
              eval_size_ratio),
         Case("03", "3 overdamped normal contacts, resting bed", "03_overdamped_bed.toml",
-             "stable", "block-maximum rises of KE", "0 rises above round-off", eval_decay),
+             "stable", "block-maximum rises of KE", "0 rises above round-off", eval_decay,
+             settle_frictionless=True),
         Case("04a", "4 tangential limit, dt = 0.9 limit", "04_tangential_limit.toml", "stable",
              "mean slip", "<= 1e-9 of the wall speed", eval_slip(True),
              variant={"dt_factor": 0.9}, keep_steps=True, rotating=True),
@@ -376,7 +386,8 @@ def cases(full: bool = False) -> list[Case]:
         Case("06", "6 bed at rest, long run", "06_bed_at_rest.toml", "stable",
              "KE decay, rises, wall, COM drift",
              ">= 10 decades or round-off; 0 rises; inside R - R_i + xi_max; drift < 1e-9 m",
-             eval_bed_at_rest, keep_steps=True, full_scene="06_bed_at_rest_full.toml"),
+             eval_bed_at_rest, keep_steps=True, full_scene="06_bed_at_rest_full.toml",
+             settle_frictionless=True),
         Case("07a", "7a grain overlapping the wall", "07a_overlap_wall.toml", "rejected",
              "validation error", "one line naming grains.explicit[0]",
              eval_rejected("grains.explicit[0]")),

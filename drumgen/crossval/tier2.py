@@ -500,9 +500,14 @@ def run_tier2(scene: Scene, engines: list[str], work: Path,
     p = params(scene)
     data = Tier2Data(speeds=p.speeds, e_engine={}, e_ode={}, oblique={})
     checks: list[Check] = []
+    wall_cases = scene.drum.wall == "smooth" and scene.drum.wall_contact is not None
+    if not wall_cases:
+        log("tier 2: oblique and drag need the smooth wall; left out for this scene")
     for engine in engines:
         law = ENGINE_LAW[engine]
         for case, make in CASES.items():
+            if case in ("oblique", "drag") and not wall_cases:
+                continue
             base = make(scene, p)
             lawed = baseline_scene(base, engine)
             pk = make_packing(lawed)

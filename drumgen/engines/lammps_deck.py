@@ -149,7 +149,9 @@ def rigid_meff_ratio(scene: Scene, packing: Packing, i: np.ndarray, j: np.ndarra
     bj = np.where(grain[j], body[j], np.inf)
 
     def meff(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        return np.where(np.isinf(a), b, np.where(np.isinf(b), a, a * b / (a + b)))
+        # a wall sphere (inf) against a grain: m_eff = the grain's mass
+        with np.errstate(invalid="ignore"):
+            return np.where(np.isinf(a), b, np.where(np.isinf(b), a, a * b / (a + b)))
 
     f = factors[packing.type[i] - 1, packing.type[j] - 1]
     return f * meff(bi, bj) / meff(mi, mj)

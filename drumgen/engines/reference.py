@@ -138,14 +138,15 @@ def is_rigid(scene: Scene) -> bool:
 
 
 def build_system(scene: Scene, packing: Packing, *, track_energy: bool = True,
-                 rigid_meff: str = "spheres") -> Any:
+                 rigid_meff: str = "spheres", rigid_rotation: str = "exact") -> Any:
     """The :class:`reference_impl.system.System` of a scene started from ``packing``.
 
     Clumps: deformable grains (``grains.clump_body = "springs"``, the paper's) get the eight
     damped springs per grain and keep the contacts between spheres of one grain; rigid grains
     (``"rigid"``) get a :class:`reference_impl.rigid.RigidClumpSystem` (no springs, contacts
     inside a grain excluded) with m_eff from the spheres (``rigid_meff = "spheres"``, the scene's
-    law) or from the bodies (``"bodies"``, what LAMMPS and LIGGGHTS compute)."""
+    law) or from the bodies (``"bodies"``, what LAMMPS and LIGGGHTS compute), turned exactly
+    (``rigid_rotation = "exact"``) or by LAMMPS's Richardson iteration (``"richardson"``)."""
     from reference_impl.system import FREE, PRESCRIBED, Particles, System
     from reference_impl.walls import RigidRotation, SmoothDrum
 
@@ -166,6 +167,9 @@ def build_system(scene: Scene, packing: Packing, *, track_energy: bool = True,
         inertia_factor=derived.inertia_factor(scene),
     )
     grain, wall_params, convention = _law_params(scene, packing)
+    if scene.grains.model == "clumps":
+        grain = _clump_contact_table(scene, packing, grain, wall_params, rigid and (
+            rigid_meff == "bodies"))
     wall = None
     if eff.has("smooth_wall"):
         wall = SmoothDrum(scene.drum.radius, omega=scene.drum.omega, convention=convention)
@@ -196,8 +200,40 @@ def build_system(scene: Scene, packing: Packing, *, track_energy: bool = True,
         if scene.run.integrator != "verlet":
             raise DrumgenError(f"run.integrator: {scene.run.integrator!r} with rigid clumps "
                                "(allowed: verlet; the rigid-body step is velocity Verlet)")
-        return RigidClumpSystem(system, meff=rigid_meff)
+        return RigidClumpSystem(system, meff=rigid_meff, rotation=rigid_rotation)
     return system
+
+
+def _clump_contact_table(scene: Scene, packing: Packing, grain: Any, wall_params: Any,
+                         body_masses: bool) -> Any:
+    """The clumps' contact law per atom-type pair: corner (1) and middle (2) spheres with each
+    other by the grains' law, with the rough wall's spheres (type 3) by the wall's
+    (``drum.wall_contact``, as the decks have it). ``body_masses``: rigid grains whose m_eff is
+    taken from the bodies (what LAMMPS's and LIGGGHTS's granular styles do with rigid bodies),
+    with each pair's dashpot scaled by m_eff(spheres)/m_eff(bodies) of the mean clump, as the
+    decks correct it (:func:`drumgen.engines.lammps_deck.rigid_coefficients`)."""
+    from dataclasses import replace
+
+    from drumgen.packing import wall_type
+
+    if isinstance(grain, dict):
+        table = dict(grain)
+    else:
+        table = {(1, 1): grain, (1, 2): grain, (2, 2): grain}
+        wt = wall_type(scene)
+        if wt is not None and wall_params is not None and not isinstance(wall_params, dict):
+            table.update({(1, wt): wall_params, (2, wt): wall_params, (wt, wt): wall_params})
+    if body_masses:
+        from drumgen.engines.liggghts_clumps import rigid_damping_factors
+
+        types = max(max(k) for k in table)
+        f = rigid_damping_factors(scene, types)
+        def scaled(p: Any, factor: float) -> Any:
+            name = next(n for n in ("gamma_n", "eta", "gamman") if hasattr(p, n))
+            return replace(p, **{name: getattr(p, name) * factor})
+
+        table = {k: scaled(p, float(f[k[0] - 1, k[1] - 1])) for k, p in table.items()}
+    return table
 
 
 def _bonds(scene: Scene, packing: Packing, eff: physics.Effects) -> Any:

@@ -192,6 +192,7 @@ def test_missing_lammps_binary_is_a_one_line_error(
     ("--engines", "reference,gromacs", "--engines: 'gromacs' unknown"),
     ("--engines", "lammps,lammps", "names an engine twice"),
     ("--tiers", "1,5", "--tiers: '1,5'"),
+    ("--engines", "reference", "no check to run"),
 ])
 def test_bad_arguments_exit_2(option: str, value: str, message: str, tiny: Path,
                               tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -209,7 +210,7 @@ def test_an_unrelated_output_folder_is_not_overwritten(tiny: Path, tmp_path: Pat
     out.mkdir()
     (out / "thesis.tex").write_text("x")
     rc, _, err = _run(["compare", str(tiny), "--engines", "reference", "--out", str(out),
-                       "--tiers", "3"], capsys)
+                       "--tiers", "2"], capsys)
     assert rc == 2
     assert "is not a drumgen compare folder" in err
     assert (out / "thesis.tex").read_text() == "x"

@@ -1,4 +1,5 @@
-"""Print the [[grains.explicit]] blocks of the hard cases that list many grains (05, 07c, 09a).
+"""Print the [[grains.explicit]] blocks of the hard cases that list many grains (05, 07c, 08,
+09a).
 
 Run ``python validation/hard_cases/make_explicit.py CASE`` and paste the output into the scene
 file; the scene files are the source of truth (this script only documents how they were made).
@@ -74,6 +75,20 @@ def overlapping(rd: float = 0.01, frac: float = 0.1) -> str:
     return "\n".join(blocks)
 
 
+def ring(n: int = 28, omega: float = 54.43) -> str:
+    """Case 08: n grains evenly spaced on a circle whose radius rc makes neighbours 0.1 um
+    apart (2 rc sin(pi/n) = 2 R + 1e-7; the drum's wall is at rc + R + 1 um = 9.93285 mm),
+    turning rigidly with the drum: v = Omega z x r, omega = Omega."""
+    rc = (R + 5e-8) / math.sin(math.pi / n)
+    blocks = []
+    for k in range(n):
+        a = 2 * math.pi * k / n
+        x, y = rc * math.cos(a), rc * math.sin(a)
+        b = block(round(x, 12), round(y, 12), round(-omega * y, 12), round(omega * x, 12))
+        blocks.append(b.replace("radius =", f"omega = {omega!r}\nradius ="))
+    return "\n".join(blocks)
+
+
 if __name__ == "__main__":
     which = sys.argv[1] if len(sys.argv) > 1 else ""
     if which == "05":
@@ -84,5 +99,7 @@ if __name__ == "__main__":
         print(cluster())
     elif which == "07c":
         print(overlapping())
+    elif which == "08":
+        print(ring())
     else:
-        raise SystemExit("usage: make_explicit.py 05 | 05full | 09a | 07c")
+        raise SystemExit("usage: make_explicit.py 05 | 05full | 07c | 08 | 09a")

@@ -198,3 +198,32 @@ def modal_series(states: np.ndarray, left: np.ndarray, k: int) -> np.ndarray:
     (after the setup's force has left the map's μ = 0 modes) the series is μ_k^n times a
     constant, degenerate modes included."""
     return states @ left[:, k]
+
+
+def run_state(scene: Scene, start: Packing, out: Any, *, steps: int,
+              omega: float | None = None) -> Packing:
+    """The state of ``start`` after ``steps`` steps of ``scene`` in LAMMPS (drum at Ω =
+    ``omega`` if given), as a packing (wall spheres where the run left them, with their
+    velocities)."""
+    from pathlib import Path
+
+    from drumgen import dumps
+    from drumgen.crossval.runs import with_updates
+    from drumgen.engines import lammps
+
+    drum = {} if omega is None else {"omega": omega}
+    sc = with_updates(scene, run={"steps": steps, "duration": None}, drum=drum,
+                      outputs={"dump_every": steps, "observables": [],
+                               "columns": ["vx", "vy", "omegaz"]})
+    m = lammps.run(sc, Path(out), packing=start, progress=False)
+    assert m["completed"], m["failure"]
+    with dumps.read(Path(out) / m["dumps"][0]) as traj:
+        f = traj[len(traj) - 1]
+    order = np.argsort(start.id)
+    inv = np.empty_like(order)
+    inv[order] = np.arange(order.size)
+
+    def col(name: str) -> np.ndarray:
+        return np.asarray(f[name], dtype=float)[inv]
+
+    return start.with_state(col("x"), col("y"), col("vx"), col("vy"), col("omegaz"))
