@@ -241,24 +241,27 @@ class RigidClumpSystem:
             tq = tq + st.T[b.atoms]
         e["body_t"][:] = np.bincount(b.body, tq, b.n)
 
+    def _need_verlet(self) -> float:
+        if self._dt is None:
+            raise ReferenceImplError(
+                "rigid bodies: integrator = not velocity Verlet: allowed: VelocityVerlet "
+                "(the body step follows LAMMPS's fix rigid/small)")
+        return self._dt
+
     def _kick(self, st: State) -> None:
-        assert self._dt is not None
-        dtf = 0.5 * self._dt
+        dtf = 0.5 * self._need_verlet()
         e = st.extra
         e["body_v"] += (dtf / self.bodies.mass) * e["body_f"]
         e["body_L"] += dtf * e["body_t"]
 
     def prescribe(self, st: State) -> None:
         """Prescribed particles (the inner system), then the bodies' initial half step."""
-        if self._dt is None:
-            raise ReferenceImplError(
-                "rigid bodies: integrator = not velocity Verlet: allowed: VelocityVerlet "
-                "(the body step follows LAMMPS's fix rigid/small)")
+        dt = self._need_verlet()
         self.inner.prescribe(st)
         e = st.extra
         self._kick(st)
-        e["body_x"] += self._dt * e["body_v"]
-        self._rotate(e["body_q"], self.omega(st), self._dt)
+        e["body_x"] += dt * e["body_v"]
+        self._rotate(e["body_q"], self.omega(st), dt)
         self.set_xv(st)
 
     def _rotate(self, q: np.ndarray, w: np.ndarray, dt: float) -> None:

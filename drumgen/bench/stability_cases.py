@@ -219,8 +219,9 @@ def eval_oblique(scene: Any, s: fig.Series, info: dict[str, Any]) -> tuple[str, 
 def eval_bed_at_rest(scene: Any, s: fig.Series, info: dict[str, Any]) -> tuple[str, bool, dict]:
     """Case 6: kinetic energy (grains) falls ≥ 10 decades from E0 (the first block's maximum)
     or to round-off (:func:`fig.roundoff_ke`); no block-maximum rise above round-off (20
-    blocks); no grain beyond R_drum − R_i + ξ_max (ξ_max = 2 × the hydrostatic overlap);
-    centre-of-mass drift < 1e-9 m over the second half."""
+    blocks); no grain beyond R_drum − R_i + ξ_max (ξ_max = 2 × the hydrostatic overlap; with a
+    rough wall R_drum − R_i becomes the depth of a pocket between two wall spheres,
+    :func:`fig.pocket_reach`); centre-of-mass drift < 1e-9 m over the second half."""
     from drumgen import derived
 
     g = info["grains"]
@@ -234,7 +235,11 @@ def eval_bed_at_rest(scene: Any, s: fig.Series, info: dict[str, Any]) -> tuple[s
     n_up = fig.rises(maxima, floor)
     xi_max = 2.0 * derived.hydrostatic_overlap_ratio(scene) * scene.grains.mean_radius()
     d = np.hypot(s["x"][:, g], s["y"][:, g])
-    beyond = float(np.max(d - (scene.drum.radius - s["radius"][:, g] + xi_max)))
+    reach = scene.drum.radius - s["radius"][:, g]
+    if scene.drum.wall == "rough":
+        reach = fig.pocket_reach(s["radius"][:, g], scene.drum.radius,
+                                 float(scene.drum.wall_sphere_radius), int(np.sum(~g)))
+    beyond = float(np.max(d - (reach + xi_max)))
     cx, cy = fig.com(s, g)
     half = s.n_frames // 2
     drift = float(np.max(np.hypot(cx[half:] - cx[half], cy[half:] - cy[half])))
@@ -368,7 +373,7 @@ def cases(full: bool = False) -> list[Case]:
              eval_size_ratio),
         Case("03", "3 overdamped normal contacts, resting bed", "03_overdamped_bed.toml",
              "stable", "block-maximum rises of KE", "0 rises above round-off", eval_decay,
-             settle_frictionless=True),
+             keep_steps=True, settle_frictionless=True),
         Case("04a", "4 tangential limit, dt = 0.9 limit", "04_tangential_limit.toml", "stable",
              "mean slip", "<= 1e-9 of the wall speed", eval_slip(True),
              variant={"dt_factor": 0.9}, keep_steps=True, rotating=True),

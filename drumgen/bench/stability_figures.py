@@ -103,9 +103,23 @@ def rises(maxima: np.ndarray, floor: float) -> int:
 def roundoff_ke(mass: np.ndarray, drum_radius: float, omega_max: float) -> float:
     """Kinetic energy (J) of round-off: every grain moving at the speed ``ulp(R_drum) ω_max``
     that one unit in the last place of a position gives at the fastest contact frequency
-    ``omega_max`` (rad/s), times 100 for the ~1e2 ulps a force sum of a few contacts rounds."""
-    v = 100.0 * float(np.spacing(drum_radius)) * omega_max
+    ``omega_max`` (rad/s), times 10 for the few ulps a sum of contact forces rounds to
+    (measured: the bed of 30 discs of 0.25 mm of case 6 freezes at 9.4e-33 J; this gives
+    1.1e-30 J there)."""
+    v = 10.0 * float(np.spacing(drum_radius)) * omega_max
     return float(0.5 * np.sum(mass) * v * v)
+
+
+def pocket_reach(radius: np.ndarray, drum_radius: float, wall_radius: float,
+                 count: int) -> np.ndarray:
+    """Largest distance (m) from the axis of a grain of ``radius`` resting in a pocket of a
+    rough wall: ``count`` wall spheres of ``wall_radius`` evenly on the circle R_ring =
+    R_drum + r_w; the grain touches two neighbours, angle α = 2π/count apart:
+    D = R_ring cos(α/2) − sqrt((R_i + r_w)² − R_ring² sin²(α/2))."""
+    ring = drum_radius + wall_radius
+    half = math.pi / count
+    return ring * math.cos(half) - np.sqrt((radius + wall_radius) ** 2
+                                           - (ring * math.sin(half)) ** 2)
 
 
 def wall_slip(s: Series, index: int, omega: float, drum_radius: float,

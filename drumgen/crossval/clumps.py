@@ -90,6 +90,9 @@ def _tiers(scene: Scene, engine: str) -> dict[int, tuple[bool, str]]:
                      "per type pair); bound 8 eps sum|F_term|") if rigid else
               ("bpm/spring bonds (rest lengths from the rest shape), the linear law inside and "
                "between grains, the rough ring; bound 8 eps sum|F_term|"))
+        if rigid and scene.grains.shape_2d == "disc" and same[0]:
+            same = (False, "shape_2d = 'disc': fix rigid/small gives each sphere 2/5 m r^2 of "
+                    "own inertia, the scene 1/2 m r^2; the bodies turn differently")
         t3 = (same[0], same[1] or (
             "the same operations in both codes (the reference turns its rigid bodies by "
             "fix rigid/small's Richardson iteration and puts the bodies' masses in m_eff)"

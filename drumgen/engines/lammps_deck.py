@@ -157,9 +157,37 @@ def rigid_meff_ratio(scene: Scene, packing: Packing, i: np.ndarray, j: np.ndarra
     return f * meff(bi, bj) / meff(mi, mj)
 
 
-def rigid_fidelity(scene: Scene, packing: Packing) -> Fidelity:
-    """The verdict on rigid clumps' normal dashpot (see :func:`rigid_coefficients`), measured
-    over the packing's pairs of spheres of different grains closer than one corner radius."""
+def rigid_fidelity(scene: Scene, packing: Packing) -> list[Fidelity]:
+    """The verdicts on rigid clumps: the normal dashpot (see :func:`rigid_coefficients`),
+    measured over the packing's pairs of spheres of different grains closer than one corner
+    radius; and the bodies' inertia (fix rigid/small gives each sphere its own 2/5 m r², the
+    scene's disc rule ½ m r²)."""
+    rows = [_rigid_dashpot(scene, packing)]
+    if scene.grains.shape_2d == "disc":
+        dev = _rigid_inertia_deviation(packing, 0.5, 0.4)
+        rows.append(Fidelity("rigid_inertia", "approximate", dev,
+                             "fix rigid/small adds 2/5 m r^2 per sphere to a body's inertia, "
+                             "the scene's disc rule 1/2 m r^2: the bodies' moments of inertia "
+                             f"are up to {dev:.3g} low"))
+    return rows
+
+
+def _rigid_inertia_deviation(packing: Packing, k_scene: float, k_engine: float) -> float:
+    """Largest relative difference of the bodies' moments of inertia with the spheres' own
+    inertia factor ``k_engine`` instead of ``k_scene``."""
+    worst = 0.0
+    for m in np.unique(packing.mol[packing.mol > 0]):
+        sel = packing.mol == m
+        mass, r = packing.mass[sel], packing.radius[sel]
+        xc = float(np.dot(mass, packing.x[sel]) / mass.sum())
+        yc = float(np.dot(mass, packing.y[sel]) / mass.sum())
+        orbit = float(np.sum(mass * ((packing.x[sel] - xc) ** 2 + (packing.y[sel] - yc) ** 2)))
+        own = float(np.sum(mass * r * r))
+        worst = max(worst, abs(k_engine - k_scene) * own / (orbit + k_scene * own))
+    return worst
+
+
+def _rigid_dashpot(scene: Scene, packing: Packing) -> Fidelity:
     from drumgen.physics import _contact_pairs
 
     g = packing.grain_mask
@@ -318,7 +346,7 @@ def render_deck(scene: Scene, out: Path, packing: Packing, *, phase: str = "run"
         data = (DATA_FILE,)
     rows = tuple(catalogue.fidelity(scene, packing))
     if ctx["rigid"]:
-        rows = (*rows, rigid_fidelity(scene, packing))
+        rows = (*rows, *rigid_fidelity(scene, packing))
     write_json(out / FIDELITY_FILE, {"engine": "lammps", "law": scene.contact.law,
                                      "terms": [r.as_dict() for r in rows]})
     return Deck(dir=out, entry=out / entry, includes=tuple(ctx["includes"]), data=data,

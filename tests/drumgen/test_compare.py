@@ -188,19 +188,20 @@ def test_missing_lammps_binary_is_a_one_line_error(
     assert "not found" in err
 
 
-@pytest.mark.parametrize(("option", "value", "message"), [
-    ("--engines", "reference,gromacs", "--engines: 'gromacs' unknown"),
-    ("--engines", "lammps,lammps", "names an engine twice"),
-    ("--tiers", "1,5", "--tiers: '1,5'"),
-    ("--engines", "reference", "no check to run"),
+@pytest.mark.parametrize(("extra", "message"), [
+    (["--engines", "reference,gromacs"], "--engines: 'gromacs' unknown"),
+    (["--engines", "lammps,lammps"], "names an engine twice"),
+    (["--tiers", "1,5"], "--tiers: '1,5'"),
+    (["--engines", "reference", "--tiers", "1,3,4"], "no check to run"),
 ])
-def test_bad_arguments_exit_2(option: str, value: str, message: str, tiny: Path,
-                              tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    args = ["compare", str(tiny), "--out", str(tmp_path / "cmp"), option, value]
+def test_bad_arguments_exit_2(extra: list[str], message: str, tiny: Path, tmp_path: Path,
+                              capsys: pytest.CaptureFixture[str]) -> None:
+    args = ["compare", str(tiny), "--out", str(tmp_path / "cmp"), *extra]
     rc, _, err = _run(args, capsys)
     assert rc == 2
     assert message in err
     assert err.count("\n") == 1
+    assert not (tmp_path / "cmp").exists()
 
 
 def test_an_unrelated_output_folder_is_not_overwritten(tiny: Path, tmp_path: Path,

@@ -38,7 +38,7 @@ def test_applicable_tiers_say_why() -> None:
     assert set(C.applicable_tiers(rigid, "liggghts")) == {4}
     gear = cs.small_drum(30, run__integrator="gear")
     assert 3 not in C.applicable_tiers(gear, "lammps")
-    with pytest.raises(ValueError, match="grains.model"):
+    with pytest.raises(ValueError, match=r"grains\.model"):
         C.applicable_tiers(cs.preset("small"))
 
 

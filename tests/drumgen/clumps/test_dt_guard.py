@@ -98,4 +98,5 @@ def test_undamped_grain_at_the_guard_stays_bounded() -> None:
 def test_rigid_grains_have_no_own_modes(body: str) -> None:
     scene = cs.one_grain(body=body)
     names = {lim.effect for lim in physics.critical_time_step(scene).limits}
-    assert "bonds" not in names and "bond_damping" not in names
+    assert "bonds" not in names
+    assert "bond_damping" not in names

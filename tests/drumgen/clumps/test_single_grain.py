@@ -3,12 +3,13 @@ against the eigen-analysis of its springs (reference and LAMMPS), and the breath
 compression half feels the four corner-middle contacts (Y and γ_N m_eff added along the spokes).
 
 Measurement: the grain starts at its rest shape with random sphere velocities without
-rigid-body motion (displacements of about 1e-7 L follow); the state (x − x_rest, dt v, dt² f/M) is projected on the left
-eigenvectors of one velocity-Verlet step's map (:func:`clump_support.discrete_modes`); each
-projection is a pure exponential μ^n of its mode, and the fit of log|z| and of its phase gives
-s = σ + iω (damping rate, angular frequency). The continuous eigen-analysis of M ẍ + C ẋ + K x
-= 0 differs from the step's own eigenvalues by the integrator's error at this dt (first order:
-the dashpots see the half-step velocity), which the tests print and bound.
+rigid-body motion (displacements of about 1e-7 L follow); the state (x − x_rest, dt v,
+dt² f/M) is projected on the left eigenvectors of one velocity-Verlet step's map
+(:func:`clump_support.discrete_modes`); each projection is a pure exponential μ^n of its
+mode, and the fit of log|z| and of its phase gives s = σ + iω (damping rate, angular
+frequency). The continuous eigen-analysis of M ẍ + C ẋ + K x = 0 differs from the step's own
+eigenvalues by the integrator's error at this dt (first order: the dashpots see the half-step
+velocity), which the tests print and bound.
 """
 
 from __future__ import annotations
@@ -82,7 +83,7 @@ def _measure(scene, engine: str, tmp: Path | None = None):  # type: ignore[no-un
     pk = cs.rest_packing(scene)
     M, K, C = cs.grain_matrices(scene, pk)
     s_c = cs.continuous_modes(M, K, C)
-    s_d, right, left = cs.discrete_modes(M, K, C, DT)
+    s_d, _right, left = cs.discrete_modes(M, K, C, DT)
     modes = cs.deformation_modes(s_d)
     assert modes.size >= 7  # 7 deformation modes (an overdamped pair counts twice)
     # a kick of 1e-7 L ω_A1 m/s: displacements of about 1e-7 L
