@@ -209,7 +209,11 @@ def eval_oblique(scene: Any, s: fig.Series, info: dict[str, Any]) -> tuple[str, 
         ep = e[:, i] + e[:, j] + fig.hertz_energy(scene.contact.youngs, fig.pair_overlap(s, i, j))
         gains.append(float(ep.max() / ep[0] - 1.0))
     worst = int(np.argmax(gains))
-    angles = info.get("angles") or list(range(n_pairs))
+    # impact angle of pair p from the start: sin(theta) = b / (2R), b the offset across the
+    # projectile's velocity (+x)
+    b = np.abs(s["y"][0, 0::2] - s["y"][0, 1::2])
+    angles = [round(math.degrees(math.asin(min(1.0, v))), 3)
+              for v in b / (s["radius"][0, 0::2] + s["radius"][0, 1::2])]
     ok = max(gains) <= tol
     text = (f"max energy gain = {_g(max(gains))} (pair at {angles[worst]} deg); tolerance "
             f"{_g(tol)}")
@@ -373,7 +377,7 @@ def cases(full: bool = False) -> list[Case]:
              eval_size_ratio),
         Case("03", "3 overdamped normal contacts, resting bed", "03_overdamped_bed.toml",
              "stable", "block-maximum rises of KE", "0 rises above round-off", eval_decay,
-             keep_steps=True, settle_frictionless=True),
+             settle_frictionless=True),
         Case("04a", "4 tangential limit, dt = 0.9 limit", "04_tangential_limit.toml", "stable",
              "mean slip", "<= 1e-9 of the wall speed", eval_slip(True),
              variant={"dt_factor": 0.9}, keep_steps=True, rotating=True),

@@ -26,18 +26,22 @@ def block(x: float, y: float, vx: float = 0.0, vy: float = 0.0, radius: float = 
 
 
 def oblique(angles_deg: list[float], speed: float = 1.0, gap: float = 2e-5,
-            pitch: float = 5e-3) -> str:
+            pitch: float = 5e-3, columns: int = 1) -> str:
     """Case 05: per angle a target at rest and a projectile moving along +x with impact
-    parameter b = 2R sin(theta), first contact after it moved ``gap``; pairs ``pitch`` apart."""
+    parameter b = 2R sin(theta), first contact after it moved ``gap``; pairs ``pitch`` apart
+    on a grid of ``columns`` columns (filled row by row, centred on the axis)."""
     blocks = []
     n = len(angles_deg)
+    rows = -(-n // columns)
     for k, a in enumerate(angles_deg):
-        y0 = (k - (n - 1) / 2) * pitch
+        row, col = divmod(k, columns)
+        y0 = (row - (rows - 1) / 2) * pitch
+        x0 = 0.003 + (col - (columns - 1) / 2) * 2 * pitch
         th = math.radians(a)
         b = 2 * R * math.sin(th)
         d = 2 * R * math.cos(th) + gap
-        blocks.append(block(0.003, y0))
-        blocks.append(block(0.003 - d, y0 - b, vx=speed))
+        blocks.append(block(round(x0, 12), round(y0, 12)))
+        blocks.append(block(round(x0 - d, 12), round(y0 - b, 12), vx=speed))
     return "\n".join(blocks)
 
 
@@ -94,7 +98,7 @@ if __name__ == "__main__":
     if which == "05":
         print(oblique([0, 15, 30, 45, 60, 75, 85, 89]))
     elif which == "05full":
-        print(oblique([float(a) for a in range(0, 90, 1)], pitch=5e-3))
+        print(oblique([float(a) for a in range(0, 90, 1)], columns=9))
     elif which == "09a":
         print(cluster())
     elif which == "07c":

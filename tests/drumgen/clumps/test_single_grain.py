@@ -207,6 +207,11 @@ def _predicted(scene, packing, phase: str) -> tuple[float, float]:  # type: igno
 TOL_BREATHING = 3e-3
 
 
+#: Samples of the breathing runs: every 5 steps, 140 per half period; the zero crossings are
+#: interpolated linearly, exact up to the curvature u'' = −2σ u̇ there: ≤ 1e-5 of a half period.
+BREATH_EVERY = 5
+
+
 def _check_breathing(scene, packing, cycles) -> None:  # type: ignore[no-untyped-def]
     phases = {p for p, _, _ in cycles}
     assert phases == {"compression", "extension"}
@@ -227,14 +232,14 @@ def test_breathing_mode_feels_the_corner_middle_contacts() -> None:
     3α (the contacts between one grain's spheres are in the force loop)."""
     scene = cs.one_grain(dt=DT)
     pk, start = _breathing(scene)
-    t, x, v, _ = _reference_states(scene, start, DT, 5000, 1)
+    t, x, v, _ = _reference_states(scene, start, DT, 5000, BREATH_EVERY)
     _check_breathing(scene, pk, _half_cycles(t, x, v))
 
 
 @pytest.mark.lammps
 def test_breathing_mode_in_lammps(tmp_path: Path) -> None:
     """LAMMPS: special_bonds lj/coul 1 1 1 keeps the corner-middle contacts."""
-    scene = cs.one_grain(dt=DT, steps=5000, dump_every=1)
+    scene = cs.one_grain(dt=DT, steps=5000, dump_every=BREATH_EVERY)
     pk, start = _breathing(scene)
     t, x, v, _ = _lammps_states(scene, start, tmp_path / "breathing")
     _check_breathing(scene, pk, _half_cycles(t, x, v))
