@@ -70,6 +70,7 @@ EFFECT_NAMES = (
     "wall_tangential_force",
     "bonds",
     "bond_damping",
+    "rigid_bodies",
 )
 
 
@@ -145,7 +146,9 @@ def active_effects(scene: Scene) -> Effects:
     if wall_friction:
         assert wc is not None
         out.append(Effect("wall_tangential_force", {"gamma_s": wc.gamma_s, "mu": wc.mu}))
-    if scene.grains.model == "clumps":
+    if scene.grains.model == "clumps" and scene.grains.clump_body == "rigid":
+        out.append(Effect("rigid_bodies", {"spheres_per_body": 5}))
+    elif scene.grains.model == "clumps":
         assert scene.bonds is not None
         out.append(Effect("bonds", {"alpha": scene.bonds.alpha}))
         if scene.bonds.gamma_sp > 0 and damping_on:

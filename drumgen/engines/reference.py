@@ -167,6 +167,8 @@ def build_system(scene: Scene, packing: Packing, *, track_energy: bool = True,
         inertia_factor=derived.inertia_factor(scene),
     )
     grain, wall_params, convention = _law_params(scene, packing)
+    if scene.grains.model == "spheres" and eff.has("rough_wall") and not isinstance(grain, dict):
+        grain = _rough_wall_table(scene, grain, wall_params)
     if scene.grains.model == "clumps":
         grain = _clump_contact_table(scene, packing, grain, wall_params, rigid and (
             rigid_meff == "bodies"))
@@ -202,6 +204,21 @@ def build_system(scene: Scene, packing: Packing, *, track_energy: bool = True,
                                "(allowed: verlet; the rigid-body step is velocity Verlet)")
         return RigidClumpSystem(system, meff=rigid_meff, rotation=rigid_rotation)
     return system
+
+
+def _rough_wall_table(scene: Scene, grain: Any, wall_params: Any) -> dict[tuple[int, int], Any]:
+    """Per-type-pair params for spheres with a rough wall: grain types with each other by the
+    grains' law, with the wall spheres' type by the wall's own (``drum.wall_contact``), as the
+    decks have it."""
+    from drumgen.packing import n_grain_types, wall_type
+
+    nt = n_grain_types(scene)
+    wt = wall_type(scene)
+    assert wt is not None
+    table = {(i, j): grain for i in range(1, nt + 1) for j in range(i, nt + 1)}
+    table.update({(i, wt): wall_params for i in range(1, nt + 1)})
+    table[(wt, wt)] = wall_params
+    return table
 
 
 def _clump_contact_table(scene: Scene, packing: Packing, grain: Any, wall_params: Any,

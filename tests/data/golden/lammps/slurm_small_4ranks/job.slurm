@@ -1,6 +1,6 @@
 #!/bin/bash
 # drumgen: Slurm batch job for scene small: the LAMMPS deck of this folder on
-# 4 MPI ranks (scene sha256 66c7a2bea82c144e2f8766db162c5f80f85dc7d4df82517c885ff5898b94a4d0; deck made for LAMMPS 22 Jul 2025 - Update 4).
+# 4 MPI ranks (scene sha256 42029b993cdadc998d3e3bcd44cd7c188640b7650a98c48f5833680451410359; deck made for LAMMPS 22 Jul 2025 - Update 4).
 # Submit from this folder:   sbatch job.slurm
 # Set LMP to the LAMMPS executable of the cluster if it is not called lmp; the deck balances the
 # load itself (fix balance), so any number of ranks works.

@@ -1,0 +1,255 @@
+"""The runtime watch on synthetic states: each violation is found with a one-line message naming
+the step, the grain and the quantity; a clean state passes; the dump tail reads complete
+frames only; the output monitor catches NaN thermo rows."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from drumgen import watch as w
+from drumgen.dumps import DumpWriter
+from drumgen.packing import make_packing
+from drumgen.scene import scene_from_dict
+
+R = 1e-3
+Y = 316227.76601683796
+
+
+def _scene(grains, *, wall="smooth", gravity=9.81, omega=0.0, radius=0.01, law="paper"):  # type: ignore[no-untyped-def]
+    d = {
+        "name": "watch", "seed": 1, "gravity": gravity,
+        "drum": {"radius": radius, "omega": omega, "wall": wall},
+        "grains": {"model": "spheres", "density": 2500.0, "shape_2d": "sphere",
+                   "explicit": grains, "allow_initial_overlap": True},
+        "contact": {"law": law, "youngs": Y, "gamma_n": 1.5e4, "gamma_s": 3e4, "mu": 0.5},
+        "run": {"dt": 1e-6, "steps": 100},
+    }
+    if wall != "none":
+        d["drum"]["wall_contact"] = {"youngs": Y, "gamma_n": 1.5e4, "gamma_s": 3e4, "mu": 0.5}
+    if wall == "rough":
+        d["drum"]["wall_sphere_radius"] = 5e-4
+    return scene_from_dict(d)
+
+
+def _pair_scene(**kw):  # type: ignore[no-untyped-def]
+    grains = [{"x": -0.002, "y": -0.005, "radius": R}, {"x": 0.002, "y": -0.005, "radius": R}]
+    return _scene(grains, **kw)
+
+
+def _state(pk, **over):  # type: ignore[no-untyped-def]
+    arrays = {"id": pk.id, "x": pk.x.copy(), "y": pk.y.copy(), "vx": pk.vx.copy(),
+              "vy": pk.vy.copy(), "omegaz": pk.omegaz.copy()}
+    for k, v in over.items():
+        arrays[k] = v
+    return arrays
+
+
+def test_clean_state_passes_and_is_described() -> None:
+    scene = _pair_scene()
+    pk = make_packing(scene)
+    watch = w.Watch(scene, pk)
+    assert watch.check(10, _state(pk)) is None
+    d = watch.describe("test")
+    assert d["checks"] == ["finite", "inside_drum", "overlap", "energy"]
+    assert d["thresholds"]["overlap_fraction"] == w.OVERLAP_FRACTION
+    assert d["failure"] is None and d["states_checked"] == 1
+
+
+@pytest.mark.parametrize("column", ["x", "vy", "omegaz"])
+def test_nan_or_inf_names_step_grain_and_column(column: str) -> None:
+    scene = _pair_scene()
+    pk = make_packing(scene)
+    bad = _state(pk)[column].copy()
+    bad[1] = math.nan if column != "vy" else math.inf
+    msg = w.Watch(scene, pk).check(1234, _state(pk, **{column: bad}))
+    assert msg is not None and "\n" not in msg
+    assert msg.startswith("watch: step 1234: grain 2: ")
+    assert f"{column} = " in msg and "not finite" in msg
+
+
+def test_grain_outside_the_drum() -> None:
+    scene = _pair_scene()
+    pk = make_packing(scene)
+    y = pk.y.copy()
+    # R_drum - R_i + 0.25 R_i = 0.00925 m: 0.0093 m is beyond, 0.0092 m is not
+    y[0] = -0.0092
+    assert w.Watch(scene, pk).check(5, _state(pk, y=y, x=np.array([0.0, 0.002]))) is None
+    y[0] = -0.0093
+    msg = w.Watch(scene, pk).check(5, _state(pk, y=y, x=np.array([0.0, 0.002])))
+    assert msg is not None
+    assert msg.startswith("watch: step 5: grain 1: distance from the drum axis 0.0093 m")
+    assert "outside the drum" in msg
+
+
+def test_no_wall_means_inside_the_box() -> None:
+    scene = _pair_scene(wall="none", gravity=0.0)
+    pk = make_packing(scene)
+    x = pk.x.copy()
+    x[1] = 0.0101  # the box is the drum's square, +-0.01 m
+    msg = w.Watch(scene, pk).check(3, _state(pk, x=x))
+    assert msg is not None and msg.startswith("watch: step 3: grain 2: position")
+    assert "outside the box" in msg
+
+
+def test_deep_overlap_names_both_grains() -> None:
+    scene = _pair_scene(gravity=0.0)
+    pk = make_packing(scene)
+    # overlap 0.2 R passes, 0.3 R does not (limit 0.25 of the smaller radius)
+    for xi, bad in ((0.2 * R, False), (0.3 * R, True)):
+        x = np.array([-(R - xi / 2), R - xi / 2])
+        y = np.array([-0.005, -0.005])
+        msg = w.Watch(scene, pk).check(8, _state(pk, x=x, y=y, vx=np.zeros(2)))
+        assert (msg is not None) == bad, msg
+    assert msg is not None and msg.startswith("watch: step 8: grains 1 and 2: overlap 0.0003 m")
+    assert "0.3 R_min > 0.25 R_min" in msg
+
+
+def test_energy_above_the_work_bound() -> None:
+    """Two grains at rest with no gravity: the budget is 0 (+ the absolute floor); a grain
+    moving at 1 mm/s breaks it and is named."""
+    scene = _pair_scene(gravity=0.0)
+    pk = make_packing(scene)
+    vx = np.array([0.0, 1e-3])
+    msg = w.Watch(scene, pk).check(42, _state(pk, vx=vx))
+    assert msg is not None and msg.startswith("watch: step 42: grain 2: kinetic energy")
+    assert "work bound" in msg
+
+
+def test_potential_energy_released_is_in_the_budget() -> None:
+    """A grain that fell by h may move at up to sqrt(2 g h) (+1 % tolerance), not faster."""
+    scene = _pair_scene()
+    pk = make_packing(scene)
+    h = 1e-3
+    y = pk.y.copy()
+    y[0] -= h
+    v = math.sqrt(2 * 9.81 * h)
+    ok = w.Watch(scene, pk).check(1, _state(pk, y=y, vy=np.array([-v, 0.0]), omegaz=np.zeros(2)))
+    assert ok is None
+    fast = w.Watch(scene, pk).check(1, _state(pk, y=y, vy=np.array([-1.02 * v, 0.0]),
+                                             omegaz=np.zeros(2)))
+    assert fast is not None and "grain 1: kinetic energy" in fast
+
+
+def test_initial_elastic_energy_is_in_the_budget() -> None:
+    """Grains placed overlapping by 0.1 R may convert 2/5 Y xi^(5/2) into kinetic energy."""
+    xi = 0.1 * R
+    grains = [{"x": -(R - xi / 2), "y": 0.0, "radius": R}, {"x": R - xi / 2, "y": 0.0, "radius": R}]
+    scene = _scene(grains, wall="none", gravity=0.0)
+    pk = make_packing(scene)
+    e = 0.4 * Y * xi**2.5
+    watch = w.Watch(scene, pk)
+    assert watch.eel0 == pytest.approx(e, rel=1e-9)  # float64 evaluation of the same formula
+    m = pk.mass[0]
+    v = math.sqrt(e / m)  # both grains at v: KE = m v^2 = e
+    x = np.array([-0.002, 0.002])
+    assert watch.check(1, _state(pk, x=x, vx=np.array([-v, v]))) is None
+    msg = w.Watch(scene, pk).check(1, _state(pk, x=x, vx=np.array([-1.01 * v, 1.01 * v])))
+    assert msg is not None and "kinetic energy" in msg
+
+
+def test_wall_work_of_a_turning_drum() -> None:
+    """A grain pressing on a turning wall may gain energy from it: the exact ledger value (as
+    the reference passes it) allows what the bare budget would not."""
+    grains = [{"x": 0.0, "y": -(0.01 - R + 1e-6), "radius": R}]
+    scene = _scene(grains, omega=2.0)
+    pk = make_packing(scene)
+    v = 0.01
+    state = _state(pk, vx=np.array([v]))
+    ke = 0.5 * pk.mass[0] * v * v
+    assert w.Watch(scene, pk).check(1000, state) is not None
+    watch = w.Watch(scene, pk)
+    assert watch.check(1000, state, wall_work_J=1.5 * ke) is None
+    assert watch.describe("t")["wall_work"] == "energy ledger (exact)"
+
+
+def test_lost_atoms() -> None:
+    scene = _pair_scene()
+    pk = make_packing(scene)
+    st = _state(pk)
+    st = {k: np.asarray(v)[:1] for k, v in st.items()}
+    msg = w.Watch(scene, pk).check(77, st)
+    assert msg is not None and msg.startswith("watch: step 77: grain 2: atom count = 1")
+
+
+def test_rough_wall_spheres_may_overlap_each_other() -> None:
+    """Wall spheres overlap their neighbours by construction: no violation from them."""
+    scene = _scene([{"x": 0.0, "y": -0.005, "radius": R}], wall="rough")
+    pk = make_packing(scene)
+    assert (~pk.grain_mask).sum() > 10
+    assert w.Watch(scene, pk).check(1, _state(pk)) is None
+
+
+def test_first_violation_is_kept() -> None:
+    scene = _pair_scene()
+    pk = make_packing(scene)
+    watch = w.Watch(scene, pk)
+    vx = np.array([math.nan, 0.0])
+    first = watch.check(1, _state(pk, vx=vx))
+    assert watch.check(2, _state(pk)) == first
+    assert watch.failure == first
+
+
+def _write(path: Path, steps, n=2, append=False) -> None:  # type: ignore[no-untyped-def]
+    cols = ["id", "type", "radius", "mass", "x", "y", "z", "vx", "vy", "omegaz"]
+    with DumpWriter(path, cols, append=append) as dw:
+        for s in steps:
+            arrays = {c: np.zeros(n) for c in cols}
+            arrays["id"] = np.arange(1, n + 1)
+            arrays["type"] = np.ones(n, int)
+            arrays["x"] = np.array([float(s), -1.0])
+            dw.write_frame(s, np.zeros((3, 2)), arrays, time=s * 1e-6)
+
+
+def test_dump_tail_returns_complete_frames_once(tmp_path: Path) -> None:
+    path = tmp_path / "dump.drum"
+    tail = w.DumpTail(path)
+    assert tail.new_frames() == []
+    _write(path, [0, 10])
+    got = tail.new_frames()
+    assert [g[0] for g in got] == [0, 10]
+    assert got[1][1] == pytest.approx(1e-5)
+    np.testing.assert_array_equal(got[1][2]["x"], [10.0, -1.0])
+    assert tail.new_frames() == []
+    # a frame written in two pieces is returned only once it is complete
+    _write(tmp_path / "one.drum", [20])
+    blob = (tmp_path / "one.drum").read_bytes()
+    with open(path, "ab") as fh:
+        fh.write(blob[:-5])
+    assert tail.new_frames() == []
+    with open(path, "ab") as fh:
+        fh.write(blob[-5:])
+    assert [g[0] for g in tail.new_frames()] == [20]
+
+
+def test_monitor_catches_nan_in_thermo(tmp_path: Path) -> None:
+    scene = _pair_scene()
+    pk = make_packing(scene)
+    mon = w.EngineMonitor(w.Watch(scene, pk), tmp_path / "none.drum", poll_s=0.0)
+    assert mon.feed("Step Time v_ke_per_grain CPULeft\n") is None
+    assert mon.feed("100 0.0001 1e-9 3.2\n") is None
+    msg = mon.feed("200 0.0002 -nan 3.1\n")
+    assert msg == ("watch: step 200: all grains: thermo v_ke_per_grain = nan (not finite; the "
+                   "engine's state holds NaN or inf)")
+    assert mon.thermo_rows == 2
+
+
+def test_monitor_checks_dump_frames(tmp_path: Path) -> None:
+    scene = _pair_scene(gravity=0.0)
+    pk = make_packing(scene)
+    path = tmp_path / "dump.drum"
+    cols = ["id", "type", "radius", "mass", "x", "y", "z", "vx", "vy"]
+    with DumpWriter(path, cols) as dw:
+        for step, vx in ((0, 0.0), (100, math.nan)):
+            dw.write_frame(step, pk.box, {"id": pk.id, "type": pk.type, "radius": pk.radius,
+                                          "mass": pk.mass, "x": pk.x, "y": pk.y, "z": pk.x * 0,
+                                          "vx": np.array([0.0, vx]), "vy": pk.vy})
+    mon = w.EngineMonitor(w.Watch(scene, pk), path, poll_s=0.0)
+    msg = mon.feed("some output line\n")
+    assert msg == "watch: step 100: grain 2: vx = nan (not finite)"
+    assert mon.frames == 2
+    # without omegaz in the dump, rotation is left out but the energy check still runs
+    assert mon.describe("lost")["energy_checked"] is True
