@@ -93,7 +93,7 @@ POLL_S = 0.2
 PREFIX = "watch"
 
 
-class WatchStop(Exception):  # noqa: N818 - a control-flow signal, not an error
+class WatchStop(Exception):
     """Raised inside a run loop to stop it at a violation; ``str(exc)`` is the message."""
 
 
@@ -106,7 +106,7 @@ class Thresholds:
     wall_fraction: float = WALL_FRACTION
     energy_rel_tol: float = ENERGY_REL_TOL
     energy_abs_fraction: float = ENERGY_ABS_FRACTION
-    energy_floor_J: float = ENERGY_FLOOR_J  # noqa: N815 - unit suffix
+    energy_floor_J: float = ENERGY_FLOOR_J
     wall_work_safety: float = WALL_WORK_SAFETY
 
 
@@ -329,7 +329,8 @@ class Watch:
                 return 0.0
             f = _normal_force(g.wall_youngs, xi, g.linear)
             if speed_v and g.wall_gamma_n > 0:
-                assert a.vx is not None and a.vy is not None
+                assert a.vx is not None
+                assert a.vy is not None
                 d = np.hypot(a.x[idx], a.y[idx])
                 vn = (a.vx[idx] * a.x[idx] + a.vy[idx] * a.y[idx]) / np.maximum(d, 1e-300)
                 f = f + g.wall_gamma_n * a.mass[idx] * np.abs(vn)
@@ -341,7 +342,8 @@ class Watch:
         pairs, xi = pairs[wall_pair], xi[wall_pair]
         f = _normal_force(g.wall_youngs, xi, g.linear)
         if speed_v and g.wall_gamma_n > 0:
-            assert a.vx is not None and a.vy is not None
+            assert a.vx is not None
+            assert a.vy is not None
             i, j = pairs[:, 0], pairs[:, 1]
             grain_end = np.where(self._grain[i], i, j)
             f = f + g.wall_gamma_n * a.mass[grain_end] * np.hypot(
@@ -380,7 +382,7 @@ class Watch:
 
     # ------------------------------------------------------------------ the checks
     def check(self, step: int, arrays: Mapping[str, Any], *, time_s: float | None = None,
-              wall_work_J: float | None = None) -> str | None:  # noqa: N803 - unit suffix
+              wall_work_J: float | None = None) -> str | None:
         """Check one state at ``step`` (``time_s`` = simulated time, default step × dt);
         returns the first violation as one line (also kept in ``failure``), or None."""
         if self.failure is not None:

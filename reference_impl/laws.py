@@ -426,10 +426,12 @@ def lammps(
     cap = params.mu * np.abs(F)
     fsmag = (params.x_t * dp) * vrel
     sliding = fsmag > cap
-    with np.errstate(divide="ignore", invalid="ignore"):
-        Ft = np.where(vrel != 0.0, np.minimum(cap, fsmag) / vrel, 0.0)
-    fsx = -Ft * vtx
-    fsy = -Ft * vty
+    # Ft = min(cap, fsmag) / vrel, 0 where vrel = 0 (there fsmag = 0, so min(cap, fsmag) = 0)
+    Ft = np.minimum(cap, fsmag)
+    np.divide(Ft, vrel, out=Ft, where=vrel != 0.0)
+    np.negative(Ft, out=Ft)  # LAMMPS: scale3(-Ft, vtr, fs)
+    fsx = Ft * vtx
+    fsy = Ft * vty
     F_t = fsy * nx - fsx * ny
     cr = -(nx * fsy - ny * fsx)
     if wall:

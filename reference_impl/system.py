@@ -167,6 +167,21 @@ def _params_table(table: Any, types: np.ndarray, what: str) -> tuple[Any, bool]:
     return table, True
 
 
+def _single_entry(table: Any, is_table: bool, types: np.ndarray, wall: bool) -> Any:
+    """The one params object of a table with a single entry that covers every type in
+    ``types`` (then every contact would look up the same values), or None. Using it directly
+    skips the per-step subset of per-contact arrays; the arithmetic is the same (a scalar
+    broadcast against the contact arrays gives the same IEEE results as an array of it)."""
+    if not is_table or len(table) != 1:
+        return None
+    ((key, params),) = table.items()
+    present = {int(t) for t in np.unique(types)}
+    if wall:
+        return params if present == {int(key)} else None
+    ok = isinstance(key, tuple) and len(key) == 2 and key[0] == key[1]
+    return params if ok and present == {int(key[0])} else None
+
+
 def _lookup(table: dict, key_i: np.ndarray, key_j: np.ndarray | None, what: str) -> Any:
     """Per-contact params built from a per-type(-pair) table."""
     first = next(iter(table.values()))
@@ -238,6 +253,9 @@ class _PairEffect:
         self.law = L.LAWS[self.law_name]
         self.flags = _Flags(first, self.table, self.is_table)
         self.params: Any = None if self.is_table else self.table
+        single = _single_entry(self.table, self.is_table, system.types, wall=False)
+        if single is not None:
+            self.is_table, self.params = False, single
         self.I = self.J = np.zeros(0, dtype=np.int64)
 
     def rebuild(self, I: np.ndarray, J: np.ndarray) -> None:
@@ -410,6 +428,9 @@ class _WallEffect:
         self.flags = _Flags(first, self.table, self.is_table)
         self.params: Any = None if self.is_table else self.table
         self.grains = np.flatnonzero(system.motion != PRESCRIBED)
+        single = _single_entry(self.table, self.is_table, system.types[self.grains], wall=True)
+        if single is not None:
+            self.is_table, self.params = False, single
         self.cand = self.grains
 
     def rebuild(self, X: np.ndarray, skin: float) -> None:

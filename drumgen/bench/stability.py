@@ -41,6 +41,7 @@ from drumgen.bench.stability_cases import (
     ENGINES,
     GEAR_DT_FRACTION,
     INTEGRATORS,
+    OUTCOMES,
     Case,
     cases,
     hard_cases_dir,
@@ -94,9 +95,9 @@ def _variant(scene: Any, job: Job, packing: Any) -> tuple[Any, dict[str, Any]]:
     case = job.case
     run = scene.run
     upd: dict[str, Any] = {"integrator": job.integrator}
-    gear = scene.model_copy(update={"run": run.model_copy(update=upd)})
+    with_integrator = scene.model_copy(update={"run": run.model_copy(update=upd)})
     info: dict[str, Any] = {"inertia_factor": derived.inertia_factor(scene), "dt_factor": 1.0}
-    rep = physics.critical_time_step(gear, packing)
+    rep = physics.critical_time_step(with_integrator, packing)
     info["dt_crit"] = rep.dt_crit
     info["binding"] = rep.binding.effect
     info["omega_max"] = next((lim.rate for lim in rep.limits if lim.effect == "normal_elastic"),
@@ -156,7 +157,8 @@ def run_job(job: Job, scene_dir: str, work: str) -> dict[str, Any]:
     try:
         scene = load_scene(path)
     except SceneError as exc:
-        text, ok, nums = (case.evaluate(str(exc)) if case.evaluate else (str(exc), True, {}))
+        msg = str(exc).replace(str(Path(scene_dir)) + os.sep, "")
+        text, ok, nums = (case.evaluate(msg) if case.evaluate else (msg, True, {}))
         return _row(job, outcome="rejected", figure=text, passed=case.expected == "rejected"
                     and ok, numbers=nums, wall_s=time.perf_counter() - t0)
     if job.engine != "reference" and job.integrator != "verlet":
@@ -165,7 +167,7 @@ def run_job(job: Job, scene_dir: str, work: str) -> dict[str, Any]:
                     detail=f"{job.engine} integrates with velocity Verlet only")
     try:
         return _run_and_judge(job, scene, Path(work), t0)
-    except Exception as exc:  # noqa: BLE001 - a harness failure becomes a failed row
+    except Exception as exc:
         tb = traceback.format_exc(limit=3).strip().splitlines()[-1]
         return _row(job, outcome="unstable", figure=f"exception: {exc}", passed=False,
                     detail=tb, wall_s=time.perf_counter() - t0)
@@ -305,6 +307,14 @@ def markdown(df: pd.DataFrame, summary: dict[str, Any]) -> str:
         cells = [str(r[c]).replace("|", "\\|") for c in cols]
         cells[-1] = "yes" if r["passed"] else "**no**"
         lines.append("| " + " | ".join(cells) + " |")
+    lines += [
+        "",
+        "outcome: `stable` (completed, the runtime watch saw no NaN/inf, no grain outside the "
+        "drum, no overlap deeper than 0.25 R, kinetic energy within the work put in), "
+        "`refused` (dt guard), `rejected` (scene validation), `not_applicable` (LAMMPS and "
+        "LIGGGHTS have no Gear), `unstable` (the watch or the engine stopped the run). "
+        "Scenes and what each figure means: validation/hard_cases/README.md.",
+    ]
     return "\n".join(lines) + "\n"
 
 
@@ -330,6 +340,9 @@ def run(out: Path, full: bool = False, *, keys: list[str] | None = None,
         with ProcessPoolExecutor(max_workers=n_workers, mp_context=ctx) as ex:
             futures = [ex.submit(run_job, j, str(scene_dir), str(work)) for j in jobs]
             rows = [f.result() for f in futures]
+    unknown = sorted({r["outcome"] for r in rows} - set(OUTCOMES))
+    if unknown:
+        raise AssertionError(f"stability rows with outcomes {unknown} (allowed: {OUTCOMES})")
     order = {c.key: k for k, c in enumerate(selected)}
     rows.sort(key=lambda r: (order[r["key"]], ENGINES.index(r["engine"]),
                              INTEGRATORS.index(r["integrator"])))

@@ -203,11 +203,12 @@ def eval_oblique(scene: Any, s: fig.Series, info: dict[str, Any]) -> tuple[str, 
     m0 = m[0, 0]
     t_c = derived.hertz_contact_time(m0 / 2, scene.contact.youngs, 1.0)
     tol = (math.pi * info["dt"] / t_c) ** 2
-    gains = []
+    gains, left = [], []
     for p in range(n_pairs):
         i, j = 2 * p, 2 * p + 1
         ep = e[:, i] + e[:, j] + fig.hertz_energy(scene.contact.youngs, fig.pair_overlap(s, i, j))
         gains.append(float(ep.max() / ep[0] - 1.0))
+        left.append(float(ep[-1] / ep[0]))
     worst = int(np.argmax(gains))
     # impact angle of pair p from the start: sin(theta) = b / (2R), b the offset across the
     # projectile's velocity (+x)
@@ -215,9 +216,9 @@ def eval_oblique(scene: Any, s: fig.Series, info: dict[str, Any]) -> tuple[str, 
     angles = [round(math.degrees(math.asin(min(1.0, v))), 3)
               for v in b / (s["radius"][0, 0::2] + s["radius"][0, 1::2])]
     ok = max(gains) <= tol
-    text = (f"max energy gain = {_g(max(gains))} (pair at {angles[worst]} deg); tolerance "
-            f"{_g(tol)}")
-    return text, ok, {"gains": gains, "tol": tol, "angles": angles}
+    text = (f"max energy gain = {_g(max(gains))} (pair at {angles[worst]} deg; tolerance "
+            f"{_g(tol)}); energy left at the end {_g(min(left))}-{_g(max(left))} of E0")
+    return text, ok, {"gains": gains, "tol": tol, "angles": angles, "left": left}
 
 
 def eval_bed_at_rest(scene: Any, s: fig.Series, info: dict[str, Any]) -> tuple[str, bool, dict]:

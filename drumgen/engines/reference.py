@@ -386,7 +386,8 @@ def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int =
     box = start.box
 
     def watch_state(s: Any) -> str | None:
-        ledger = s.energy()["wall_work_J"] if system.track_energy else None
+        finite = bool(np.all(np.isfinite(s.state.x)))  # the ledger needs a sane state
+        ledger = s.energy()["wall_work_J"] if system.track_energy and finite else None
         return watch.check(s.step, run_watch.sim_arrays(s, start), time_s=s.step * s.dt,
                            wall_work_J=ledger)
 
@@ -429,7 +430,11 @@ def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int =
         failure = str(stop)
     except (ArithmeticError, ValueError, IndexError, MemoryError):
         # a state gone wrong can crash the force loop (NaN cell indices) before the next check
-        failure = watch_state(sim)
+        try:
+            failure = watch.check(sim.step, run_watch.sim_arrays(sim, start),
+                                  time_s=sim.step * sim.dt)
+        except Exception:  # the original error is the one to report
+            failure = None
         if failure is None:
             raise
     finally:

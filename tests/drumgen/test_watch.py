@@ -56,7 +56,8 @@ def test_clean_state_passes_and_is_described() -> None:
     d = watch.describe("test")
     assert d["checks"] == ["finite", "inside_drum", "overlap", "energy"]
     assert d["thresholds"]["overlap_fraction"] == w.OVERLAP_FRACTION
-    assert d["failure"] is None and d["states_checked"] == 1
+    assert d["failure"] is None
+    assert d["states_checked"] == 1
 
 
 @pytest.mark.parametrize("column", ["x", "vy", "omegaz"])
@@ -66,9 +67,11 @@ def test_nan_or_inf_names_step_grain_and_column(column: str) -> None:
     bad = _state(pk)[column].copy()
     bad[1] = math.nan if column != "vy" else math.inf
     msg = w.Watch(scene, pk).check(1234, _state(pk, **{column: bad}))
-    assert msg is not None and "\n" not in msg
+    assert msg is not None
+    assert "\n" not in msg
     assert msg.startswith("watch: step 1234: grain 2: ")
-    assert f"{column} = " in msg and "not finite" in msg
+    assert f"{column} = " in msg
+    assert "not finite" in msg
 
 
 def test_grain_outside_the_drum() -> None:
@@ -91,7 +94,8 @@ def test_no_wall_means_inside_the_box() -> None:
     x = pk.x.copy()
     x[1] = 0.0101  # the box is the drum's square, +-0.01 m
     msg = w.Watch(scene, pk).check(3, _state(pk, x=x))
-    assert msg is not None and msg.startswith("watch: step 3: grain 2: position")
+    assert msg is not None
+    assert msg.startswith("watch: step 3: grain 2: position")
     assert "outside the box" in msg
 
 
@@ -104,7 +108,8 @@ def test_deep_overlap_names_both_grains() -> None:
         y = np.array([-0.005, -0.005])
         msg = w.Watch(scene, pk).check(8, _state(pk, x=x, y=y, vx=np.zeros(2)))
         assert (msg is not None) == bad, msg
-    assert msg is not None and msg.startswith("watch: step 8: grains 1 and 2: overlap 0.0003 m")
+    assert msg is not None
+    assert msg.startswith("watch: step 8: grains 1 and 2: overlap 0.0003 m")
     assert "0.3 R_min > 0.25 R_min" in msg
 
 
@@ -115,7 +120,8 @@ def test_energy_above_the_work_bound() -> None:
     pk = make_packing(scene)
     vx = np.array([0.0, 1e-3])
     msg = w.Watch(scene, pk).check(42, _state(pk, vx=vx))
-    assert msg is not None and msg.startswith("watch: step 42: grain 2: kinetic energy")
+    assert msg is not None
+    assert msg.startswith("watch: step 42: grain 2: kinetic energy")
     assert "work bound" in msg
 
 
@@ -131,7 +137,8 @@ def test_potential_energy_released_is_in_the_budget() -> None:
     assert ok is None
     fast = w.Watch(scene, pk).check(1, _state(pk, y=y, vy=np.array([-1.02 * v, 0.0]),
                                              omegaz=np.zeros(2)))
-    assert fast is not None and "grain 1: kinetic energy" in fast
+    assert fast is not None
+    assert "grain 1: kinetic energy" in fast
 
 
 def test_initial_elastic_energy_is_in_the_budget() -> None:
@@ -148,7 +155,8 @@ def test_initial_elastic_energy_is_in_the_budget() -> None:
     x = np.array([-0.002, 0.002])
     assert watch.check(1, _state(pk, x=x, vx=np.array([-v, v]))) is None
     msg = w.Watch(scene, pk).check(1, _state(pk, x=x, vx=np.array([-1.01 * v, 1.01 * v])))
-    assert msg is not None and "kinetic energy" in msg
+    assert msg is not None
+    assert "kinetic energy" in msg
 
 
 def test_wall_work_of_a_turning_drum() -> None:
@@ -172,7 +180,8 @@ def test_lost_atoms() -> None:
     st = _state(pk)
     st = {k: np.asarray(v)[:1] for k, v in st.items()}
     msg = w.Watch(scene, pk).check(77, st)
-    assert msg is not None and msg.startswith("watch: step 77: grain 2: atom count = 1")
+    assert msg is not None
+    assert msg.startswith("watch: step 77: grain 2: atom count = 1")
 
 
 def test_rough_wall_spheres_may_overlap_each_other() -> None:

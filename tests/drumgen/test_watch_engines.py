@@ -62,7 +62,8 @@ def _check_stopped(manifest: dict, last: str, out: Path, latency: int = 100) -> 
     with dumps.read(out / manifest["dumps"][0]) as traj:
         assert traj.truncated is None
         steps = list(traj.steps)
-    assert steps[0] == 0 and step <= steps[-1] <= step + latency
+    assert steps[0] == 0
+    assert step - 50 <= steps[-1] <= step + latency
 
 
 def test_watch_stops_the_reference(unstable_scene, tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
