@@ -51,8 +51,14 @@ def summary_rows(checks: list[Check], engines: list[str], tiers: list[int]) -> l
                 row.append("-")
             else:
                 n = cell["n"]
-                row.append(f"{cell['status']} ({n} check{'s' if n != 1 else ''}, worst margin "
-                           f"{_g(cell['worst_margin'], 2)})")
+                text = (f"{cell['status']} ({n} check{'s' if n != 1 else ''}, worst margin "
+                        f"{_g(cell['worst_margin'], 2)}")
+                power = [c.details["power"]["t"] / c.details["power"]["t_crit"]
+                         for c in checks if c.engine == e and c.tier == t
+                         and isinstance(c.details.get("power"), dict)]
+                if power:
+                    text += f"; weakest power t/t* {_g(min(power), 2)}"
+                row.append(text + ")")
         rows.append(row)
     return rows
 
@@ -96,8 +102,8 @@ def build(res: Results) -> Document:
     doc.table(header, summary_rows(res.checks, res.engines, res.tiers))
     doc.p("Margin = value / tolerance of the check (≤ 1 passes; for tier 4 the Welch t "
           "statistic over its critical value). An `underpowered` check could not tell a "
-          "wrong engine from a right one (the engine with μ halved was not rejected) and "
-          "counts as not passed.")
+          "wrong engine from a right one (the engine with μ halved was not rejected: power "
+          "t/t* ≤ 1) and counts as not passed.")
     bad = [c for c in res.checks if not c.passed]
     if bad:
         doc.h(2, "Checks that did not pass")

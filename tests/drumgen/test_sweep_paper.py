@@ -18,6 +18,8 @@ from drumgen.cli import main
 
 PAPER = Path(__file__).resolve().parents[2] / "validation" / "paper"
 COMMITTED = sorted(p.parent for p in PAPER.glob("*/*/sweep.csv"))
+#: reproduction modes (pilot, full) whose cross-model claims are committed
+CLAIMED = sorted(p.parent for p in PAPER.glob("*/claims.json"))
 #: sweep.csv holds 10 significant digits (%.10g); recomputing the same doubles and writing them
 #: again can differ at most in the last digit.
 RTOL = 1e-9
@@ -69,8 +71,8 @@ def test_collect_on_committed_tables_reproduces_committed_numbers(model_dir: Pat
     assert (work / "theta_omega.png").is_file()
 
 
-@pytest.mark.skipif(not COMMITTED, reason="no committed tables under validation/paper yet")
-@pytest.mark.parametrize("mode_dir", sorted({p.parent for p in COMMITTED}), ids=lambda p: p.name)
+@pytest.mark.skipif(not CLAIMED, reason="no committed claims.json under validation/paper yet")
+@pytest.mark.parametrize("mode_dir", CLAIMED, ids=lambda p: p.name)
 def test_compare_models_reproduces_claims(mode_dir: Path, tmp_path: Path) -> None:
     spec = importlib.util.spec_from_file_location("compare_models",
                                                   PAPER / "compare_models.py")
