@@ -33,22 +33,11 @@ from drumgen.observables.figures import Snapshot, Traces
 from drumgen.observables.steady import block_average, fit_power_law, steady_mean, theta_vs_omega
 from drumgen.observables.surface import SpaceTime, SurfaceProfile, SurfaceSpeed
 from drumgen.observables.theta import Theta
+from drumgen.scene import OBSERVABLE_NAMES
 
-#: Every observable, in a fixed order (the scene's ``outputs.observables`` choose from these).
-NAMES: tuple[str, ...] = (
-    "theta",
-    "surface_speed",
-    "surface_profile",
-    "spacetime",
-    "snapshot",
-    "traces",
-    "convection",
-    "avalanches",
-    "kinetic_energy",
-    "coordination",
-    "sliding_fraction",
-    "normal_forces",
-)
+#: Every observable, in a fixed order: the scene schema's list (one source of truth; the scene's
+#: ``outputs.observables`` choose from these).
+NAMES: tuple[str, ...] = OBSERVABLE_NAMES
 
 REGISTRY: dict[str, type[Observable]] = {
     cls.name: cls
