@@ -30,5 +30,7 @@ def run_demo(out: Path, *, engines: str = "reference,lammps,liggghts") -> int:
     names = [e.strip() for e in engines.split(",") if e.strip()]
     ok = run_compare(scene_path, names, out / "compare", tiers="1,2,3,4")
     report = out / "compare" / "report.html"
-    print(f"\nreport: {report} (and {report.with_suffix('.md')})")
-    return 0 if ok else 1
+    verdict = "every check passed" if ok else "some checks did not pass (listed in the report)"
+    print(f"\ncomparison: {verdict}\nreport: {report} (and {report.with_suffix('.md')})")
+    # the demo's job is the report; its verdict is printed, the exit code says whether it ran
+    return 0 if report.exists() else 1
