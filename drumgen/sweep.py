@@ -187,6 +187,9 @@ def run_sweep(args: argparse.Namespace) -> int:
         if not target:
             raise DrumgenError("sweep collect: give the sweep folder (--out DIR)")
         return _collect(Path(target))
+    if getattr(args, "dir", None):
+        raise DrumgenError(f"sweep: unexpected argument {args.dir!r} (a folder follows only "
+                           "'collect'; a new sweep takes --out DIR)")
     if args.resume:
         if scene or args.vary:
             raise DrumgenError("--resume DIR continues a sweep as planned (give no SCENE or "

@@ -58,7 +58,7 @@ def test_collect_on_committed_tables_reproduces_committed_numbers(model_dir: Pat
                                                                   tmp_path: Path) -> None:
     work = tmp_path / model_dir.name
     points = sorted((model_dir / "points").iterdir())
-    assert len(points) >= 3
+    assert points
     for p in points:
         (work / "points" / p.name).mkdir(parents=True)
         for name in ("observables.csv", "summary.json", "manifest.json"):

@@ -1,5 +1,6 @@
-"""The sweep folder (plan, scenes, shared start) and its Slurm array job, without running an
-engine: the start state is the generated packing (no settling, nothing in the user's cache)."""
+"""The sweep folder (plan, scenes, shared start), its Slurm array job, and one point run
+in-process by the reference engine. The start state is the generated packing (no settling,
+nothing in the user's cache)."""
 
 from __future__ import annotations
 
@@ -141,3 +142,40 @@ def test_cli_job_slurm_plans_and_runs_nothing(write_scene, small_dict: dict, tmp
     assert "#SBATCH --array=0-3\n" in text  # 2 x 2 points
     assert "#SBATCH --ntasks=4\n" in text
     assert not list((out / "points").iterdir())
+
+
+def test_reference_point_runs_from_the_plan_start_and_is_not_rerun(
+        write_scene, small_dict: dict, tmp_path: Path) -> None:
+    import math
+
+    from drumgen.sweep_collect import collect
+    from drumgen.sweep_point import run_point
+
+    small_dict.pop("settle")
+    small_dict["grains"]["count"] = 30
+    small_dict["drum"]["radius"] = round(0.0231 * math.sqrt(30 / 200), 5)
+    small_dict["run"]["duration"] = 0.002  # 1000 steps
+    small_dict["outputs"]["dump_every"] = 250
+    small_dict["outputs"]["observables"] = ["theta", "surface_speed"]
+    plan = sweep_plan.create(write_scene(small_dict), ["froude=1e-3,1e-2"], "reference", 1,
+                             tmp_path / "s", start_state=make_packing)
+    m = run_point(plan.dir, 1, progress_file=False)
+    assert m["completed"] is True
+    assert m["engine"] == "reference"
+    assert m["sweep"]["values"] == {"froude": 1e-2}
+    d = plan.point_dir(plan.points[1])
+    from drumgen import dumps
+
+    start = Packing.read(plan.dir / "start.dump", [])
+    with dumps.read(d / m["dumps"][0]) as traj:
+        f0 = traj[0]
+        order = np.argsort(np.asarray(f0["id"]))
+        assert np.array_equal(np.asarray(f0["x"])[order], start.x)
+    stamp = (d / "manifest.json").stat().st_mtime_ns
+    again = run_point(plan.dir, 1, progress_file=False)
+    assert again["started"] == m["started"]
+    assert (d / "manifest.json").stat().st_mtime_ns == stamp
+    table, fit = collect(plan.dir)
+    assert table["status"].tolist() == ["pending", "done"]
+    assert np.isfinite(table["theta_mean_deg"].iloc[1])
+    assert fit["status"] == "underdetermined"

@@ -7,7 +7,8 @@ For each model: the full sweep's points (Froude numbers and revolutions of run_s
 scene (the generated packing, drum-wall spheres included), its time step, hence steps and
 particle-steps per point; divided by (a) the pilot's measured particle-steps per second
 (sum of particle-steps over sum of wall seconds, as run: see the pilot's manifests for the
-ranks) and (b) the unloaded 2-rank LAMMPS rate of ENGINES.md for 2400 discs (1.21e7). Writes
+ranks) and (b) that rate times the 2-rank speed-up ENGINES.md measured for 2400 discs
+(1.21e7 with 2 ranks against 6.4e6 with one). Writes
 ``PILOT_DIR/full_cost_estimate.json`` and prints a table.
 """
 
@@ -22,8 +23,9 @@ from pathlib import Path
 import pandas as pd
 
 HERE = Path(__file__).resolve().parent
-#: ENGINES.md: 2400 discs, settled, mpirun -np 2 with fix balance.
-UNLOADED_2RANK_RATE = 1.21e7
+#: ENGINES.md: 2400 discs, settled: 6.4e6 particle-steps/s on one rank, 1.21e7 with
+#: mpirun -np 2 and fix balance.
+TWO_RANK_SPEEDUP = 1.21e7 / 6.4e6
 
 
 def full_plan() -> tuple[list[float], list[float]]:
@@ -62,24 +64,24 @@ def main(argv: list[str]) -> int:
             rows.append({"froude": fr, "revolutions": rv, "period_s": 2 * math.pi / omega,
                          "duration_s": duration, "steps": steps, "particle_steps": n * steps,
                          "hours_at_pilot_rate": n * steps / measured / 3600,
-                         "hours_at_unloaded_2rank_rate": n * steps / UNLOADED_2RANK_RATE / 3600})
+                         "hours_at_2rank_rate": n * steps / (measured * TWO_RANK_SPEEDUP) / 3600})
         out["models"][model] = {
             "particles": n, "dt_s": scene.run.dt, "pilot_rate_particle_steps_per_s": measured,
             "pilot_ranks": sorted({int(json.loads(p.read_text()).get("ranks", 1))
                                    for p in (pilot / model / "points").glob("*/manifest.json")}),
             "points": rows,
             "total_hours_at_pilot_rate": sum(r["hours_at_pilot_rate"] for r in rows),
-            "total_hours_at_unloaded_2rank_rate": sum(r["hours_at_unloaded_2rank_rate"]
-                                                      for r in rows),
+            "two_rank_speedup": TWO_RANK_SPEEDUP,
+            "total_hours_at_2rank_rate": sum(r["hours_at_2rank_rate"] for r in rows),
         }
         print(f"{model}: {n} particles, pilot rate {measured:.3g} particle-steps/s")
         for r in rows:
             print(f"  Fr {r['froude']:g}: {r['revolutions']:g} turns = {r['duration_s']:.1f} s, "
                   f"{r['steps']:.3g} steps: {r['hours_at_pilot_rate']:.2f} h at the pilot rate, "
-                  f"{r['hours_at_unloaded_2rank_rate']:.2f} h at {UNLOADED_2RANK_RATE:.3g}")
+                  f"{r['hours_at_2rank_rate']:.2f} h on 2 ranks")
         m = out["models"][model]
         print(f"  total {m['total_hours_at_pilot_rate']:.1f} h (pilot rate), "
-              f"{m['total_hours_at_unloaded_2rank_rate']:.1f} h (unloaded 2 ranks)")
+              f"{m['total_hours_at_2rank_rate']:.1f} h (2 ranks)")
     (pilot / "full_cost_estimate.json").write_text(json.dumps(out, indent=2) + "\n")
     return 0
 

@@ -1,0 +1,77 @@
+"""Does the bed turn with the drum? The wall-slip diagnostic of REPORT.md, from the dumps.
+
+    python validation/paper/wall_slip.py SWEEP_DIR DEST     # writes DEST/wall_slip.csv
+
+For every completed point: over up to 40 frames evenly spread over the steady part (the last
+three quarters of the run, the steady rule of drumgen.observables.steady), the mean angular
+velocity about the drum centre, w = (x v_y - y v_x) / r^2, of the grain spheres in the outer
+shell r > R_drum - 4 R (R the mean sphere radius; wall spheres excluded), divided by the
+drum's Omega: 1 = the shell turns with the drum (no slip at the wall), 0 = the bed stands
+still while the wall slides past it. Also the same ratio over all grain spheres (the mean
+flow: the bed turning with the drum and the surface layer flowing back). Needs the dumps, so
+it runs where the sweep ran (run_sweeps.sh calls it before anything is deleted); the table
+is committed beside sweep.csv.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+MAX_FRAMES = 40
+SHELL_RADII = 4.0
+
+
+def point_slip(run_dir: Path) -> dict[str, float]:
+    from drumgen import dumps
+    from drumgen.scene import load_scene
+
+    scene = load_scene(run_dir / "scene.toml")
+    manifest = json.loads((run_dir / "manifest.json").read_text())
+    big_r, omega = scene.drum.radius, scene.drum.omega
+    r_bar = scene.grains.mean_radius()
+    walls = list(manifest["wall_types"])
+    shell, bulk = [], []
+    with dumps.read(run_dir / manifest["dumps"][0]) as traj:
+        n = len(traj)
+        start = n // 4
+        for k in np.unique(np.linspace(start, n - 1, MAX_FRAMES).astype(int)):
+            f = traj[int(k)]
+            g = ~np.isin(np.asarray(f["type"]), walls)
+            x, y = np.asarray(f["x"])[g], np.asarray(f["y"])[g]
+            vx, vy = np.asarray(f["vx"])[g], np.asarray(f["vy"])[g]
+            r2 = x * x + y * y
+            w = (x * vy - y * vx) / r2
+            outer = np.sqrt(r2) > big_r - SHELL_RADII * r_bar
+            shell.append(float(np.mean(w[outer])) / omega)
+            bulk.append(float(np.mean(w)) / omega)
+    return {"shell_turn_ratio": float(np.mean(shell)), "shell_turn_ratio_sd": float(np.std(shell)),
+            "bulk_turn_ratio": float(np.mean(bulk)), "frames": len(shell)}
+
+
+def main(argv: list[str]) -> int:
+    if len(argv) != 3:
+        sys.stderr.write("usage: wall_slip.py SWEEP_DIR DEST\n")
+        return 2
+    src, dest = Path(argv[1]), Path(argv[2])
+    plan = json.loads((src / "sweep.json").read_text())
+    rows = []
+    for p in plan["points"]:
+        d = src / p["dir"]
+        m = d / "manifest.json"
+        if not m.is_file() or not json.loads(m.read_text()).get("completed"):
+            continue
+        rows.append({"point": p["name"], "froude": p["froude"],
+                     "omega_rad_per_s": p["omega_rad_per_s"], **point_slip(d)})
+    dest.mkdir(parents=True, exist_ok=True)
+    pd.DataFrame(rows).to_csv(dest / "wall_slip.csv", index=False, float_format="%.6g")
+    print(f"{dest / 'wall_slip.csv'}: {len(rows)} points")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main(sys.argv))
