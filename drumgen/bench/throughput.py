@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import copy
 import math
+import os
 import shutil
 import tomllib
 from pathlib import Path
@@ -32,7 +33,8 @@ from drumgen.scene import Scene, scene_from_dict
 #: bed with ~2 contacts per grain (the reference's bench measured this at 0.16 s for 2400).
 SETTLE_S = 0.16
 
-SIZES = (2000, 10000, 20000)
+#: 2400 is the paper's sphere count (the issue's ratio goal is stated there).
+SIZES = (2400, 10000, 20000)
 
 #: Particle-steps per measurement: ~10 s at 6e6 particle-steps/s.
 WORK = 6e7
@@ -89,6 +91,7 @@ def run(out: Path, *, full: bool = False, sizes: tuple[int, ...] = SIZES,
     from drumgen.progress import Progress
 
     out = Path(out)
+    load_start = os.getloadavg()[0]
     work = work * (3 if full else 1)
     scratch = out / "runs"
     rows: list[dict[str, Any]] = []
@@ -119,7 +122,9 @@ def run(out: Path, *, full: bool = False, sizes: tuple[int, ...] = SIZES,
     engines: dict[str, Any] = {}
     if parallel:
         engines = _parallel(out)
-    _write(out, table, engines)
+    machine = {"cores": os.cpu_count(), "load_average_1min_start": load_start,
+               "load_average_1min_end": os.getloadavg()[0]}
+    _write(out, table, engines, machine)
     shutil.rmtree(scratch, ignore_errors=True)
     ref = table[table.method == "reference-verlet"].set_index("n")
     small, large = min(sizes), max(sizes)
@@ -130,6 +135,7 @@ def run(out: Path, *, full: bool = False, sizes: tuple[int, ...] = SIZES,
             ref.loc[large, "cost_per_particle_step_s"]
             / ref.loc[small, "cost_per_particle_step_s"]),
         "frictionless_speedup": _frictionless_speedup(table),
+        **machine,
         **{k: v for k, v in engines.items() if not isinstance(v, list | dict)},
     }
     return summary
@@ -171,14 +177,15 @@ def _parallel(out: Path) -> dict[str, Any]:
         from drumgen.bench import liggghts_throughput
 
         lig = liggghts_throughput.run(out / "liggghts_ranks")
-        res["liggghts_ranks"] = lig.get("results")
-        res["liggghts_2_over_1_ranks"] = lig.get("speedup_2_over_1")
+        res["liggghts_ranks"] = lig.get("rows")
+        res["liggghts_2_over_1_ranks"] = lig.get("speedup_2_over_1_primitive")
     except Exception as exc:
         res["liggghts_ranks_error"] = f"{type(exc).__name__}: {exc}"
     return res
 
 
-def _write(out: Path, table: pd.DataFrame, engines: dict[str, Any]) -> None:
+def _write(out: Path, table: pd.DataFrame, engines: dict[str, Any],
+           machine: dict[str, Any]) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -199,18 +206,26 @@ def _write(out: Path, table: pd.DataFrame, engines: dict[str, Any]) -> None:
         fig.savefig(tmp, format="png", dpi=120)
     plt.close(fig)
     lines = ["# Throughput (particle-steps per second), measured in one run", "",
+             f"Machine: {machine['cores']} cores, 1-minute load average "
+             f"{machine['load_average_1min_start']:.2f} at the start and "
+             f"{machine['load_average_1min_end']:.2f} at the end (a load near the core count "
+             "means other jobs shared the cores: the multi-rank rows suffer first).", "",
              "| method | N | particle-steps/s | ratio to LAMMPS (1 rank) | cost per simulated s "
              "at dt_crit/4 (s) |", "|---|---|---|---|---|"]
     for r in table.itertuples():
         per_s = r.cost_per_simulated_s_at_quarter_dt_crit_s
         lines.append(f"| {r.method} | {r.n} | {r.particle_steps_per_s:.3g} | "
                      f"{r.ratio_to_lammps:.2f} | {per_s:.3g} |")
-    lines += ["", "## Parallel decks at 2400 grains", ""]
-    for key in ("lammps_ranks", "liggghts_ranks"):
-        for item in engines.get(key) or []:
-            lines.append(f"- {key.split('_')[0]}: {item}")
-    for key in ("lammps_2_over_1_ranks", "liggghts_2_over_1_ranks", "lammps_ranks_error",
-                "liggghts_ranks_error"):
+    lines += ["", "## Parallel decks at 2400 grains (each engine's own loop time)", "",
+              "| engine | ranks | particle-steps/s | speed-up over 1 rank |", "|---|---|---|---|"]
+    for key in ("lammps", "liggghts"):
+        items = engines.get(f"{key}_ranks") or []
+        one = next((i["particle_steps_per_s"] for i in items if i.get("ranks") == 1), None)
+        for item in items:
+            rate = item["particle_steps_per_s"]
+            up = f"{rate / one:.2f}" if one else "-"
+            lines.append(f"| {key} | {item['ranks']} | {rate:.3g} | {up} |")
+    for key in ("lammps_ranks_error", "liggghts_ranks_error"):
         if key in engines:
-            lines.append(f"- {key}: {engines[key]}")
+            lines.append(f"\n{key}: {engines[key]}")
     write_text(out / "throughput.md", "\n".join(lines) + "\n")

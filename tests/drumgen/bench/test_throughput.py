@@ -1,0 +1,58 @@
+"""``drumgen bench throughput`` end to end at a tiny size: its table has one row per method and
+size, its ratios are the measured rates' quotients (nothing is a timed assertion: the
+benchmark reports, it does not judge), and the frictionless scene computes less."""
+
+from __future__ import annotations
+
+import math
+
+import pandas as pd
+import pytest
+
+from drumgen.bench import throughput
+
+pytestmark = [pytest.mark.lammps]
+
+N = 120
+
+
+@pytest.fixture(scope="module")
+def result(tmp_path_factory):  # type: ignore[no-untyped-def]
+    out = tmp_path_factory.mktemp("throughput")
+    # 120 grains x 1000 steps per measurement: seconds per method, no parallel decks
+    return out, throughput.run(out, sizes=(N,), work=N * 1000, parallel=False)
+
+
+def test_table_rows_and_ratios(result) -> None:  # type: ignore[no-untyped-def]
+    out, summary = result
+    df = pd.read_csv(out / "throughput.csv")
+    assert sorted(df["method"]) == sorted(["lammps-verlet", "reference-verlet",
+                                           "reference-verlet-frictionless", "reference-gear6"])
+    lam = float(df.loc[df.method == "lammps-verlet", "particle_steps_per_s"].iloc[0])
+    for r in df.itertuples():
+        assert r.particle_steps_per_s > 0
+        # the ratio is the quotient of two measured rates (float64 round-off)
+        assert math.isclose(r.ratio_to_lammps, r.particle_steps_per_s / lam, rel_tol=1e-12)
+        assert math.isclose(r.cost_per_particle_step_s, 1.0 / r.particle_steps_per_s,
+                            rel_tol=1e-12)
+    ref = df[df.method == "reference-verlet"].iloc[0]
+    assert math.isclose(summary["ratio_verlet_to_lammps_at_smallest"], ref.ratio_to_lammps,
+                        rel_tol=1e-12)
+    for name in ("throughput.md", "throughput.png"):
+        assert (out / name).stat().st_size > 0
+
+
+def test_gear6_is_charged_its_smaller_step(result) -> None:  # type: ignore[no-untyped-def]
+    """Cost per simulated second uses each method's own dt_crit: Gear-6's is smaller than
+    Verlet's (its tangential limit, PHYSICS.md), so a simulated second costs more steps."""
+    out, _ = result
+    df = pd.read_csv(out / "throughput.csv").set_index("method")
+    assert df.loc["reference-gear6", "dt_crit_s"] < df.loc["reference-verlet", "dt_crit_s"]
+
+
+def test_frictionless_has_the_larger_stable_step(result) -> None:  # type: ignore[no-untyped-def]
+    """Without friction the tangential damping limit is gone: dt_crit is the normal one."""
+    out, _ = result
+    df = pd.read_csv(out / "throughput.csv").set_index("method")
+    assert (df.loc["reference-verlet-frictionless", "dt_crit_s"]
+            > df.loc["reference-verlet", "dt_crit_s"])
