@@ -14,6 +14,9 @@ The tier-4 runs (the long ones: each deck engine, the reference with its law, th
 override) while tiers 1-3 run in this process; tier 3's horizon is read from the tier-4 runs
 (which start from the same state) when tier 4 is selected.
 
+Clump scenes (``grains.model = "clumps"``) go to :mod:`drumgen.compare_clumps` (the tiers that
+apply to clumps, and a table of those that do not, with the reasons).
+
 Outputs in DIR: ``comparison.json`` (``{"checks": [...]}``, :mod:`drumgen.crossval.checks`),
 ``report.md``, ``report.html`` (self-contained), the PNGs, and ``runs/`` (every run directory).
 Returns True iff every check passed; bad input raises :class:`~drumgen.errors.DrumgenError`
@@ -74,12 +77,14 @@ def parse_tiers(tiers: str | list[int]) -> list[int]:
 
 
 def _check_scene(scene: Scene, scene_path: Path) -> None:
-    if scene.grains.model != "spheres":
-        raise DrumgenError(f"{scene_path}: grains.model = {scene.grains.model!r}: drumgen "
-                           "compare cross-validates sphere scenes (allowed: spheres)")
+    if scene.grains.model not in ("spheres", "clumps"):
+        raise DrumgenError(f"{scene_path}: grains.model = {scene.grains.model!r} (allowed: "
+                           "spheres, clumps)")
     if scene.grains.explicit is not None:
         raise DrumgenError(f"{scene_path}: grains.explicit: drumgen compare needs a drum of "
                            "grains (count), not hand-placed grains")
+    if scene.grains.model == "clumps":  # the scene itself requires the linear law
+        return
     if scene.contact.law not in ("paper", "lammps", "liggghts"):
         raise DrumgenError(f"{scene_path}: contact.law = {scene.contact.law!r} (allowed for "
                            "compare: paper, lammps, liggghts)")
@@ -168,6 +173,10 @@ def run_compare(scene_path: Path, engines: list[str] | str, out: Path,
                            "engine, lammps or liggghts, with the reference)")
     scene = load_scene(scene_path)
     _check_scene(scene, scene_path)
+    if scene.grains.model == "clumps":  # drumgen.compare_clumps: the tiers that apply
+        from drumgen.compare_clumps import run_compare_clumps
+
+        return run_compare_clumps(scene, scene_path, names, tier_list, Path(out))
     if 4 in tier_list:
         from drumgen.crossval.tier4 import jobs as tier4_jobs
 

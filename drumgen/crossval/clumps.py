@@ -3,14 +3,22 @@
 - :func:`applicable_tiers` / :func:`inapplicable_tiers`: which of the four tiers apply to a
   clump scene in an engine, and why.
 - :func:`tier1`: forces and torques of one force evaluation on a packing with seeded random
-  velocities, the reference against LAMMPS (springs: :func:`drumgen.crossval.forces.lammps_tier1`;
-  rigid grains: per-sphere forces of ``fix rigid/small`` against
-  :class:`reference_impl.rigid.RigidClumpSystem` with LAMMPS's own law: m_eff of the bodies and
-  the deck's per-type-pair dashpots). Bound: per grain |ΔF| ≤ 8 ε Σ|F_term|.
+  velocities, the reference against LAMMPS or LIGGGHTS (:func:`force_comparison`). Springs in
+  LAMMPS: the harness's random state and :func:`drumgen.crossval.forces.lammps_reference_forces`;
+  rigid grains in LAMMPS: per-sphere forces of ``fix rigid/small`` against
+  :class:`reference_impl.rigid.RigidClumpSystem` with LAMMPS's own law (m_eff of the bodies and
+  the deck's per-type-pair dashpots); LIGGGHTS's harmonic bonds: the harness's random state and
+  :func:`drumgen.engines.liggghts_crossval.liggghts_reference_forces`; LIGGGHTS's rigid grains
+  (``fix rigid molecule``): per-sphere forces of ``run 0`` against the reference's rigid bodies
+  with the LIGGGHTS deck's very coefficients and body masses in m_eff
+  (:func:`liggghts_rigid_reference_forces`). Bound: per grain |ΔF| ≤ 8 ε Σ|F_term|.
 - :func:`tier3`: a short trajectory step by step, the reference (the scene's translation by
-  :func:`drumgen.engines.reference.build_system`, with LAMMPS's m_eff for rigid grains) against
-  LAMMPS's dumps: the largest |Δx| over the spheres of grains per dumped step, in units of the
-  mean corner radius, against 1e-12 R; the horizon is the first step beyond it.
+  :func:`drumgen.engines.reference.build_system`, with the bodies' m_eff and Richardson's
+  rotation for rigid grains; LIGGGHTS's undamped harmonic bonds for its bonds variant,
+  :func:`liggghts_bonds_system`) against the dumps of LAMMPS (springs or ``fix rigid/small``) or
+  LIGGGHTS (harmonic bonds or ``fix rigid molecule``): the largest |Δx| over the spheres of grains
+  per dumped step, in units of the mean corner radius, against 1e-12 R (rigid grains: 1e-11 R,
+  :data:`TIER3_RIGID_TOLERANCE_R`); the horizon is the first step beyond it.
 
 Each returns a result with ``to_check()`` giving a :class:`drumgen.crossval.checks.Check`.
 """
@@ -20,7 +28,7 @@ from __future__ import annotations
 import contextlib
 import io
 import math
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -34,7 +42,6 @@ from drumgen.crossval.forces import (
     ReferenceForces,
     compare,
     lammps_forces,
-    lammps_tier1,
 )
 from drumgen.errors import DrumgenError
 from drumgen.packing import Packing
@@ -44,10 +51,23 @@ from drumgen.scene import Scene
 #: corner radii (issue 12: 1e-12 R; the spheres model reaches 4.5e-16 R after 1000 steps).
 TIER3_TOLERANCE_R = 1e-12
 
+#: Tier 3 of rigid grains: LAMMPS's fix rigid/small and LIGGGHTS's fix rigid keep each body's
+#: sphere offsets in its principal-axis frame, the reference in the start frame, so the spheres'
+#: positions round differently (a few ulp per step); the contacts amplify that to 1.6e-12 R
+#: (LAMMPS, tests/drumgen/clumps/test_crossval.py) and 1.8e-12 R (LIGGGHTS,
+#: tests/drumgen/clumps/test_liggghts_rigid.py) over 1000 steps of 30 fallen clumps. Ten times
+#: that, far below the 3e-10 R an exact rotation instead of Richardson's gives (O((omega dt)^3)
+#: per step).
+TIER3_RIGID_TOLERANCE_R = 1e-11
+
 TIER1_SOURCE = ("issue 6 bound: per grain 8 eps sum|F_term| (a few roundings per term in both "
                 "codes plus a different summation order)")
 TIER3_SOURCE = ("issue 12: |dx| <= 1e-12 R over the run (both codes compute the same "
                 "operations; what differs is the summation order of contacts and bonds)")
+TIER3_RIGID_SOURCE = ("rigid grains: 10x the measured 1.6e-12 R (LAMMPS) and 1.8e-12 R "
+                      "(LIGGGHTS) over 1000 steps (the engines keep body offsets in the "
+                      "principal-axis frame: a few ulp per step, amplified by the contacts); an "
+                      "exact rotation instead of Richardson's gives 3e-10 R")
 
 
 def _rigid(scene: Scene) -> bool:
@@ -114,15 +134,38 @@ def _tiers(scene: Scene, engine: str) -> dict[int, tuple[bool, str]]:
 
         variant = clump_model(scene)
         if variant == "rigid":
-            t1 = (False, "LIGGGHTS's fix rigid molecule: not compared (its 3D slab bodies have "
-                  "no tier-1 path in this harness yet; the reference's rigid bodies exist)")
-            t3 = (False, "fix rigid molecule runs the 3D slab and another rigid-body "
-                  "integrator: no step-by-step counterpart")
+            if scene.drum.wall == "smooth":
+                t1 = (False, "fix rigid molecule at a smooth wall: fix wall/gran's body-mass "
+                      "m_eff has no reference counterpart in this harness (the clumps' wall is "
+                      "rough)")
+            else:
+                t1 = (True, "fix rigid molecule's per-sphere forces of run 0 (3D slab, every "
+                      "z = 0: no force leaves the plane) against the reference's rigid bodies "
+                      "with the LIGGGHTS deck's coefficients (body masses in m_eff, the "
+                      "dashpots corrected per type pair); bound 8 eps sum|F_term|")
+            if scene.run.integrator != "verlet":
+                t3 = (False, f"run.integrator = {scene.run.integrator!r}: LIGGGHTS runs "
+                      "velocity Verlet only, the reference would run another integrator")
+            elif scene.grains.shape_2d == "disc":
+                t3 = (False, "shape_2d = 'disc': fix rigid molecule's 3D bodies give each "
+                      "sphere 2/5 m r^2 of own inertia, the scene 1/2 m r^2; the bodies turn "
+                      "differently")
+            else:
+                t3 = (True, "fix rigid molecule's 3D slab bodies turn about z only; the "
+                      "reference turns its rigid bodies by Richardson's iteration (as LAMMPS's "
+                      "fix rigid, which LIGGGHTS's is) with the bodies' masses in m_eff")
         else:
             t1 = (True, "LIGGGHTS's own law (harmonic bonds K = alpha/2, no bond damping, "
                   "hooke/stiffness contacts): drumgen.engines.liggghts_crossval")
-            t3 = (False, "the scene's damped springs are not expressible (no damped bond "
-                  "style): trajectories differ from the first step")
+            if scene.run.integrator != "verlet":
+                t3 = (False, f"run.integrator = {scene.run.integrator!r}: LIGGGHTS runs "
+                      "velocity Verlet only, the reference would run another integrator")
+            else:
+                t3 = (True, "LIGGGHTS's own law step by step (harmonic bonds K = alpha/2 with "
+                      "the start state's lengths at rest, no bond damping, hooke/stiffness "
+                      "contacts) against the reference running that law "
+                      "(liggghts_bonds_system); the scene's damped springs are not expressible "
+                      "in LIGGGHTS (fidelity.json), which this tier does not measure")
         return {
             1: t1,
             2: (False, "no clump cases in the harness's tier 2 (see the LAMMPS entry)"),
@@ -210,14 +253,149 @@ def rigid_reference_forces(scene: Scene, packing: Packing) -> ReferenceForces:
                            wall_contacts, 0, 0, 0)
 
 
+def liggghts_rigid_reference_forces(scene: Scene, packing: Packing) -> ReferenceForces:
+    """One setup force evaluation of the reference's rigid grains with the LIGGGHTS deck's law
+    and very coefficients (:func:`drumgen.engines.liggghts_crossval.reference_tables`:
+    ``hooke/stiffness`` kn = Y and gamman per type pair, the dashpots already corrected by
+    :func:`drumgen.engines.liggghts_clumps.rigid_damping_factors`), body masses in m_eff (what
+    ``fix rigid molecule`` hands the pair style), no contacts inside a body (``neigh_modify
+    exclude molecule all``), the rough wall's spheres prescribed; per sphere, with the scales of
+    the bound: the elastic and damping parts of every contact
+    (:func:`drumgen.engines.liggghts_crossval._scales`) plus m g."""
+    from drumgen import derived
+    from drumgen.engines.liggghts_clumps import clump_model
+    from drumgen.engines.liggghts_crossval import _scales, reference_tables
+    from drumgen.physics import active_effects
+    from reference_impl import laws as L
+    from reference_impl.rigid import RigidClumpSystem
+    from reference_impl.system import FREE, PRESCRIBED, Particles, System
+    from reference_impl.walls import RigidRotation
+
+    _require_clumps(scene)
+    if clump_model(scene) != "rigid":
+        raise DrumgenError("tier 1 (liggghts, rigid): grains.clump_body = 'springs' (the bonds "
+                           "variant is drumgen.engines.liggghts_crossval.liggghts_tier1)")
+    if scene.drum.wall == "smooth":
+        raise DrumgenError("tier 1 (liggghts, rigid): drum.wall = 'smooth' (allowed: rough, "
+                           "none; fix wall/gran's body-mass m_eff has no reference counterpart)")
+    eff = active_effects(scene)
+    pair_table, _ = reference_tables(scene, packing)
+    g = packing.grain_mask
+    wall = ~g
+    mass = np.where(wall, np.inf, packing.mass)
+    motion = np.where(wall, PRESCRIBED, FREE).astype(np.int8)
+    x = np.column_stack([packing.x, packing.y])
+    v = np.column_stack([packing.vx, packing.vy])
+    parts = Particles(x=x, radius=packing.radius, mass=mass, v=v, omega=packing.omegaz,
+                      type=packing.type, mol=packing.mol, motion=motion,
+                      inertia_factor=derived.inertia_factor(scene))
+    prescribed = None
+    if wall.any():
+        idx = np.flatnonzero(wall)
+        om = scene.drum.omega if "drum_rotation" in eff else 0.0
+        omega_w = math.copysign(2.0 * math.pi / (2.0 * math.pi / abs(om)), om) if om else 0.0
+        prescribed = RigidRotation(index=idx, x0=x[idx], omega=omega_w)
+    gravity = (0.0, -scene.gravity) if "gravity" in eff else None
+    system = System(parts, contact=pair_table, gravity=gravity, prescribed=prescribed,
+                    skin=0.2 * scene.grains.mean_radius(), rotation=False,
+                    exclude_same_mol=True, order=("pair", "bonds", "wall", "gravity"))
+    rigid = RigidClumpSystem(system, meff="bodies")
+    st = rigid.initial_state()
+    rigid.compute_forces(st, scene.run.dt, setup=True)
+    fx, fy = st.F[0].copy(), st.F[1].copy()
+    b = rigid.bodies
+    body_mass = mass.copy()
+    body_mass[b.atoms] = b.mass[b.body]
+    sf, _stq, pairs, n_wall, _sl, _vi, _nb = _scales(scene, packing, pair_table, None, None,
+                                                    body_mass, None, None, st, L)
+    n = packing.n
+    return ReferenceForces(fx, fy, np.zeros(n), sf, np.zeros(n), pairs, n_wall, 0, 0, 0)
+
+
+@dataclass(frozen=True)
+class ForceData:
+    """One tier-1 force evaluation of a clump scene: the ``variant`` (``springs``, ``rigid`` or
+    LIGGGHTS's ``bonds``), the ``state`` (the packing with the random velocities), the
+    reference's forces ``ref``, the ``engine``'s force dump columns (``forces``, by id) and
+    whether torques are compared (``rotation``)."""
+
+    engine: str
+    variant: str
+    state: Packing
+    ref: ReferenceForces
+    forces: dict[str, np.ndarray]
+    rotation: bool
+
+
+def variant_of(scene: Scene, engine: str) -> str:
+    """The clump variant ``engine`` runs: ``springs`` or ``rigid`` (LAMMPS: the scene's own),
+    ``bonds`` or ``rigid`` (LIGGGHTS: :func:`drumgen.engines.liggghts_clumps.clump_model`)."""
+    if engine == "liggghts":
+        from drumgen.engines.liggghts_clumps import clump_model
+
+        return clump_model(scene)
+    return "rigid" if _rigid(scene) else "springs"
+
+
+def force_comparison(scene: Scene, packing: Packing, work: Path, *, engine: str = "lammps",
+                     seed: int = 0, templates: Path | None = None,
+                     engine_scene: Scene | None = None) -> ForceData:
+    """The reference's and ``engine``'s forces on ``packing`` with seeded random velocities
+    (module docstring). ``engine_scene``: a scene for the engine only (a deliberately wrong
+    coefficient, for the harness's own tests); the reference keeps ``scene``."""
+    from drumgen.crossval.forces import random_state, transition_speed
+    from drumgen.physics import active_effects
+
+    _require_clumps(scene)
+    eng_scene = scene if engine_scene is None else engine_scene
+    variant = variant_of(scene, engine)
+    work = Path(work)
+    if engine == "lammps":
+        if variant == "rigid":
+            state = rigid_random_state(packing, seed)
+            forces = lammps_forces(eng_scene, state, work, templates=templates)
+            return ForceData(engine, variant, state, rigid_reference_forces(scene, state),
+                             forces, False)
+        from drumgen.crossval.forces import lammps_reference_forces
+
+        rotation = "rotation" in active_effects(scene)
+        state = random_state(packing, seed, speeds=SPEED_RANGE,
+                             contact_speed=transition_speed(scene, packing), rotation=rotation)
+        forces = lammps_forces(eng_scene, state, work, templates=templates)
+        return ForceData(engine, variant, state, lammps_reference_forces(scene, state), forces,
+                         rotation)
+    if engine == "liggghts":
+        from drumgen.engines import liggghts_crossval as LC
+
+        if variant == "rigid":
+            state = rigid_random_state(packing, seed)
+            forces = LC.liggghts_forces(eng_scene, state, work, templates=templates)
+            return ForceData(engine, variant, state,
+                             liggghts_rigid_reference_forces(scene, state), forces, False)
+        rotation = "rotation" in active_effects(scene)
+        state = random_state(packing, seed, contact_speed=LC.transition_speed(scene, packing),
+                             rotation=rotation)
+        forces = LC.liggghts_forces(eng_scene, state, work, templates=templates)
+        return ForceData(engine, variant, state, LC.liggghts_reference_forces(scene, state),
+                         forces, rotation)
+    raise DrumgenError(f"engine: {engine!r} (allowed: lammps, liggghts)")
+
+
 @dataclass(frozen=True)
 class Tier1Result:
-    """A tier-1 comparison of a clump scene: the :class:`ForceCheck`, the variant and the
-    engine."""
+    """A tier-1 comparison of a clump scene: the :class:`ForceCheck`, the variant, the engine
+    and the per-grain ratios |ΔF| / (ε Σ|F_term|) and |Δτ| / (ε Σ|τ_term|) (grains only, for
+    the report's histograms; ``state`` labels them)."""
 
     engine: str
     variant: str
     check: ForceCheck
+    force_ratio: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    torque_ratio: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+    @property
+    def state(self) -> str:
+        return f"clumps ({self.variant}), random state"
 
     def to_check(self) -> Any:
         from drumgen.crossval.checks import bound_check
@@ -230,17 +408,17 @@ class Tier1Result:
 
 
 def tier1(scene: Scene, packing: Packing, work: Path, *, seed: int = 0,
-          templates: Path | None = None) -> Tier1Result:
-    """Tier 1 of a clump scene in LAMMPS (module docstring). ``work``: a folder for the deck."""
-    _require_clumps(scene)
-    if not _rigid(scene):
-        return Tier1Result("lammps", "springs",
-                           lammps_tier1(scene, packing, work, seed=seed, templates=templates))
-    state = rigid_random_state(packing, seed)
-    engine = lammps_forces(scene, state, Path(work), templates=templates)
-    ref = rigid_reference_forces(scene, state)
-    return Tier1Result("lammps", "rigid", compare(ref, state, engine, factor=BOUND_FACTOR,
-                                                  rotation=False))
+          templates: Path | None = None, engine: str = "lammps",
+          engine_scene: Scene | None = None) -> Tier1Result:
+    """Tier 1 of a clump scene in ``engine`` (module docstring). ``work``: a folder for the
+    deck; ``engine_scene``: see :func:`force_comparison`."""
+    from drumgen.crossval.tier1 import ratios
+
+    d = force_comparison(scene, packing, work, engine=engine, seed=seed, templates=templates,
+                         engine_scene=engine_scene)
+    chk = compare(d.ref, d.state, d.forces, factor=BOUND_FACTOR, rotation=d.rotation)
+    rf, rt = ratios(d.ref, d.state, d.forces, d.rotation)
+    return Tier1Result(engine, d.variant, chk, rf, rt)
 
 
 # --------------------------------------------------------------------------------------
@@ -264,12 +442,14 @@ class Tier3Result:
     variant: str
     atoms: int
     grains: int
+    engine: str = "lammps"
 
     def summary(self) -> str:
         last = int(self.steps[-1]) if self.steps.size else 0
         hz = "none" if self.horizon is None else f"step {self.horizon}"
-        return (f"tier 3 ({self.variant}, {self.grains} grains, {self.atoms} atoms, {last} "
-                f"steps): worst |dx| = {self.worst:.3g} R; horizon ({self.tolerance:g} R): {hz}")
+        return (f"tier 3 ({self.engine}, {self.variant}, {self.grains} grains, {self.atoms} "
+                f"atoms, {last} steps): worst |dx| = {self.worst:.3g} R; horizon "
+                f"({self.tolerance:g} R): {hz}")
 
     def as_dict(self) -> dict[str, Any]:
         d = asdict(self)
@@ -280,9 +460,10 @@ class Tier3Result:
     def to_check(self) -> Any:
         from drumgen.crossval.checks import bound_check
 
-        return bound_check(3, f"clump trajectory ({self.variant})", ("reference", "lammps"),
+        source = TIER3_RIGID_SOURCE if self.variant == "rigid" else TIER3_SOURCE
+        return bound_check(3, f"clump trajectory ({self.variant})", ("reference", self.engine),
                            "max |dx| / R over the run", self.worst, self.tolerance,
-                           TIER3_SOURCE, horizon=self.horizon, steps=int(self.steps[-1]),
+                           source, horizon=self.horizon, steps=int(self.steps[-1]),
                            grains=self.grains, atoms=self.atoms)
 
 
@@ -296,18 +477,75 @@ def short_scene(scene: Scene, steps: int, dump_every: int) -> Scene:
                                  "columns": ["vx", "vy"]})
 
 
-def reference_positions(scene: Scene, packing: Packing, steps: int, every: int
-                        ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def liggghts_bonds_system(scene: Scene, packing: Packing) -> Any:
+    """The reference's :class:`reference_impl.system.System` of a clump scene with LIGGGHTS's
+    bonds variant and LIGGGHTS's own law: the deck's contact coefficients per type pair
+    (:func:`drumgen.engines.liggghts_crossval.reference_tables`), ``bond_style harmonic``
+    F = 2K (r0 − r) = α (r0 − r) with the deck's rest lengths
+    (:func:`drumgen.engines.liggghts_clumps.bond_table`: the start state's distances) and no bond
+    damping, the rough ring prescribed (``fix move rotate``), gravity; summed in the deck's order
+    (pair, bonds, wall, gravity). The same system as the LIGGGHTS tier 1
+    (:func:`drumgen.engines.liggghts_crossval.liggghts_reference_forces`)."""
+    from drumgen import derived
+    from drumgen.engines.liggghts_clumps import bond_table, clump_model
+    from drumgen.engines.liggghts_crossval import reference_tables
+    from drumgen.physics import active_effects
+    from reference_impl.bonds import Bonds
+    from reference_impl.system import FREE, PRESCRIBED, Particles, System
+    from reference_impl.walls import RigidRotation, SmoothDrum
+
+    _require_clumps(scene)
+    if clump_model(scene) != "bonds":
+        raise DrumgenError(f"LIGGGHTS clump variant {clump_model(scene)!r} (allowed: bonds)")
+    eff = active_effects(scene)
+    pair_table, wall_table = reference_tables(scene, packing)
+    g = packing.grain_mask
+    wall = ~g
+    rotation = "rotation" in eff
+    x = np.column_stack([packing.x, packing.y])
+    parts = Particles(x=x, radius=packing.radius, mass=np.where(wall, np.inf, packing.mass),
+                      v=np.column_stack([packing.vx, packing.vy]),
+                      omega=packing.omegaz if rotation else None, type=packing.type,
+                      mol=packing.mol, motion=np.where(wall, PRESCRIBED, FREE).astype(np.int8),
+                      inertia_factor=derived.inertia_factor(scene))
+    om = scene.drum.omega if "drum_rotation" in eff else 0.0
+    drum = None
+    if scene.drum.wall == "smooth":
+        drum = SmoothDrum(R=scene.drum.radius, omega=om, convention="liggghts_primitive")
+    prescribed = None
+    if wall.any():
+        idx = np.flatnonzero(wall)
+        omega_w = math.copysign(2.0 * math.pi / (2.0 * math.pi / abs(om)), om) if om else 0.0
+        prescribed = RigidRotation(index=idx, x0=x[idx], omega=omega_w)
+    table = bond_table(scene, packing)
+    pos = {int(a): k for k, a in enumerate(packing.id)}
+    bi = np.array([pos[int(a)] for a in table.rows[:, 0]])
+    bj = np.array([pos[int(b)] for b in table.rows[:, 1]])
+    bonds = Bonds.create(bi, bj, table.rest_lengths[table.rows[:, 2] - 1],
+                         2.0 * table.stiffness, np.zeros(bi.size))
+    gravity = (0.0, -scene.gravity) if "gravity" in eff else None
+    return System(parts, contact=pair_table, wall=drum, wall_contact=wall_table,
+                  gravity=gravity, bonds=bonds, prescribed=prescribed,
+                  skin=0.2 * scene.grains.mean_radius(), rotation=rotation,
+                  order=("pair", "bonds", "wall", "gravity"), track_energy=False)
+
+
+def reference_positions(scene: Scene, packing: Packing, steps: int, every: int, *,
+                        engine: str = "lammps") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(steps, x, y) of the reference run of ``scene`` from ``packing`` at multiples of
-    ``every`` (step 0 included); rigid grains as ``fix rigid/small`` computes them (m_eff of
-    the bodies, the orientation turned by Richardson iteration)."""
+    ``every`` (step 0 included), as ``engine`` computes it: rigid grains as ``fix rigid/small``
+    and LIGGGHTS's ``fix rigid`` do (m_eff of the bodies, the orientation turned by Richardson
+    iteration); LIGGGHTS's bonds variant by :func:`liggghts_bonds_system`."""
     from drumgen.engines.reference import build_integrator, build_system
     from reference_impl.simulation import Simulation
 
     rigid = _rigid(scene)
-    system = build_system(scene, packing, track_energy=False,
-                          rigid_meff="bodies" if rigid else "spheres",
-                          rigid_rotation="richardson" if rigid else "exact")
+    if engine == "liggghts" and not rigid:
+        system = liggghts_bonds_system(scene, packing)
+    else:
+        system = build_system(scene, packing, track_energy=False,
+                              rigid_meff="bodies" if rigid else "spheres",
+                              rigid_rotation="richardson" if rigid else "exact")
     sim = Simulation(system, build_integrator(scene))
     out_s, out_x, out_y = [0], [sim.state.x[:, 0].copy()], [sim.state.x[:, 1].copy()]
 
@@ -321,24 +559,31 @@ def reference_positions(scene: Scene, packing: Packing, steps: int, every: int
 
 
 def tier3(scene: Scene, packing: Packing, work: Path, *, steps: int = 1000,
-          dump_every: int = 10, tolerance: float = TIER3_TOLERANCE_R) -> Tier3Result:
-    """Tier 3 of a clump scene: LAMMPS and the reference from ``packing`` for ``steps`` steps,
-    positions compared every ``dump_every`` steps (module docstring). ``work``: the LAMMPS run
-    directory (created)."""
+          dump_every: int = 10, tolerance: float | None = None,
+          engine: str = "lammps") -> Tier3Result:
+    """Tier 3 of a clump scene: ``engine`` (``lammps`` or ``liggghts``) and the reference
+    running that engine's law from ``packing`` for ``steps`` steps, positions compared every
+    ``dump_every`` steps (module docstring). ``work``: the engine's run directory (created).
+    ``tolerance`` (in R): default :data:`TIER3_TOLERANCE_R`, for rigid grains
+    :data:`TIER3_RIGID_TOLERANCE_R`."""
     from drumgen.crossval.runs import frames, run
 
     _require_clumps(scene)
+    if engine not in ("lammps", "liggghts"):
+        raise DrumgenError(f"engine: {engine!r} (allowed: lammps, liggghts)")
+    if tolerance is None:
+        tolerance = TIER3_RIGID_TOLERANCE_R if _rigid(scene) else TIER3_TOLERANCE_R
     if scene.run.integrator != "verlet":
-        raise DrumgenError(f"run.integrator: {scene.run.integrator!r} (tier 3 against LAMMPS "
+        raise DrumgenError(f"run.integrator: {scene.run.integrator!r} (tier 3 against {engine} "
                            "needs velocity Verlet)")
     short = short_scene(scene, steps, dump_every)
     with contextlib.redirect_stderr(io.StringIO()):
-        manifest = run("lammps", short, Path(work), packing)
+        manifest = run(engine, short, Path(work), packing)
     fr = frames(Path(work), manifest, columns=("x", "y"))
     order = np.argsort(packing.id)
     if not np.array_equal(fr.id, packing.id[order]):
-        raise DrumgenError("tier 3: LAMMPS's dump has other atom ids than the packing")
-    r_steps, rx, ry = reference_positions(short, packing, steps, dump_every)
+        raise DrumgenError(f"tier 3: {engine}'s dump has other atom ids than the packing")
+    r_steps, rx, ry = reference_positions(short, packing, steps, dump_every, engine=engine)
     common = np.intersect1d(fr.step, r_steps)
     ke = np.searchsorted(fr.step, common)
     kr = np.searchsorted(r_steps, common)
@@ -351,21 +596,28 @@ def tier3(scene: Scene, packing: Packing, work: Path, *, steps: int = 1000,
     return Tier3Result(
         steps=common, dx_over_R=per_step, worst=worst,
         horizon=int(common[over[0]]) if over.size else None, tolerance=tolerance,
-        passed=bool(over.size == 0), variant="rigid" if _rigid(scene) else "springs",
-        atoms=packing.n, grains=int(np.unique(packing.mol[packing.mol > 0]).size))
+        passed=bool(over.size == 0), variant=variant_of(scene, engine),
+        atoms=packing.n, grains=int(np.unique(packing.mol[packing.mol > 0]).size),
+        engine=engine)
 
 
 __all__ = [
     "EPS",
+    "TIER3_RIGID_TOLERANCE_R",
     "TIER3_TOLERANCE_R",
+    "ForceData",
     "Tier1Result",
     "Tier3Result",
     "applicable_tiers",
+    "force_comparison",
     "inapplicable_tiers",
+    "liggghts_bonds_system",
+    "liggghts_rigid_reference_forces",
     "reference_positions",
     "rigid_random_state",
     "rigid_reference_forces",
     "short_scene",
     "tier1",
     "tier3",
+    "variant_of",
 ]

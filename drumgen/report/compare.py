@@ -104,6 +104,12 @@ def build(res: Results) -> Document:
           "statistic over its critical value). An `underpowered` check could not tell a "
           "wrong engine from a right one (the engine with μ halved was not rejected: power "
           "t/t* ≤ 1) and counts as not passed.")
+    applicability = res.applicability  # clump scenes: drumgen.compare_clumps
+    if applicability:
+        doc.h(2, "Tiers that apply")
+        doc.p("Every selected tier per deck engine: whether it ran for this scene and why "
+              "(a tier that does not apply is listed here, not skipped).")
+        doc.table(["tier", "engine", "applies", "why"], applicability)
     bad = [c for c in res.checks if not c.passed]
     if bad:
         doc.h(2, "Checks that did not pass")

@@ -33,9 +33,9 @@ def test_applicable_tiers_say_why() -> None:
         assert all(isinstance(v, str) and v for v in tiers.values())
     assert "Richardson" in C.applicable_tiers(rigid)[3]
     lig = C.applicable_tiers(springs, "liggghts")
-    assert set(lig) == {1, 4}
-    assert "no damped bond" in C.inapplicable_tiers(springs, "liggghts")[3]
-    assert set(C.applicable_tiers(rigid, "liggghts")) == {4}
+    assert set(lig) == {1, 3, 4}
+    assert "harmonic bonds" in C.applicable_tiers(springs, "liggghts")[3]
+    assert set(C.applicable_tiers(rigid, "liggghts")) == {1, 3, 4}
     gear = cs.small_drum(30, run__integrator="gear")
     assert 3 not in C.applicable_tiers(gear, "lammps")
     with pytest.raises(ValueError, match=r"grains\.model"):

@@ -163,29 +163,57 @@ def test_wall_drags_in_the_sense_of_omega(wall: str, omega: float, tmp_path: Pat
 
 
 def test_resume_continues_an_interrupted_run(tmp_path: Path) -> None:
-    """A run interrupted after its restart at step 400 (a user template's ``quit`` at 450) is
-    continued by resume=True to the end; the dump then equals an uninterrupted run's (LAMMPS
-    restarts granular pairs without history exactly)."""
-    scene = scene_of("small", 600, outputs__dump_every=100, run__checkpoint_every=200)
-    pk = make_packing(scene)
+    """A run from the settled bed (grains in damped contact), interrupted after its restart at
+    step 400 (a user template's ``quit`` at 450), is continued by resume=True to the end.
+
+    The resumed dump equals, bit for bit, a run split at the checkpoint in one process
+    (``run 400 upto`` then ``run 600 upto``): the restart file carries the whole state. It is
+    not bitwise equal to one uninterrupted ``run 600`` after the checkpoint, and must not be
+    claimed to be: LAMMPS runs its setup at every run start, whose force evaluation sees the
+    full-step velocities v(n) where a continuing run's force at step n saw v(n - 1/2), so every
+    dashpot force changes once by gamma m_eff (dt/2) a(n) (read_restart's docs: granular pair
+    styles do not restart exactly). Up to the checkpoint both runs are the same run."""
+    from drumgen.settle import start_state
+
+    scene = scene_of("small", 600, settle=True, outputs__dump_every=100,
+                     run__checkpoint_every=200, outputs__columns=["vx", "vy", "omegaz"])
+    pk = start_state(scene)
     full = _run(scene, tmp_path / "full", packing=pk)
-    user = tmp_path / "tpl" / "lammps"
-    user.mkdir(parents=True)
-    (user / "in.drum.j2").write_text(
-        '{% extends "lammps/base.j2" %}\n{% block run %}\n'
-        "restart 200 restart.a.drum restart.b.drum\nrun 450 upto\nquit\n{% endblock %}\n")
-    cut = _run(scene, tmp_path / "cut", templates=tmp_path / "tpl", packing=pk)
+    restart = f"restart 200 {lammps.RESTART_FILES[0]} {lammps.RESTART_FILES[1]}\n"
+    templates = {}
+    for name, block in (("cut", "run 450 upto\nquit\n"),
+                        ("split", "run 400 upto\nrun 600 upto\n")):
+        user = tmp_path / f"tpl-{name}" / "lammps"
+        user.mkdir(parents=True)
+        (user / "in.drum.j2").write_text(
+            '{% extends "lammps/base.j2" %}\n{% block run %}\n' + restart + block
+            + "{% endblock %}\n")
+        templates[name] = user.parent
+    split = _run(scene, tmp_path / "split", templates=templates["split"], packing=pk)
+    cut = _run(scene, tmp_path / "cut", templates=templates["cut"], packing=pk)
     assert cut["completed"] is False
     resumed = _run(scene, tmp_path / "cut", resume=True, packing=pk)
     assert resumed["completed"]
     assert resumed["steps"] == 600
     assert resumed["resumed_from"] == [400]
-    with dumps.read(tmp_path / "full" / full["dumps"][0]) as a, \
+    cols = ("x", "y", "vx", "vy", "omegaz")
+    with dumps.read(tmp_path / "split" / split["dumps"][0]) as a, \
             dumps.read(tmp_path / "cut" / resumed["dumps"][0]) as b:
         assert list(a.steps) == list(b.steps) == [0, 100, 200, 300, 400, 500, 600]
         for fa, fb in zip(a, b, strict=True):
-            for c in ("x", "y", "vx", "vy", "omegaz"):
+            for c in cols:
                 assert np.array_equal(np.asarray(fa[c]), np.asarray(fb[c])), (fa.step, c)
+    with dumps.read(tmp_path / "full" / full["dumps"][0]) as a, \
+            dumps.read(tmp_path / "cut" / resumed["dumps"][0]) as b:
+        frames = {int(fa.step): (fa, fb) for fa, fb in zip(a, b, strict=True)}
+        for step in (0, 100, 200, 300, 400):
+            fa, fb = frames[step]
+            for c in cols:
+                assert np.array_equal(np.asarray(fa[c]), np.asarray(fb[c])), (step, c)
+        fa, fb = frames[600]
+        # the bed is in contact and dragged by the wall: the setup's dashpot change shows
+        assert np.abs(np.asarray(fa["vx"])).max() > 0.0
+        assert any(not np.array_equal(np.asarray(fa[c]), np.asarray(fb[c])) for c in cols)
 
 
 def test_resume_without_restart_file_is_a_one_line_error(tmp_path: Path) -> None:
