@@ -31,14 +31,13 @@ def ring_count(scene: Scene) -> int:
     return max(3, round(2 * math.pi * ring / scene.drum.ring_spacing))
 
 
-def pocket_radius(scene: Scene, radius: np.ndarray | float) -> np.ndarray:
-    """ρ_pocket(R) of the module docstring (m) for grain spheres of radius ``radius`` (m):
-    the largest distance from the drum axis at which a sphere of that radius rests against the
-    rough wall without overlap; ``inf`` where it would pass between two wall spheres."""
-    r_w = scene.drum.wall_sphere_radius
-    assert r_w is not None
-    ring = scene.drum.radius + r_w
-    half = math.pi / ring_count(scene)
+def pocket_radius_of(ring_radius: float, wall_radius: float, count: int,
+                     radius: np.ndarray | float) -> np.ndarray:
+    """ρ_pocket(R) of the module docstring (m): ring of ``count`` wall spheres of radius
+    ``wall_radius`` (m) with centres on the circle ``ring_radius`` (m); grain spheres of radius
+    ``radius`` (m). ``inf`` where the grain would pass between two wall spheres."""
+    ring, r_w = ring_radius, wall_radius
+    half = math.pi / count
     reach = np.asarray(radius, float) + r_w
     lateral = ring * math.sin(half)
     inside = reach**2 - lateral**2
@@ -46,6 +45,15 @@ def pocket_radius(scene: Scene, radius: np.ndarray | float) -> np.ndarray:
     ok = inside > 0
     out[ok] = ring * math.cos(half) - np.sqrt(inside[ok])
     return out
+
+
+def pocket_radius(scene: Scene, radius: np.ndarray | float) -> np.ndarray:
+    """ρ_pocket(R) (m) of the scene's rough wall for grain spheres of radius ``radius`` (m):
+    the largest distance from the drum axis at which a sphere of that radius rests against the
+    rough wall without overlap; ``inf`` where it would pass between two wall spheres."""
+    r_w = scene.drum.wall_sphere_radius
+    assert r_w is not None
+    return pocket_radius_of(scene.drum.radius + r_w, r_w, ring_count(scene), radius)
 
 
 def outer_limit(scene: Scene, radius: np.ndarray | float) -> np.ndarray:

@@ -17,15 +17,31 @@ quantity:
 
        KE(t) ≤ (1 + ε_rel) [KE(0) + E_el(0) + (PE(0) − PE(t)) + W_wall(t)] + ε_abs
 
-   with E_el(0) the elastic energy of the initial overlaps (2/5 Y ξ^{5/2} for the Hertz laws,
-   ½ Y ξ² for the linear law, the wall's Y for wall contacts), PE = Σ m g y (gravity along −y),
-   and W_wall the work of a moving wall: the energy ledger's exact value where the engine keeps
-   one (the reference), else a bound integrated over the watched states by the trapezoid rule,
-   P_wall ≤ |Ω| R_w Σ c |F_n| over wall contacts (smooth wall: c = μ_wall, only friction does
-   work on a wall moving tangentially; rough wall: c = 1 + μ_wall, R_w the ring radius), |F_n|
-   from the state's overlaps and normal velocities (elastic + dashpot), times
-   :data:`WALL_WORK_SAFETY` for the sampling. A drum at rest does no work (W_wall = 0).
-   ε_rel = :data:`ENERGY_REL_TOL`; ε_abs = :data:`ENERGY_ABS_FRACTION` × E_scale,
+   with E_el(0) the elastic energy stored at the start (:func:`initial_elastic_energy`): the
+   contacts' (:func:`contact_energy`: 2/5 Y ξ^{5/2} for the Hertz laws, ½ Y ξ² for the linear
+   law, the wall's Y for wall contacts; for deformable clumps also the contacts between spheres
+   of one grain, which the engines keep) and the clump springs' (:func:`spring_energy`:
+   ½ α (r − C)², rest lengths C from each grain's rest shape, :func:`clump_springs`, as the
+   engines set them); PE = Σ m g y (gravity along −y); and W_wall the work of a moving wall:
+   the energy ledger's exact value where the engine keeps one (the reference), else a bound
+   integrated over the watched states by the trapezoid rule, P_wall ≤ |Ω| R_w Σ c |F_n| over
+   wall contacts (smooth wall: c = μ_wall, only friction does work on a wall moving
+   tangentially; rough wall: c = 1 + μ_wall, R_w the ring radius), |F_n| from the state's
+   overlaps and normal velocities (elastic + dashpot), times :data:`WALL_WORK_SAFETY` for the
+   sampling. A drum at rest does no work (W_wall = 0). Every other term of the energy balance
+   (elastic energy at t, dissipation) is ≥ 0, so the inequality holds for an exact integration.
+
+   ε_rel = :data:`ENERGY_REL_FLOOR` + ε_int(ω dt) (:func:`integrator_energy_error`), the
+   integrator's bounded energy error at the run's dt, with ω the dt guard's stiffest mode (the
+   largest ``spring`` rate of :func:`drumgen.physics.critical_time_step` on the start state):
+   velocity Verlet conserves a shadow energy exactly on a linear mode, H̃ = ½ m v² + ½ k x²
+   (1 − (ω dt)²/4), so the true energy oscillates between H̃ and H̃ / (1 − (ω dt)²/4); a contact
+   that opens at another phase than it closed keeps up to half that range,
+   ε_int = (ω dt)² / (8 (1 − (ω dt)²/4)) ≈ (ω dt)²/8, of the energy it held (bounded by the
+   budget). Gear: (ω dt)²/8 inside its stability interval (an upper estimate: its measured
+   per-collision gains are below it). Beyond the integrator's interval (ω dt ≥ c_spring: a
+   run forced past the guard) the error is unbounded and ε_int = 0.
+   ε_abs = :data:`ENERGY_ABS_FRACTION` × E_scale,
    E_scale = KE(0) + E_el(0) + M g 2 R_drum + ½ M (Ω R_drum)² (+ :data:`ENERGY_FLOOR_J`).
 
 For the deck engines (LAMMPS, LIGGGHTS) :class:`EngineMonitor` follows the run from its output:
@@ -67,9 +83,11 @@ OVERLAP_FRACTION = 0.25
 #: overlap deeper than the pair limit above.
 WALL_FRACTION = 0.25
 
-#: Relative tolerance of the energy check: an integrator's energy error at a stable dt is
-#: O((ω dt)²) ≪ 1 %; a gain of 1 % of the whole budget is an instability, not round-off.
-ENERGY_REL_TOL = 0.01
+#: Relative tolerance of the energy check on top of the integrator's own bounded error
+#: (:func:`integrator_energy_error`): what that term does not cover — contacts deeper (stiffer)
+#: than the guard's linearisation, the deck engines' approximations of the laws. A gain of
+#: 1 % of the whole budget beyond the integrator's error is an instability, not round-off.
+ENERGY_REL_FLOOR = 0.01
 
 #: Absolute tolerance of the energy check, as a fraction of the energy scale (round-off of sums
 #: of ~1e3 terms of that scale is ~1e-13 of it; 1e-9 leaves a wide margin).
@@ -99,12 +117,13 @@ class WatchStop(Exception):
 
 @dataclass(frozen=True)
 class Thresholds:
-    """The watch's limits (see the module docstring): fractions of a radius, relative and
-    absolute energy tolerances, the wall-work safety factor."""
+    """The watch's limits (see the module docstring): fractions of a radius, the relative
+    energy tolerance's floor (the integrator's term is added per run), the absolute energy
+    tolerance, the wall-work safety factor."""
 
     overlap_fraction: float = OVERLAP_FRACTION
     wall_fraction: float = WALL_FRACTION
-    energy_rel_tol: float = ENERGY_REL_TOL
+    energy_rel_floor: float = ENERGY_REL_FLOOR
     energy_abs_fraction: float = ENERGY_ABS_FRACTION
     energy_floor_J: float = ENERGY_FLOOR_J
     wall_work_safety: float = WALL_WORK_SAFETY
@@ -131,6 +150,20 @@ class Geometry:
     inertia_factor: float
     ring_radius: float
     wall_types: tuple[int, ...]
+    wall_sphere_radius: float = 0.0
+    ring_count: int = 0
+
+    def outer_limit(self, radius: np.ndarray) -> np.ndarray:
+        """The contact-free outer limit (m) of grain centres of radius ``radius`` (m): R − R_i
+        for the smooth wall, the bottom of the pockets between wall spheres for the rough one
+        (:mod:`drumgen.rough_wall`; ``inf`` where a grain fits through a gap)."""
+        smooth = self.drum_radius - radius
+        if self.wall != "rough" or self.ring_count == 0:
+            return smooth
+        from drumgen.rough_wall import pocket_radius_of
+
+        return np.maximum(smooth, pocket_radius_of(self.ring_radius, self.wall_sphere_radius,
+                                                   self.ring_count, radius))
 
     @classmethod
     def from_scene(cls, scene: Scene, box: np.ndarray, wall_types: tuple[int, ...] = ()
@@ -140,10 +173,14 @@ class Geometry:
         eff = physics.active_effects(scene)
         wc = scene.drum.wall_contact
         c = scene.contact
-        ring = 0.0
+        ring, r_w, count = 0.0, 0.0, 0
         if scene.drum.wall == "rough":
+            from drumgen.rough_wall import ring_count
+
             assert scene.drum.wall_sphere_radius is not None
-            ring = scene.drum.radius + scene.drum.wall_sphere_radius
+            r_w = scene.drum.wall_sphere_radius
+            ring = scene.drum.radius + r_w
+            count = ring_count(scene)
         return cls(
             drum_radius=scene.drum.radius, wall=scene.drum.wall,
             omega=scene.drum.omega if eff.has("drum_rotation") else 0.0,
@@ -154,7 +191,8 @@ class Geometry:
             wall_gamma_n=wc.gamma_n if (wc is not None and eff.has("normal_damping")) else 0.0,
             wall_mu=wc.mu if (wc is not None and eff.has("wall_tangential_force")) else 0.0,
             inertia_factor=derived.inertia_factor(scene), ring_radius=ring,
-            wall_types=tuple(int(t) for t in wall_types),
+            wall_types=tuple(int(t) for t in wall_types), wall_sphere_radius=r_w,
+            ring_count=count,
         )
 
 
@@ -163,10 +201,108 @@ class Geometry:
 # --------------------------------------------------------------------------------------
 
 
-def _elastic(youngs: float, xi: np.ndarray, linear: bool) -> np.ndarray:
-    """Stored elastic energy (J) at overlap ξ (m): ½ Y ξ² (linear) or 2/5 Y ξ^{5/2} (Hertz)."""
-    xi = np.maximum(xi, 0.0)
+def contact_energy(youngs: float, xi: np.ndarray, linear: bool) -> np.ndarray:
+    """Stored elastic energy (J) of contacts at overlap ξ (m, ≤ 0: no contact): ½ Y ξ² for
+    the linear law (Y in N/m), 2/5 Y ξ^{5/2} for the Hertz laws (Y in N/m^1.5)."""
+    xi = np.maximum(np.asarray(xi, dtype=float), 0.0)
     return 0.5 * youngs * xi**2 if linear else 0.4 * youngs * xi**2.5
+
+
+_elastic = contact_energy
+
+
+def spring_energy(alpha: np.ndarray | float, r: np.ndarray, rest: np.ndarray) -> np.ndarray:
+    """Stored elastic energy (J) of clump springs: ½ α (r − C)² with α (N/m), length r (m) and
+    rest length C (m) (:class:`reference_impl.bonds.Bonds`, LAMMPS's bpm/spring)."""
+    r = np.asarray(r, dtype=float)
+    return 0.5 * np.asarray(alpha, dtype=float) * (r - np.asarray(rest, dtype=float)) ** 2
+
+
+@dataclass(frozen=True)
+class Springs:
+    """The clump springs of a packing: atom indices ``i``, ``j`` (packing order), rest lengths
+    ``rest`` C (m) and spring constant ``alpha`` (N/m)."""
+
+    i: np.ndarray
+    j: np.ndarray
+    rest: np.ndarray
+    alpha: float
+
+    def energy(self, x: np.ndarray, y: np.ndarray) -> float:
+        """Σ ½ α (r − C)² (J) at positions x, y (m, packing order)."""
+        dx, dy = x[self.i] - x[self.j], y[self.i] - y[self.j]
+        return float(spring_energy(self.alpha, np.sqrt(dx * dx + dy * dy), self.rest).sum())
+
+
+SPRING_RESTS = ("rest_shape", "start")
+
+
+def clump_springs(scene: Scene, packing: Packing, rest: str = "rest_shape") -> Springs | None:
+    """The eight springs of every deformable clump (``grains.clump_body = "springs"``) of
+    ``packing``; None without springs (spheres, rigid clumps, or the bonds effect off).
+    Rest lengths C = √(dx dx + dy dy) of (``rest``) ``"rest_shape"``: each grain rebuilt at its
+    rest shape (:func:`drumgen.engines.lammps_data.rest_shape`; the reference and LAMMPS's
+    bpm/spring), or ``"start"``: the packing's own distances (LIGGGHTS's harmonic bonds,
+    :func:`drumgen.engines.liggghts_clumps.bond_table`: no spring energy at the start)."""
+    if rest not in SPRING_RESTS:
+        raise DrumgenError(f"watch: spring rest lengths {rest!r} (allowed: "
+                           f"{', '.join(SPRING_RESTS)})")
+    from drumgen import physics
+
+    if scene.grains.model != "clumps" or scene.grains.clump_body == "rigid":
+        return None
+    if not physics.active_effects(scene).has("bonds"):
+        return None
+    assert scene.bonds is not None
+    from drumgen.engines.lammps_data import rest_shape
+    from drumgen.packing import CLUMP_BONDS
+
+    xr, yr = rest_shape(scene, packing) if rest == "rest_shape" else (packing.x, packing.y)
+    ii: list[int] = []
+    jj: list[int] = []
+    for m in np.unique(packing.mol[packing.mol > 0]):
+        members = np.flatnonzero(packing.mol == m)
+        members = members[np.argsort(packing.id[members], kind="stable")]
+        for a, b, _frac in CLUMP_BONDS:
+            ii.append(int(members[a]))
+            jj.append(int(members[b]))
+    i, j = np.array(ii, np.int64), np.array(jj, np.int64)
+    dx, dy = xr[i] - xr[j], yr[i] - yr[j]
+    return Springs(i=i, j=j, rest=np.sqrt(dx * dx + dy * dy), alpha=float(scene.bonds.alpha))
+
+
+def integrator_energy_error(method: str, omega_dt: float, interval: float) -> float:
+    """The integrator's bounded relative energy error ε_int at ω dt = ``omega_dt`` on a mode of
+    frequency ω, for ``method`` (``verlet``, ``gear4``-``gear6``) with spring stability
+    interval ``interval`` (ω dt ≤ c):
+
+    - velocity Verlet: on x'' = −ω² x it conserves H̃ = ½ v² + ½ ω² x² (1 − (ω dt)²/4)
+      exactly (the shadow Hamiltonian), so E = ½ v² + ½ ω² x² runs between H̃ and
+      H̃ / (1 − (ω dt)²/4); half that range, (ω dt)² / (8 (1 − (ω dt)²/4)) ≈ (ω dt)²/8, is what
+      a contact that opens at another phase than it closed can keep;
+    - Gear: (ω dt)²/8, the same leading term as an upper estimate (Gear conserves no shadow
+      energy; its per-collision gains on a Hertz pair are below it: measured 0.29 % at
+      ω dt = 0.3 against 1.1 %, tests/drumgen/test_watch_budget.py);
+    - 0 at or beyond the interval: the error grows without bound there and no allowance is
+      made."""
+    z = float(omega_dt)
+    if not math.isfinite(z) or z <= 0.0 or z >= interval:
+        return 0.0
+    if method == "verlet":
+        return z * z / (8.0 * (1.0 - 0.25 * z * z))
+    return z * z / 8.0
+
+
+def initial_elastic_energy(scene: Scene, packing: Packing) -> dict[str, float]:
+    """Elastic energy (J) stored in ``packing`` as the watch counts it: ``contacts`` (pairs,
+    wall spheres, the smooth wall; contacts inside a deformable clump included), ``springs``
+    (:func:`clump_springs`) and their ``total``."""
+    w = Watch(scene, packing, guard=_NO_GUARD)
+    return {"contacts": w.eel0_contacts, "springs": w.eel0_springs, "total": w.eel0}
+
+
+#: Tells :class:`Watch` not to evaluate the dt guard (no integrator term).
+_NO_GUARD = object()
 
 
 def _normal_force(youngs: float, xi: np.ndarray, linear: bool) -> np.ndarray:
@@ -219,11 +355,16 @@ class Watch:
     """Checks states of one run against its start state (``start``: the packing the run begins
     from). :meth:`check` returns the first violation as a one-line message (and keeps it in
     ``failure``), or None. ``wall_work_J`` passed to :meth:`check` (an engine's exact ledger)
-    replaces the sampled wall-work bound."""
+    replaces the sampled wall-work bound. ``guard``: the dt guard's report on ``start``
+    (:func:`drumgen.physics.critical_time_step`; computed when None) for the integrator term
+    of the energy tolerance. ``spring_rest``: where the engine's clump springs take their rest
+    lengths (:func:`clump_springs`)."""
 
     scene: Scene
     start: Packing
     thresholds: Thresholds = field(default_factory=Thresholds)
+    guard: Any = None
+    spring_rest: str = "rest_shape"
     failure: str | None = None
     states: int = 0
     energy_checked: bool = False
@@ -251,15 +392,43 @@ class Watch:
                        mass=self._mass, x=np.asarray(pk.x, float), y=np.asarray(pk.y, float),
                        vx=np.asarray(pk.vx, float), vy=np.asarray(pk.vy, float),
                        omegaz=np.asarray(pk.omegaz, float))
+        self._springs = clump_springs(self.scene, pk, self.spring_rest)
+        self._intra = self._springs is not None  # deformable clumps keep contacts inside
         self.ke0 = self._kinetic(init)[0]
-        self.eel0 = self._elastic_energy(init)
+        self.eel0_contacts = self._elastic_energy(init)
+        self.eel0_springs = (self._springs.energy(init.x, init.y) if self._springs is not None
+                             else 0.0)
+        self.eel0 = self.eel0_contacts + self.eel0_springs
         self.pe0 = self._potential(init)
         self.e_scale = (self.ke0 + self.eel0 + self._m_total * g.gravity * 2.0 * g.drum_radius
                         + 0.5 * self._m_total * (g.omega * g.drum_radius) ** 2)
         th = self.thresholds
         self.e_abs = th.energy_abs_fraction * self.e_scale + th.energy_floor_J
+        self._set_energy_tolerance()
         if g.omega != 0.0 and g.wall != "none":
             self.wall_work = "sampled bound"
+
+    def _set_energy_tolerance(self) -> None:
+        """ε_rel = floor + ε_int(ω dt), ω the guard's stiffest mode at the scene's dt."""
+        from drumgen import physics
+
+        method = physics.integrator_key(self.scene)
+        dt = float(self.scene.run.dt)
+        self.integrator = method
+        self.omega_max = math.nan
+        self.omega_dt = math.nan
+        self.spring_interval = physics.stability_interval(method, "spring")
+        self.integrator_error = 0.0
+        if self.guard is not _NO_GUARD:
+            rep = self.guard if self.guard is not None else physics.critical_time_step(
+                self.scene, self.start)
+            springs = [lim.rate for lim in rep.limits if lim.kind == "spring"]
+            if springs:
+                self.omega_max = float(max(springs))
+                self.omega_dt = self.omega_max * dt
+                self.integrator_error = integrator_energy_error(method, self.omega_dt,
+                                                                self.spring_interval)
+        self.energy_rel_tol = self.thresholds.energy_rel_floor + self.integrator_error
 
     # ------------------------------------------------------------------ quantities
     def _kinetic(self, a: _Arrays) -> tuple[float, int | None]:
@@ -291,14 +460,15 @@ class Watch:
         idx = np.flatnonzero(self._grain & (xi > 0))
         return idx, xi[idx]
 
-    def _contact_pairs(self, a: _Arrays) -> tuple[np.ndarray, np.ndarray]:
-        """Touching pairs that count (not inside one clump, not two wall spheres) and overlaps."""
+    def _contact_pairs(self, a: _Arrays, intra: bool = False) -> tuple[np.ndarray, np.ndarray]:
+        """Touching pairs that count (not two wall spheres; not inside one clump unless
+        ``intra``) and their overlaps (m)."""
         pairs = _pairs(a.x, a.y, a.radius)
         if pairs.size:
             i, j = pairs[:, 0], pairs[:, 1]
             same = (self._mol[i] == self._mol[j]) & (self._mol[i] > 0)
             walls = ~self._grain[i] & ~self._grain[j]
-            pairs = pairs[~same & ~walls]
+            pairs = pairs[~walls] if intra else pairs[~same & ~walls]
         if pairs.size == 0:
             return pairs, np.zeros(0)
         i, j = pairs[:, 0], pairs[:, 1]
@@ -306,8 +476,9 @@ class Watch:
         return pairs, xi
 
     def _elastic_energy(self, a: _Arrays) -> float:
+        """Elastic energy (J) of the contacts of state ``a`` (inside deformable clumps too)."""
         g = self.geometry
-        pairs, xi = self._contact_pairs(a)
+        pairs, xi = self._contact_pairs(a, intra=self._intra)
         e = 0.0
         if pairs.size:
             wall_pair = ~self._grain[pairs[:, 0]] | ~self._grain[pairs[:, 1]]
@@ -421,12 +592,14 @@ class Watch:
                         f"[{_fmt(box[1, 0])}, {_fmt(box[1, 1])}] m")
         else:
             d = np.hypot(a.x, a.y)
-            limit = g.drum_radius - a.radius + th.wall_fraction * a.radius
+            limit = g.outer_limit(a.radius) + th.wall_fraction * a.radius
             beyond = grain & (d > limit)
             if beyond.any():
                 k = int(np.flatnonzero(beyond)[0])
+                rest = ("R_drum - R_i" if g.wall != "rough" else
+                        "the rough wall's pocket bottom for R_i")
                 return (f"grain {int(a.id[k])}: distance from the drum axis {_fmt(d[k])} m > "
-                        f"R_drum - R_i + {th.wall_fraction:g} R_i = {_fmt(limit[k])} m "
+                        f"{rest} + {th.wall_fraction:g} R_i = {_fmt(limit[k])} m "
                         "(outside the drum)")
         pairs, xi = self._contact_pairs(a)
         if pairs.size:
@@ -460,12 +633,14 @@ class Watch:
             w = th.wall_work_safety * self._w_est
         released = self.pe0 - self._potential(a)
         budget = self.ke0 + self.eel0 + released + w
-        limit = (1.0 + th.energy_rel_tol) * budget + self.e_abs
+        limit = (1.0 + self.energy_rel_tol) * budget + self.e_abs
         if ke > limit:
             who = f"grain {fastest}" if fastest is not None else "all grains"
             return (f"{who}: kinetic energy {_fmt(ke)} J > work bound {_fmt(limit)} J (initial "
-                    f"KE {_fmt(self.ke0)} + elastic {_fmt(self.eel0)} + potential released "
-                    f"{_fmt(released)} + wall work {_fmt(w)} J; {who} carries the most)")
+                    f"KE {_fmt(self.ke0)} + elastic {_fmt(self.eel0)} (springs "
+                    f"{_fmt(self.eel0_springs)}) + potential released {_fmt(released)} + wall "
+                    f"work {_fmt(w)} J, times 1 + {self.energy_rel_tol:.3g}; {who} carries the "
+                    "most)")
         return None
 
     def check_thermo(self, step: int | None, values: Mapping[str, float]) -> str | None:
@@ -492,7 +667,17 @@ class Watch:
             "checks": checks,
             "thresholds": th,
             "energy_budget_J": {"kinetic0": self.ke0, "elastic0": self.eel0,
-                                "abs_tol": self.e_abs},
+                                "elastic0_contacts": self.eel0_contacts,
+                                "elastic0_springs": self.eel0_springs,
+                                "spring_rest": self.spring_rest, "abs_tol": self.e_abs},
+            "energy_tolerance": {
+                "rel_tol": self.energy_rel_tol, "floor": self.thresholds.energy_rel_floor,
+                "integrator_term": self.integrator_error, "integrator": self.integrator,
+                "omega_max_rad_per_s": self.omega_max, "omega_dt": self.omega_dt,
+                "spring_interval": self.spring_interval,
+                "formula": ("floor + (omega dt)^2 / (8 (1 - (omega dt)^2/4)) (velocity Verlet) "
+                            "or (omega dt)^2/8 (Gear) for omega dt below the spring interval, "
+                            "else floor; omega: the dt guard's stiffest spring rate")},
             "wall_work": self.wall_work,
             "states_checked": self.states,
             "last_step": self.last_step,

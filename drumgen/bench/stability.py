@@ -8,12 +8,14 @@ every row, and the named figure of the case is computed from the run's dump
 (:mod:`drumgen.bench.stability_figures`).
 
 One row per case × engine × integrator: ``case, engine, integrator, outcome, expected, figure,
-figure_expected, passed`` (+ ``dt_s, steps, wall_s, detail``). ``outcome`` is ``stable`` (the
-run completed and the watch saw nothing), ``refused`` (the dt guard), ``rejected`` (scene
-validation), ``not_applicable`` (the engine cannot express the row) or ``unstable`` (the watch
-or the engine stopped the run); ``passed``: outcome as expected and the figure within its
-tolerance. Written to DIR: ``stability.csv``, ``stability.md``, ``stability.json``; run
-directories under ``DIR/runs/``.
+figure_expected, passed`` (+ ``figure_ratio``: the figure over its limit, ≤ 1 within it, NaN
+where the row has no numeric figure; ``dt_s, steps, wall_s, detail``). ``outcome`` is
+``stable`` (the run completed and the watch saw nothing), ``refused`` (the dt guard),
+``rejected`` (scene validation), ``not_applicable`` (the engine cannot express the row) or
+``unstable`` (the watch or the engine stopped the run); ``passed``: outcome as expected and
+the figure within its tolerance. Written to DIR: ``stability.csv``, ``stability.md``,
+``stability.json`` and ``summary.md`` (:func:`summary_markdown`: per case the rows, how many
+passed and the worst figure against its expected value); run directories under ``DIR/runs/``.
 
 Default size: CI (``full=False``); ``full=True`` runs the full sizes (case 5 at every degree,
 case 6 with 200 discs for 1e6 steps). Rows run in parallel on ``$DRUMGEN_BENCH_WORKERS``
@@ -51,8 +53,9 @@ from drumgen.bench.stability_cases import (
 TABLE_CSV = "stability.csv"
 TABLE_MD = "stability.md"
 RESULT_JSON = "stability.json"
+SUMMARY_MD = "summary.md"
 COLUMNS = ("case", "engine", "integrator", "outcome", "expected", "figure", "figure_expected",
-           "passed", "dt_s", "steps", "wall_s", "detail")
+           "passed", "figure_ratio", "dt_s", "steps", "wall_s", "detail")
 
 
 @dataclass(frozen=True)
@@ -83,7 +86,8 @@ def _row(job: Job, **kw: Any) -> dict[str, Any]:
     row = {"case": job.case.title, "key": job.case.key, "engine": job.engine,
            "integrator": job.integrator, "outcome": "", "expected": job.case.expected,
            "figure": "", "figure_expected": job.case.figure_expected, "passed": False,
-           "dt_s": math.nan, "steps": 0, "wall_s": 0.0, "detail": "", "numbers": {}}
+           "figure_ratio": math.nan, "dt_s": math.nan, "steps": 0, "wall_s": 0.0, "detail": "",
+           "numbers": {}}
     row.update(kw)
     return row
 
@@ -227,7 +231,8 @@ def _run_and_judge(job: Job, scene: Any, work: Path, t0: float) -> dict[str, Any
     text, ok, nums = case.evaluate(scene_v, series, info)
     nums["watch_states"] = manifest.get("watch", {}).get("states_checked")
     return _row(job, outcome="stable", figure=text, passed=case.expected == "stable" and ok,
-                numbers=nums, wall_s=wall, **base)
+                figure_ratio=float(nums.get("ratio", math.nan)), numbers=nums, wall_s=wall,
+                **base)
 
 
 # --------------------------------------------------------------------------------------
@@ -318,6 +323,55 @@ def markdown(df: pd.DataFrame, summary: dict[str, Any]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _passed(col: pd.Series) -> pd.Series:
+    """The ``passed`` column as booleans (bools, or the strings of a CSV read as text)."""
+    if col.dtype == bool:
+        return col
+    return col.astype(str).str.strip().str.lower().isin(("true", "yes", "1"))
+
+
+def _worst(rows: pd.DataFrame) -> pd.Series:
+    """The row of one case to show: the first that failed, else the one with the largest
+    figure_ratio, else the first with a figure."""
+    failed = rows[~_passed(rows["passed"])]
+    if len(failed):
+        return failed.iloc[0]
+    if "figure_ratio" in rows:
+        ratio = pd.to_numeric(rows["figure_ratio"], errors="coerce")
+        if ratio.notna().any():
+            return rows.loc[ratio.idxmax()]
+    with_figure = rows[rows["figure"].astype(str) != "-"]
+    return (with_figure if len(with_figure) else rows).iloc[0]
+
+
+def summary_markdown(table: pd.DataFrame) -> str:
+    """A short Markdown summary of a stability table (the CSV's columns; ``figure_ratio`` is
+    used when present): one line per case with its rows, how many passed, and its worst row
+    (the first failure, else the largest figure/limit ratio) with that row's figure against the
+    case's expected figure. For the CI log and the ``drumgen compare`` report."""
+    n = len(table)
+    passed = int(_passed(table["passed"]).sum()) if n else 0
+    lines = [
+        f"**Stability: {passed}/{n} rows passed**"
+        + ("" if passed == n else f" ({n - passed} failed)") + ".",
+        "",
+        "| case | rows | passed | worst row | outcome | figure | expected | figure/limit |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for case, rows in table.groupby("case", sort=False):
+        r = _worst(rows)
+        ok = int(_passed(rows["passed"]).sum())
+        ratio = pd.to_numeric(pd.Series([r.get("figure_ratio", math.nan)]),
+                              errors="coerce").iloc[0]
+        cells = [str(case), str(len(rows)), str(ok) if ok == len(rows) else f"**{ok}**",
+                 f"{r['engine']}/{r['integrator']}", str(r["outcome"]), str(r["figure"]),
+                 str(r["figure_expected"]), "-" if pd.isna(ratio) else f"{ratio:.3g}"]
+        lines.append("| " + " | ".join(c.replace("|", "\\|").replace("\n", " ")
+                                        for c in cells) + " |")
+    lines += ["", "figure/limit: the worst row's figure over its limit (<= 1 is within it)."]
+    return "\n".join(lines) + "\n"
+
+
 def run(out: Path, full: bool = False, *, keys: list[str] | None = None,
         workers: int | None = None) -> dict[str, Any]:
     """Run the suite into ``out``; returns the result (``passed``: every row passed).
@@ -356,8 +410,10 @@ def run(out: Path, full: bool = False, *, keys: list[str] | None = None,
     table.to_csv(tmp, index=False)
     tmp.replace(out / TABLE_CSV)
     write_text(out / TABLE_MD, markdown(df, summary))
+    write_text(out / SUMMARY_MD, summary_markdown(table))
     result = {"passed": bool(len(df) and n_pass == len(df)), **summary,
               "table": str(out / TABLE_CSV), "markdown": str(out / TABLE_MD),
+              "summary": str(out / SUMMARY_MD),
               "rows_detail": [{k: v for k, v in r.items()} for r in rows]}
     write_json(out / RESULT_JSON, result)
     return result

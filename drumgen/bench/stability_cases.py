@@ -56,6 +56,8 @@ class Case:
 
 # --------------------------------------------------------------------------------------
 # Evaluators: (scene, series, run info) -> (figure text, figure ok, numbers)
+# numbers["ratio"]: the figure over its limit, the worst of the case's criteria (<= 1: within
+# the limit; inf where a criterion fails outright), for the table's figure_ratio column.
 # --------------------------------------------------------------------------------------
 
 
@@ -88,7 +90,9 @@ def eval_head_on(scene: Any, s: fig.Series, info: dict[str, Any]) -> tuple[str, 
     ok = abs(err) <= tol and gain <= tol and separated
     text = (f"delta_max/closed - 1 = {_g(err)} (delta_max = {_g(dmax / s['radius'][0, 0])} R); "
             f"KE_end/KE_0 - 1 = {_g(gain)}")
-    return text, ok, {"delta_max_m": dmax, "closed_m": closed, "rel_err": err, "gain": gain,
+    ratio = max(abs(err) / tol, gain / tol) if separated else math.inf
+    return text, ok, {"ratio": ratio, "delta_max_m": dmax, "closed_m": closed, "rel_err": err,
+                      "gain": gain,
                       "tol": tol, "separated": separated}
 
 
@@ -122,8 +126,10 @@ def eval_size_ratio(scene: Any, s: fig.Series, info: dict[str, Any]) -> tuple[st
     text = (f"v_small_max = {_g(vmax)} m/s (bound {_g(bound)}); guard pair rate / "
             f"sqrt(z k / (m_small/2)) = {ratio:.12g} (z = {z}; with m_large it would be "
             f"{_g(math.sqrt(m_large / m_small))} x lower)")
-    return text, ok, {"v_small_max": vmax, "v_bound": bound, "guard_rate": rate,
-                      "guard_rate_ratio": ratio, "z": z}
+    use = max(vmax / bound if bound > 0 else math.inf, abs(ratio - 1.0) / 1e-12) if (
+        r_lo == float(r.min())) else math.inf
+    return text, ok, {"ratio": use, "v_small_max": vmax, "v_bound": bound,
+                      "guard_rate": rate, "guard_rate_ratio": ratio, "z": z}
 
 
 def _ke_floor(scene: Any, s: fig.Series, info: dict[str, Any]) -> float:
@@ -142,7 +148,8 @@ def eval_decay(scene: Any, s: fig.Series, info: dict[str, Any]) -> tuple[str, bo
     ok = n_up == 0
     text = (f"block-maximum rises = {n_up} of {maxima.size - 1}; block maxima {_g(maxima[0])} -> "
             f"{_g(maxima[-1])} J ({decades:.1f} decades; round-off {_g(floor)} J)")
-    return text, ok, {"rises": n_up, "ke0_J": float(k[0]), "ke_end_J": float(k[-1]),
+    return text, ok, {"ratio": fig.largest_rise(maxima, floor), "rises": n_up,
+                      "ke0_J": float(k[0]), "ke_end_J": float(k[-1]),
                       "floor_J": floor, "block_maxima_J": maxima.tolist()}
 
 
@@ -162,7 +169,9 @@ def eval_slip(expect_zero: bool) -> Callable[..., tuple[str, bool, dict]]:
         ok = rel <= 1e-9 if expect_zero else rel >= 1e-6
         text = (f"mean |slip| (last 200 steps) = {_g(slip)} m/s = {_g(rel)} of the wall speed "
                 f"(dt = {info['dt_factor']:g} x tangential limit {_g(info['dt_limit'])} s)")
-        return text, ok, {"slip_m_per_s": slip, "relative": rel, "initial_slip": float(
+        ratio = rel / 1e-9 if expect_zero else (1e-6 / rel if rel > 0 else math.inf)
+        return text, ok, {"ratio": ratio, "slip_m_per_s": slip, "relative": rel,
+                          "initial_slip": float(
             slip_t[0]), "dt_limit_s": info["dt_limit"], "binding": info["binding"]}
 
     return ev
@@ -218,7 +227,8 @@ def eval_oblique(scene: Any, s: fig.Series, info: dict[str, Any]) -> tuple[str, 
     ok = max(gains) <= tol
     text = (f"max energy gain = {_g(max(gains))} (pair at {angles[worst]} deg; tolerance "
             f"{_g(tol)}); energy left at the end {_g(min(left))}-{_g(max(left))} of E0")
-    return text, ok, {"gains": gains, "tol": tol, "angles": angles, "left": left}
+    return text, ok, {"ratio": max(gains) / tol, "gains": gains, "tol": tol, "angles": angles,
+                      "left": left}
 
 
 def eval_bed_at_rest(scene: Any, s: fig.Series, info: dict[str, Any]) -> tuple[str, bool, dict]:
@@ -252,7 +262,13 @@ def eval_bed_at_rest(scene: Any, s: fig.Series, info: dict[str, Any]) -> tuple[s
     text = (f"KE (block maxima) {_g(e0)} -> {_g(e_end)} J: {decades:.1f} decades, reached "
             f"{reached} (round-off {_g(floor)} J); rises = {n_up}; max(d - (R_drum - R_i + "
             f"xi_max)) = {_g(beyond)} m; COM drift (2nd half) = {_g(drift)} m")
-    return text, ok, {"e0_J": e0, "e_end_J": e_end, "decades": decades,
+    # each criterion as a ratio (<= 1 passes): decay (10 decades, or the round-off floor),
+    # block-maximum rises, the reach beyond R_drum - R_i in units of xi_max, the drift
+    decay = min(10.0 / decades if decades > 0 else math.inf, e_end / floor if floor > 0 else
+                math.inf)
+    ratio = max(decay, fig.largest_rise(maxima, floor), (beyond + xi_max) / xi_max,
+                drift / 1e-9)
+    return text, ok, {"ratio": ratio, "e0_J": e0, "e_end_J": e_end, "decades": decades,
                       "reached": reached, "rises": n_up, "floor_J": floor, "xi_max_m": xi_max,
                       "beyond_m": beyond, "com_drift_m": drift,
                       "block_maxima_J": maxima.tolist()}
@@ -296,7 +312,8 @@ def eval_resolved(scene: Any, s: fig.Series, info: dict[str, Any]) -> tuple[str,
     ok = vmax <= bound and end <= limit
     text = (f"v_max = {_g(vmax)} m/s (bound {_g(bound)}); deepest overlap {_g(start)} R -> "
             f"{_g(end)} R (limit {_g(limit)} R)")
-    return text, ok, {"v_max": vmax, "v_bound": bound, "elastic0_J": e_el,
+    ratio = max(vmax / bound, end / limit if limit > 0 else math.inf)
+    return text, ok, {"ratio": ratio, "v_max": vmax, "v_bound": bound, "elastic0_J": e_el,
                       "overlap_start": start, "overlap_end": end, "overlap_limit": limit}
 
 
@@ -311,7 +328,8 @@ def eval_centrifuge(scene: Any, s: fig.Series, info: dict[str, Any]) -> tuple[st
     worst = min(fracs)
     ok = fr > 1 and worst >= 0.9
     text = f"co-rotating within 5 %: {worst * 100:.0f} % of the grains (Fr = {fr:.2f})"
-    return text, ok, {"fractions": fracs, "froude": fr}
+    ratio = 0.9 / worst if (fr > 1 and worst > 0) else math.inf
+    return text, ok, {"ratio": ratio, "fractions": fracs, "froude": fr}
 
 
 def eval_momentum(scene: Any, s: fig.Series, info: dict[str, Any]) -> tuple[str, bool, dict]:
@@ -321,7 +339,7 @@ def eval_momentum(scene: Any, s: fig.Series, info: dict[str, Any]) -> tuple[str,
     tol = info["steps"] * fig.EPS
     ok = drift <= tol
     text = f"|P - P0| / sum m|v0| = {_g(drift)} (round-off bound n_steps eps = {_g(tol)})"
-    return text, ok, {"drift": drift, "tol": tol}
+    return text, ok, {"ratio": drift / tol, "drift": drift, "tol": tol}
 
 
 def eval_settle_level(scene: Any, s: fig.Series, info: dict[str, Any]
@@ -342,7 +360,9 @@ def eval_settle_level(scene: Any, s: fig.Series, info: dict[str, Any]
     ok = ke_end < 1e-9 and abs(th) <= tol
     text = (f"Theta = {math.degrees(th):.3g} deg (|Theta| <= {math.degrees(tol):.3g}); KE per "
             f"grain at the end {_g(ke_end)} J (peak {_g(float(k.max() / n))})")
-    return text, ok, {"theta_deg": math.degrees(th), "tol_deg": math.degrees(tol),
+    ratio = max(ke_end / 1e-9, abs(th) / tol)
+    return text, ok, {"ratio": ratio, "theta_deg": math.degrees(th),
+                      "tol_deg": math.degrees(tol),
                       "ke_per_grain_end_J": ke_end}
 
 
@@ -359,7 +379,8 @@ def eval_single_file(scene: Any, s: fig.Series, info: dict[str, Any]) -> tuple[s
     err = float(np.max(np.abs(ov / expect - 1.0)))
     ok = err <= 1e-9
     text = f"max |xi_k / (k m g / K_eff)^(2/3) - 1| = {_g(err)} over {n} contacts"
-    return text, ok, {"overlaps_m": ov.tolist(), "expected_m": expect.tolist(), "max_rel": err}
+    return text, ok, {"ratio": err / 1e-9, "overlaps_m": ov.tolist(),
+                      "expected_m": expect.tolist(), "max_rel": err}
 
 
 # --------------------------------------------------------------------------------------

@@ -100,6 +100,19 @@ def rises(maxima: np.ndarray, floor: float) -> int:
     return int(up.sum())
 
 
+def largest_rise(maxima: np.ndarray, floor: float) -> float:
+    """Largest ratio of a block maximum to the previous one, over blocks above ``floor``
+    (round-off); 0 when every block is at round-off. ≤ 1: no rise (the counterpart of
+    :func:`rises` as one number)."""
+    prev, cur = maxima[:-1], maxima[1:]
+    keep = cur > floor
+    if not keep.any():
+        return 0.0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r = np.where(prev[keep] > 0, cur[keep] / prev[keep], np.inf)
+    return float(np.max(r))
+
+
 def roundoff_ke(mass: np.ndarray, drum_radius: float, omega_max: float) -> float:
     """Kinetic energy (J) of round-off: every grain moving at the speed ``ulp(R_drum) ω_max``
     that one unit in the last place of a position gives at the fastest contact frequency

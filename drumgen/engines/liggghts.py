@@ -387,7 +387,8 @@ def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int =
     rundir.write_manifest(out, manifest)
     from drumgen.watch import EngineMonitor, Watch
 
-    monitor = EngineMonitor(Watch(scene, packing), out / DUMP_FILE)
+    monitor = EngineMonitor(Watch(scene, packing, guard=report, spring_rest="start"),
+                            out / DUMP_FILE)
     ex = execute(out, ranks=ranks, total_steps=scene.run.n_steps, progress=progress,
                  monitor=monitor)
     watched = monitor.finish()

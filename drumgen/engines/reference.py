@@ -382,7 +382,8 @@ def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int =
         tick = math.gcd(tick, ck_every)
     # the runtime watch (drumgen.watch) checks the state at least every WATCH_EVERY steps
     tick = math.gcd(tick, run_watch.WATCH_EVERY)
-    watch = run_watch.Watch(scene, start)
+    # the guard's report sets the integrator term of the watch's energy tolerance
+    watch = run_watch.Watch(scene, start, guard=_report)
     box = start.box
 
     def watch_state(s: Any) -> str | None:

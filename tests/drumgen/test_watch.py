@@ -262,3 +262,31 @@ def test_monitor_checks_dump_frames(tmp_path: Path) -> None:
     assert mon.frames == 2
     # without omegaz in the dump, rotation is left out but the energy check still runs
     assert mon.describe("lost")["energy_checked"] is True
+
+
+def test_rough_wall_pocket_is_inside_the_drum() -> None:
+    """A grain resting in the pocket between two wall spheres spaced 4 r_w apart sits deeper
+    than R_drum − R_i + 0.25 R_i (the smooth wall's limit), yet is inside the drum: the watch's
+    limit is the pocket bottom (drumgen.rough_wall) plus its allowance."""
+    from drumgen import rough_wall
+
+    base = _pair_scene(wall="rough", gravity=0.0)  # the grains are moved by hand: no work
+    scene = base.model_copy(update={"drum": base.drum.model_copy(
+        update={"wall_sphere_spacing": 4 * base.drum.wall_sphere_radius})})
+    pk = make_packing(scene)
+    wall = ~pk.grain_mask
+    phi = np.sort(np.arctan2(pk.y[wall], pk.x[wall]))
+    mid = 0.5 * (phi[0] + phi[1])
+    rho = float(rough_wall.pocket_radius(scene, R))
+    assert rho > scene.drum.radius - R + 0.25 * R  # beyond the smooth wall's limit
+    watch = w.Watch(scene, pk)
+    x, y = pk.x.copy(), pk.y.copy()
+    x[0], y[0] = rho * math.cos(mid), rho * math.sin(mid)
+    x[1], y[1] = 0.0, 0.0
+    assert watch.check(1, _state(pk, x=x, y=y)) is None
+    # 0.3 R_i deeper than the pocket bottom (beyond the 0.25 R_i allowance): outside
+    x[0], y[0] = (rho + 0.3 * R) * math.cos(mid), (rho + 0.3 * R) * math.sin(mid)
+    msg = w.Watch(scene, pk).check(2, _state(pk, x=x, y=y))
+    assert msg is not None
+    assert "pocket bottom" in msg
+    assert "grain 1" in msg

@@ -111,4 +111,9 @@ def test_clean_run_records_the_watch(small_dict, write_scene, tmp_path: Path) ->
     assert watch["failure"] is None
     assert watch["states_checked"] == 1 + 300 // 100  # the start and every 100 steps
     assert watch["checks"] == ["finite", "inside_drum", "overlap", "energy"]
-    assert watch["thresholds"]["energy_rel_tol"] == 0.01
+    assert watch["thresholds"]["energy_rel_floor"] == 0.01
+    # the tolerance = the floor + velocity Verlet's term at the run's omega dt (guard's omega)
+    tol = watch["energy_tolerance"]
+    z = tol["omega_dt"]
+    assert 0 < z < 2
+    assert tol["rel_tol"] == pytest.approx(0.01 + z * z / (8 * (1 - z * z / 4)), rel=1e-12)

@@ -48,6 +48,14 @@ def test_table_columns_and_outcomes(result) -> None:  # type: ignore[no-untyped-
     md = (out / stability.TABLE_MD).read_text()
     assert md.count("\n| ") == len(df) + 1  # header + one line per row
     assert json.loads((out / stability.RESULT_JSON).read_text())["passed"] is True
+    # a passing stable row's figure is within its limit: figure/limit <= 1
+    stable = df[df["outcome"] == "stable"]
+    assert (stable["figure_ratio"] <= 1).all(), stable[["case", "figure_ratio"]]
+    assert df[df["outcome"] != "stable"]["figure_ratio"].isna().all()
+    summary = (out / stability.SUMMARY_MD).read_text()
+    assert summary == stability.summary_markdown(df)
+    assert summary.splitlines()[0] == f"**Stability: {len(df)}/{len(df)} rows passed**."
+    assert sum(ln.startswith("| ") for ln in summary.splitlines()) == len(KEYS) + 1
 
 
 def test_tangential_limit_rows(result) -> None:  # type: ignore[no-untyped-def]
