@@ -32,5 +32,9 @@ def run_demo(out: Path, *, engines: str = "reference,lammps,liggghts") -> int:
     report = out / "compare" / "report.html"
     verdict = "every check passed" if ok else "some checks did not pass (listed in the report)"
     print(f"\ncomparison: {verdict}\nreport: {report} (and {report.with_suffix('.md')})")
+    if not ok:
+        print("(a tier-4 check marked underpowered means the run was too short to tell a wrong "
+              "engine from a right one: the preset turns once; validation/ci/small.toml is the "
+              "same drum sized for power, Fr = 0.04 over six turns)")
     # the demo's job is the report; its verdict is printed, the exit code says whether it ran
     return 0 if report.exists() else 1
