@@ -262,14 +262,12 @@ def liggghts_rigid_reference_forces(scene: Scene, packing: Packing) -> Reference
     exclude molecule all``), the rough wall's spheres prescribed; per sphere, with the scales of
     the bound: the elastic and damping parts of every contact
     (:func:`drumgen.engines.liggghts_crossval._scales`) plus m g."""
-    from drumgen import derived
     from drumgen.engines.liggghts_clumps import clump_model
-    from drumgen.engines.liggghts_crossval import _scales, reference_tables
+    from drumgen.engines.liggghts_crossval import _scales, reference_particles, reference_tables
     from drumgen.physics import active_effects
     from reference_impl import laws as L
     from reference_impl.rigid import RigidClumpSystem
-    from reference_impl.system import FREE, PRESCRIBED, Particles, System
-    from reference_impl.walls import RigidRotation
+    from reference_impl.system import System
 
     _require_clumps(scene)
     if clump_model(scene) != "rigid":
@@ -280,21 +278,8 @@ def liggghts_rigid_reference_forces(scene: Scene, packing: Packing) -> Reference
                            "none; fix wall/gran's body-mass m_eff has no reference counterpart)")
     eff = active_effects(scene)
     pair_table, _ = reference_tables(scene, packing)
-    g = packing.grain_mask
-    wall = ~g
-    mass = np.where(wall, np.inf, packing.mass)
-    motion = np.where(wall, PRESCRIBED, FREE).astype(np.int8)
-    x = np.column_stack([packing.x, packing.y])
-    v = np.column_stack([packing.vx, packing.vy])
-    parts = Particles(x=x, radius=packing.radius, mass=mass, v=v, omega=packing.omegaz,
-                      type=packing.type, mol=packing.mol, motion=motion,
-                      inertia_factor=derived.inertia_factor(scene))
-    prescribed = None
-    if wall.any():
-        idx = np.flatnonzero(wall)
-        om = scene.drum.omega if "drum_rotation" in eff else 0.0
-        omega_w = math.copysign(2.0 * math.pi / (2.0 * math.pi / abs(om)), om) if om else 0.0
-        prescribed = RigidRotation(index=idx, x0=x[idx], omega=omega_w)
+    parts, prescribed = reference_particles(scene, packing, rotation=True)
+    mass = np.where(~packing.grain_mask, np.inf, packing.mass)
     gravity = (0.0, -scene.gravity) if "gravity" in eff else None
     system = System(parts, contact=pair_table, gravity=gravity, prescribed=prescribed,
                     skin=0.2 * scene.grains.mean_radius(), rotation=False,

@@ -76,43 +76,57 @@ def reference_tables(scene: Scene, packing: Packing) -> tuple[dict, dict | None]
     return pairs, walls
 
 
-def liggghts_reference_forces(scene: Scene, packing: Packing) -> ReferenceForces:
-    """The reference's forces and torques of one setup evaluation with the LIGGGHTS deck's law
-    and coefficients, and the per-atom scales Σ|term| of the bound."""
+def reference_particles(scene: Scene, packing: Packing, *, rotation: bool) -> tuple[Any, Any]:
+    """The reference's particles of ``packing`` (wall spheres prescribed, infinite mass) and
+    the rough ring's prescribed rotation (None without wall spheres), as the LIGGGHTS deck
+    moves it: Ω recovered from the period 2π/|Ω| that ``fix move rotate`` is given."""
     from drumgen import derived
-    from drumgen.crossval.forces import ReferenceForces
-    from drumgen.engines.liggghts_clumps import bond_table
     from drumgen.physics import active_effects
-    from reference_impl import laws as L
-    from reference_impl.bonds import Bonds
-    from reference_impl.system import FREE, PRESCRIBED, Particles, System
-    from reference_impl.walls import RigidRotation, SmoothDrum
+    from reference_impl.system import FREE, PRESCRIBED, Particles
+    from reference_impl.walls import RigidRotation
 
-    _check_supported(scene)
     eff = active_effects(scene)
-    pair_table, wall_table = reference_tables(scene, packing)
-    g = packing.grain_mask
-    wall = ~g
+    wall = ~packing.grain_mask
     mass = np.where(wall, np.inf, packing.mass)
     motion = np.where(wall, PRESCRIBED, FREE).astype(np.int8)
-    rotation = "rotation" in eff
     x = np.column_stack([packing.x, packing.y])
     v = np.column_stack([packing.vx, packing.vy])
-    omega = packing.omegaz if rotation else None
-    parts = Particles(x=x, radius=packing.radius, mass=mass, v=v, omega=omega,
+    parts = Particles(x=x, radius=packing.radius, mass=mass, v=v,
+                      omega=packing.omegaz if rotation else None,
                       type=packing.type, mol=packing.mol, motion=motion,
                       inertia_factor=derived.inertia_factor(scene))
-    drum = None
-    if scene.drum.wall == "smooth":
-        drum = SmoothDrum(R=scene.drum.radius,
-                          omega=scene.drum.omega if "drum_rotation" in eff else 0.0,
-                          convention="liggghts_primitive")
     prescribed = None
     if wall.any():
         idx = np.flatnonzero(wall)
         om = scene.drum.omega if "drum_rotation" in eff else 0.0
         omega_w = math.copysign(2.0 * math.pi / (2.0 * math.pi / abs(om)), om) if om else 0.0
         prescribed = RigidRotation(index=idx, x0=x[idx], omega=omega_w)
+    return parts, prescribed
+
+
+def liggghts_reference_forces(scene: Scene, packing: Packing) -> ReferenceForces:
+    """The reference's forces and torques of one setup evaluation with the LIGGGHTS deck's law
+    and coefficients, and the per-atom scales Σ|term| of the bound."""
+    from drumgen.crossval.forces import ReferenceForces
+    from drumgen.engines.liggghts_clumps import bond_table
+    from drumgen.physics import active_effects
+    from reference_impl import laws as L
+    from reference_impl.bonds import Bonds
+    from reference_impl.system import System
+    from reference_impl.walls import SmoothDrum
+
+    _check_supported(scene)
+    eff = active_effects(scene)
+    pair_table, wall_table = reference_tables(scene, packing)
+    mass = np.where(~packing.grain_mask, np.inf, packing.mass)
+    rotation = "rotation" in eff
+    omega = packing.omegaz if rotation else None
+    parts, prescribed = reference_particles(scene, packing, rotation=rotation)
+    drum = None
+    if scene.drum.wall == "smooth":
+        drum = SmoothDrum(R=scene.drum.radius,
+                          omega=scene.drum.omega if "drum_rotation" in eff else 0.0,
+                          convention="liggghts_primitive")
     bonds = None
     if scene.grains.model == "clumps":
         from drumgen.engines.liggghts_clumps import clump_model
