@@ -90,6 +90,16 @@ def test_checkpoint_restore_is_bitwise(kind, tmp_path):
 
 
 def test_callback_at_complete_steps_and_ctrl_c():
+    # a process started in the background (nohup, `cmd &`) inherits SIGINT ignored: start from
+    # Python's own handler, as an interactive run has it, and give the process its own back
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        _ctrl_c_after_40_steps()
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def _ctrl_c_after_40_steps() -> None:
     sim = Simulation(_system(), VelocityVerlet(2e-6))
     seen = []
 
