@@ -160,6 +160,9 @@ def run_compare(scene_path: Path, engines: list[str] | str, out: Path,
                 tiers: str | list[int] = "1,2,3,4") -> bool:
     """Run the comparison (module docstring); True iff every check passed. Prints the
     checks that did not pass."""
+    # the report's code is loaded now, not after the runs: a comparison writes its report with
+    # the code it started with, even if the package's files change while it runs
+    import drumgen.report.compare  # noqa: F401
     from drumgen.scene import load_scene
     from drumgen.settle import start_state
 
