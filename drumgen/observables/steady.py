@@ -115,6 +115,10 @@ def _power(omega: np.ndarray, theta_c: float, a: float, m: float) -> np.ndarray:
     return theta_c + a * np.power(omega, m)
 
 
+#: ``curve_fit``'s ftol/xtol/gtol in :func:`fit_power_law` (a few float64 epsilons).
+FIT_TOL = 1e-15
+
+
 def fit_power_law(
     omega: Sequence[float] | np.ndarray,
     theta_deg: Sequence[float] | np.ndarray,
@@ -150,6 +154,10 @@ def fit_power_law(
         popt, pcov = curve_fit(
             _power, w, th, p0=p0, sigma=sigma, absolute_sigma=weighted,
             bounds=([-np.inf, 0.0, 0.01], [np.inf, np.inf, 10.0]), maxfev=20000,
+            # converged to round-off, not to scipy's default 1.5e-8: the optimum then does not
+            # depend on the optimizer's path, which changes between scipy releases (seen: A
+            # moved by 3e-7 relative from one release to the next at the default tolerances)
+            ftol=FIT_TOL, xtol=FIT_TOL, gtol=FIT_TOL,
         )
     except (RuntimeError, ValueError) as exc:
         out.update(status="failed", message=str(exc).splitlines()[0])

@@ -62,7 +62,8 @@ steps = 1000
 integrator = "verlet"
 
 [settle]
-duration = 0.2
+# 0.4 s: after 0.2 s such a bed still crashes (tests/drumgen/clumps/clump_support.FALL_STEPS)
+duration = 0.4
 ke_per_grain = 1e-12
 """
 

@@ -66,6 +66,13 @@ def preset(name: str = "poeschel1995-clumps", *, steps: int | None = 300, settle
     return scene_from_dict(data)
 
 
+#: Steps of the fall that makes the small drums' settled beds (30 grains, dt = 2 us): after
+#: 100 000 steps (0.2 s) the bed still crashes (rms grain speed 3.7 cm/s, measured), after
+#: 200 000 it is at rest (1.6e-4 m/s; 5.6e-5 m/s after 400 000), so contact counts no longer
+#: depend on where in a bounce the fall stopped.
+FALL_STEPS = 200_000
+
+
 def small_drum(count: int = 30, *, steps: int = 300, **changes: Any) -> Scene:
     """The clumps preset shrunk to ``count`` grains in a drum scaled to keep the preset's
     filling (radius 0.129 m × 1.4 √(count/1000): the generated lattice is looser)."""

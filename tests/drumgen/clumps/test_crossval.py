@@ -44,7 +44,7 @@ def test_applicable_tiers_say_why() -> None:
 
 def _fallen(body: str, tmp: Path) -> tuple:  # type: ignore[type-arg]
     scene = cs.small_drum(30, grains__clump_body=body)
-    return scene, cs.run_state(scene, make_packing(scene), tmp / "fall", steps=100_000,
+    return scene, cs.run_state(scene, make_packing(scene), tmp / "fall", steps=cs.FALL_STEPS,
                                omega=0.0)
 
 

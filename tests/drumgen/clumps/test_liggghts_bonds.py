@@ -29,7 +29,7 @@ pytestmark = [pytest.mark.lammps, pytest.mark.liggghts]
 def springs_bed(tmp_path_factory):  # type: ignore[no-untyped-def]
     scene = cs.small_drum(30)
     tmp = tmp_path_factory.mktemp("bonds-liggghts")
-    return scene, cs.run_state(scene, make_packing(scene), tmp / "fall", steps=100_000,
+    return scene, cs.run_state(scene, make_packing(scene), tmp / "fall", steps=cs.FALL_STEPS,
                                omega=0.0)
 
 

@@ -35,7 +35,7 @@ pytestmark = [pytest.mark.lammps, pytest.mark.liggghts]
 def rigid_bed(tmp_path_factory):  # type: ignore[no-untyped-def]
     scene = cs.small_drum(30, grains__clump_body="rigid")
     tmp = tmp_path_factory.mktemp("rigid-liggghts")
-    return scene, cs.run_state(scene, make_packing(scene), tmp / "fall", steps=100_000,
+    return scene, cs.run_state(scene, make_packing(scene), tmp / "fall", steps=cs.FALL_STEPS,
                                omega=0.0)
 
 

@@ -29,7 +29,7 @@ def trajectory(tmp_path_factory):  # type: ignore[no-untyped-def]
     tmp = tmp_path_factory.mktemp("obs")
     scene = cs.small_drum(30, steps=300, outputs__dump_every=100,
                           outputs__columns=["vx", "vy"])
-    fallen = cs.run_state(scene, make_packing(scene), tmp / "fall", steps=100_000, omega=0.0)
+    fallen = cs.run_state(scene, make_packing(scene), tmp / "fall", steps=cs.FALL_STEPS, omega=0.0)
     m = lammps.run(scene, tmp / "run", packing=fallen, progress=False)
     assert m["completed"], m["failure"]
     with dumps.read(tmp / "run" / m["dumps"][0]) as traj:
