@@ -74,10 +74,18 @@ def compute(
     ctx: Context,
     names: Iterable[str],
     params: Mapping[str, Mapping[str, Any]] | None = None,
+    carried: Mapping[str, Any] | None = None,
+    conclude: bool = True,
 ) -> dict[str, Observable]:
     """Run the named observables over ``trajectory`` in one pass (each frame's grain view is
-    built once); returns the concluded observables by name (``.result`` is the DataFrame)."""
+    built once); returns the concluded observables by name (``.result`` is the DataFrame).
+
+    ``carried``: what earlier segments of the run left (:mod:`drumgen.observables.segments`):
+    per observable name, the rows to put before this pass's (``carry = "rows"``) or the
+    tables of their windows (``"windows"``). ``conclude=False`` returns the observables after
+    the pass, unconcluded (a segment records their rows)."""
     params = params or {}
+    carried = carried or {}
     obs = {n: make(n, **dict(params.get(n, {}))) for n in names}
     for o in obs.values():
         o.prepare(ctx)
@@ -85,8 +93,14 @@ def compute(
         fd = FrameData.from_frame(frame, ctx)
         for o in obs.values():
             o.per_frame(fd)
-    for o in obs.values():
+    if not conclude:
+        return obs
+    for n, o in obs.items():
+        if o.carry == "rows" and n in carried:
+            o.prepend_rows(carried[n])
         o.conclude()
+        if o.carry == "windows" and n in carried:
+            o.prepend_windows(carried[n])  # type: ignore[attr-defined]
     return obs
 
 

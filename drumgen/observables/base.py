@@ -278,6 +278,12 @@ class Observable:
     name: ClassVar[str] = ""
     required_columns: ClassVar[frozenset[str]] = frozenset()
     series: ClassVar[bool] = True
+    #: How a run observed in segments (:mod:`drumgen.observables.segments`: a resumed run
+    #: whose earlier dumps are gone) is combined: ``"rows"``, the per-frame rows of every
+    #: segment are joined and concluded once (the same result as one pass over all frames);
+    #: ``"windows"``, each segment is concluded alone and its rows (time windows) appended;
+    #: ``"last"``, the last segment only (a snapshot, the last frames' traces, a histogram).
+    carry: ClassVar[str] = "rows"
 
     def __init__(self, **params: Any) -> None:
         self.params = params
@@ -310,6 +316,20 @@ class Observable:
 
     def plot(self, out_dir: str, *, stem: str | None = None) -> list[str]:
         return []
+
+    # -- segments (carry = "rows") --------------------------------------------------------
+    def rows_table(self) -> pd.DataFrame:
+        """The per-frame rows gathered so far as one table (a segment's record; rows that are
+        dicts of scalars, one per frame)."""
+        return pd.DataFrame(list(self._rows))
+
+    def rows_from_table(self, table: pd.DataFrame) -> list[Any]:
+        """Inverse of :meth:`rows_table`."""
+        return [dict(r) for r in table.to_dict("records")]
+
+    def prepend_rows(self, rows: list[Any]) -> None:
+        """Put the rows of earlier segments before this pass's (before :meth:`conclude`)."""
+        self._rows = [*rows, *self._rows]
 
     # -- convenience --------------------------------------------------------------------------
     def run(self, trajectory: Iterable[FrameLike], ctx: Context) -> pd.DataFrame:

@@ -182,6 +182,7 @@ class NormalForces(Observable):
     name = "normal_forces"
     required_columns = frozenset({"vx", "vy"})
     series = True
+    carry = "last"  # the distribution is a histogram of the last segment's frames
 
     def prepare(self, ctx: Context) -> None:
         super().prepare(ctx)

@@ -189,6 +189,7 @@ class Convection(Observable):
     name = "convection"
     required_columns = frozenset({"vx", "vy"})
     series = False
+    carry = "windows"  # a window's grid sums are too large to keep per frame
 
     def prepare(self, ctx: Context) -> None:
         super().prepare(ctx)
@@ -246,6 +247,15 @@ class Convection(Observable):
                            "window": w}
         self.result = pd.DataFrame(out, columns=cols)
         return self.result
+
+    def prepend_windows(self, tables: list[pd.DataFrame]) -> None:
+        """Put the windows of earlier segments (their ``convection.csv`` rows) before this
+        pass's, renumbered (after :meth:`conclude`)."""
+        parts = [t for t in (*tables, self.result) if t is not None and len(t)]
+        if parts:
+            df = pd.concat(parts, ignore_index=True)
+            df["window"] = np.arange(len(df))
+            self.result = df
 
     def summary(self) -> dict[str, Any]:
         df = self.result

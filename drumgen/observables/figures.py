@@ -30,6 +30,7 @@ class Snapshot(Observable):
     name = "snapshot"
     required_columns = frozenset({"vx", "vy"})
     series = False
+    carry = "last"
 
     def prepare(self, ctx: Context) -> None:
         super().prepare(ctx)
@@ -76,6 +77,7 @@ class Traces(Observable):
     name = "traces"
     required_columns = frozenset()
     series = False
+    carry = "last"
 
     def prepare(self, ctx: Context) -> None:
         super().prepare(ctx)

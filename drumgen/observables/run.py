@@ -71,10 +71,13 @@ def _read_manifest(run_dir: Path) -> dict[str, Any]:
     return manifest
 
 
-def _frames(paths: Sequence[Path], counter: dict[str, int]) -> Iterator[Any]:
+def _frames(paths: Sequence[Path], counter: dict[str, int], *, after: int | None = None
+            ) -> Iterator[Any]:
+    """The frames of the dumps in order; those at or before step ``after`` (recorded in a
+    segment) are skipped and counted in ``counter["before"]``."""
     from drumgen import dumps
 
-    last = None
+    last = after
     for p in paths:
         traj = dumps.read(p, warn=False)
         if getattr(traj, "truncated", None):
@@ -82,7 +85,8 @@ def _frames(paths: Sequence[Path], counter: dict[str, int]) -> Iterator[Any]:
         try:
             for frame in traj:
                 if last is not None and frame.step <= last:
-                    counter["dropped"] += 1
+                    counter["before" if after is not None and frame.step <= after
+                            else "dropped"] += 1
                     continue
                 last = frame.step
                 counter["frames"] += 1
@@ -144,19 +148,12 @@ def _plot_series(table: pd.DataFrame, path: Path) -> bool:
     return True
 
 
-def observe_run(
-    run_dir: str | Path,
-    names: Iterable[str] | None = None,
-    all_: bool = False,
-    params: dict[str, dict[str, Any]] | None = None,
-) -> tuple[pd.DataFrame, dict[str, Any]]:
-    """Compute and write the observables of ``run_dir`` (module docstring). ``params``: per
-    observable keyword parameters (e.g. ``{"convection": {"window_frames": 10}}``). Returns
-    (the ``observables.csv`` table, the summary dict)."""
-    from drumgen.derived import froude
+def _prepare(run_dir: Path, names: Iterable[str] | None, all_: bool
+             ) -> tuple[Any, dict[str, Any], Context, list[str], dict[str, str], list[Path]]:
+    """(scene, manifest, context, the observables to run, those skipped with the reason, the
+    dump paths) of ``run_dir``; the first dump must hold a complete frame."""
     from drumgen.scene import load_scene
 
-    run_dir = Path(run_dir)
     scene = load_scene(run_dir / "scene.toml")
     manifest = _read_manifest(run_dir)
     ctx = Context.from_scene(scene, manifest["wall_types"])
@@ -187,12 +184,64 @@ def observe_run(
             skipped[n] = reason
         else:
             run_names.append(n)
+    return scene, manifest, ctx, run_names, skipped, dump_paths
 
-    counter = {"frames": 0, "dropped": 0, "truncated": 0}
+
+def record_segment(
+    run_dir: str | Path,
+    names: Iterable[str] | None = None,
+    all_: bool = False,
+    params: dict[str, dict[str, Any]] | None = None,
+) -> Path | None:
+    """Record the frames of ``run_dir``'s dumps after its last recorded segment as a new
+    segment (:mod:`drumgen.observables.segments`), so that the dumps may be dropped and the run
+    continued elsewhere; returns the segment's folder (None: no new frame)."""
+    from drumgen.observables import segments
+
+    run_dir = Path(run_dir)
+    _scene, _manifest, ctx, run_names, _skipped, dump_paths = _prepare(run_dir, names, all_)
+    after = segments.last_step(run_dir)
+    counter = {"frames": 0, "dropped": 0, "truncated": 0, "before": 0}
+    steps: list[int] = []
+
+    def frames() -> Iterator[Any]:
+        for f in _frames(dump_paths, counter, after=after):
+            steps.append(int(f.step))
+            yield f
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        done = compute(frames(), ctx, run_names, params, conclude=False)
+    if not steps:
+        return None
+    return segments.record(run_dir, done, (steps[0], steps[-1]), len(steps))
+
+
+def observe_run(
+    run_dir: str | Path,
+    names: Iterable[str] | None = None,
+    all_: bool = False,
+    params: dict[str, dict[str, Any]] | None = None,
+) -> tuple[pd.DataFrame, dict[str, Any]]:
+    """Compute and write the observables of ``run_dir`` (module docstring). ``params``: per
+    observable keyword parameters (e.g. ``{"convection": {"window_frames": 10}}``). Returns
+    (the ``observables.csv`` table, the summary dict). A run with recorded segments
+    (:func:`record_segment`) is observed over the segments' frames, then the dumps' later
+    ones."""
+    from drumgen.derived import froude
+    from drumgen.observables import segments
+
+    run_dir = Path(run_dir)
+    scene, manifest, ctx, run_names, skipped, dump_paths = _prepare(run_dir, names, all_)
+    carried, seg_infos = segments.load(run_dir, run_names)
+    after = segments.last_step(run_dir)
+
+    counter = {"frames": 0, "dropped": 0, "truncated": 0, "before": 0}
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN slices of empty frames
-        done = compute(_frames(dump_paths, counter), ctx, run_names, params)
-    if counter["frames"] == 0:
+        done = compute(_frames(dump_paths, counter, after=after), ctx, run_names, params,
+                       carried=carried)
+    if counter["frames"] == 0 and not seg_infos:
         raise DrumgenError(f"{run_dir}: the dumps hold no frame")
 
     # -- the per-frame table --------------------------------------------------------------
@@ -211,7 +260,8 @@ def observe_run(
     if table is None:
         # no per-frame observable: still one row per frame
         steps, times = [], []
-        for f in _frames(dump_paths, {"frames": 0, "dropped": 0, "truncated": 0}):
+        for f in _frames(dump_paths, {"frames": 0, "dropped": 0, "truncated": 0, "before": 0},
+                         after=after):
             steps.append(f.step)
             times.append(f.time if getattr(f, "time", None) is not None else f.step * ctx.dt_s)
         table = pd.DataFrame({"step": steps, "time_s": times})
@@ -252,6 +302,10 @@ def observe_run(
                   "froude": froude(scene), "contact_law": scene.contact.law},
         "n_frames": len(table),
         "frames_dropped": counter["dropped"],
+        # frames recorded in segments of earlier sessions (drumgen.observables.segments), and
+        # the dumps' frames at or before the last of them (a resume repeats those steps)
+        "segments": seg_infos,
+        "frames_skipped_as_recorded": counter["before"],
         "dumps_truncated": counter["truncated"],
         "steps": [int(table["step"].iloc[0]), int(table["step"].iloc[-1])],
         "observables": run_names,

@@ -305,6 +305,15 @@ class SpaceTime(Observable):
         )
         return self.result
 
+    def rows_table(self) -> pd.DataFrame:
+        """The long table of the frames so far (frames without surface bins leave no row)."""
+        cols = ["step", "time_s", "s_m", "speed_m_per_s"]
+        parts = [r for r in self._rows if len(r)]
+        return pd.concat(parts, ignore_index=True) if parts else pd.DataFrame(columns=cols)
+
+    def rows_from_table(self, table: pd.DataFrame) -> list[Any]:
+        return [g.reset_index(drop=True) for _, g in table.groupby("step", sort=True)]
+
     def matrix(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(time_s (T,), s_m (S,), speed (T, S) with NaN for empty bins) from the result."""
         df = self.result if self.result is not None else self.conclude()
