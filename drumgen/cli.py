@@ -230,8 +230,10 @@ def build_parser() -> argparse.ArgumentParser:
     bn.set_defaults(func=cmd_bench)
 
     sw = sub.add_parser("sweep", help="parameter sweeps (resumable; cluster job scripts)")
-    sw.add_argument("scene", nargs="?", help="the scene file, or `collect`")
-    sw.add_argument("dir", nargs="?", help="with `collect`: the sweep folder")
+    sw.add_argument("scene", nargs="?", help="the scene file, or `collect`, or `carry`")
+    sw.add_argument("dir", nargs="?", help="with `collect` or `carry`: the sweep folder")
+    sw.add_argument("--to", default=None,
+                    help="with `carry`: the folder that receives the resumable state")
     sw.add_argument("--vary", action="append", default=[])
     sw.add_argument("--engine", default="lammps")
     sw.add_argument("--ranks", type=int, default=1)

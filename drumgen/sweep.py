@@ -7,6 +7,7 @@ Command line (the verb's arguments; :func:`run_sweep`)::
                   [--jobs J] --out DIR [--job slurm]
     drumgen sweep --resume DIR [--jobs J]
     drumgen sweep collect --out DIR          (or: drumgen sweep collect DIR)
+    drumgen sweep carry DIR --to DEST        (the resumable state, small: drumgen.sweep_carry)
 
 A new sweep (:func:`drumgen.sweep_plan.create`) validates every point (``--vary`` grammar:
 :mod:`drumgen.sweep_spec`), settles the base scene once (:func:`drumgen.settle.start_state`)
@@ -187,6 +188,16 @@ def run_sweep(args: argparse.Namespace) -> int:
         if not target:
             raise DrumgenError("sweep collect: give the sweep folder (--out DIR)")
         return _collect(Path(target))
+    if scene == "carry":
+        target = getattr(args, "dir", None) or args.out or args.resume
+        if not target:
+            raise DrumgenError("sweep carry: give the sweep folder (drumgen sweep carry DIR "
+                               "--to DEST)")
+        from drumgen.sweep_carry import main_carry
+
+        return main_carry(target, getattr(args, "to", None))
+    if getattr(args, "to", None):
+        raise DrumgenError("--to: only with `drumgen sweep carry DIR --to DEST`")
     if getattr(args, "dir", None):
         raise DrumgenError(f"sweep: unexpected argument {args.dir!r} (a folder follows only "
                            "'collect'; a new sweep takes --out DIR)")

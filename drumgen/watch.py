@@ -370,6 +370,7 @@ class Watch:
     energy_checked: bool = False
     wall_work: str = "none"
     last_step: int | None = None
+    rebased_at: int | None = None
     _w_est: float = 0.0
     _p_last: float | None = None
     _t_last: float | None = None
@@ -552,6 +553,31 @@ class Watch:
                        vy=col("vy"), omegaz=col("omegaz"))
 
     # ------------------------------------------------------------------ the checks
+    def rebase(self, step: int, arrays: Mapping[str, Any], *,
+               time_s: float | None = None) -> None:
+        """Take the state at ``step`` as the energy budget's start: a run resumed from a
+        restart file whose earlier states are not at hand (its dump was dropped, e.g. carried
+        to another session: :mod:`drumgen.sweep_carry`). Its kinetic, elastic and potential
+        energies replace the start state's, and the wall's work counts from this state on."""
+        a = self._align(arrays)
+        if isinstance(a, str):
+            self.failure = f"{PREFIX}: step {int(step)}: {a}"
+            return
+        ke = self._kinetic(a)[0]
+        if math.isnan(ke):
+            return  # no velocities: the energy is not checked anyway
+        self.ke0 = ke
+        self.eel0_contacts = self._elastic_energy(a)
+        self.eel0_springs = (self._springs.energy(a.x, a.y) if self._springs is not None
+                             else 0.0)
+        self.eel0 = self.eel0_contacts + self.eel0_springs
+        self.pe0 = self._potential(a)
+        self._w_est = 0.0
+        self._p_last = None
+        self._t_last = float(step) * self.scene.run.dt if time_s is None else float(time_s)
+        self._p_last = self._wall_power_bound(a)
+        self.rebased_at = int(step)
+
     def check(self, step: int, arrays: Mapping[str, Any], *, time_s: float | None = None,
               wall_work_J: float | None = None) -> str | None:
         """Check one state at ``step`` (``time_s`` = simulated time, default step × dt);
@@ -681,6 +707,8 @@ class Watch:
             "wall_work": self.wall_work,
             "states_checked": self.states,
             "last_step": self.last_step,
+            # a resumed run without its earlier frames: the energy budget starts here
+            "energy_budget_from_step": self.rebased_at if self.rebased_at is not None else 0,
             "energy_checked": self.energy_checked,
             "failure": self.failure,
         }
@@ -797,9 +825,14 @@ class EngineMonitor:
     message when the run must stop), :meth:`finish` after the process ended (checks the frames
     written last). Thermo rows are recognised by their ``Step ...`` header line."""
 
-    def __init__(self, watch: Watch, dump_path: Path, *, poll_s: float = POLL_S) -> None:
+    def __init__(self, watch: Watch, dump_path: Path, *, poll_s: float = POLL_S,
+                 rebase_on_first_frame: bool = False) -> None:
+        """``rebase_on_first_frame``: the run resumes from a restart file and the dump holds no
+        earlier frame; the first frame (the restart's state) starts the energy budget
+        (:meth:`Watch.rebase`)."""
         self.watch = watch
         self.tail = DumpTail(dump_path)
+        self._rebase = rebase_on_first_frame
         self.poll_s = poll_s
         self._last_poll = 0.0
         self._thermo: list[str] | None = None
@@ -836,6 +869,9 @@ class EngineMonitor:
         """Check the dump's newly completed frames."""
         for step, t, cols in self.tail.new_frames():
             self.frames += 1
+            if self._rebase:
+                self._rebase = False
+                self.watch.rebase(step, cols, time_s=t)
             if self.watch.check(step, cols, time_s=t):
                 return self.watch.failure
         return self.watch.failure

@@ -238,6 +238,16 @@ def latest_restart(run_dir: Path) -> tuple[str, int]:
     return name, step
 
 
+def _has_frame_before(path: Path, step: int) -> bool:
+    """Whether the dump at ``path`` holds a frame with timestep below ``step``."""
+    if not path.is_file():
+        return False
+    with open(path, "rb") as f:
+        head = f.read(4096)
+    m = re.search(rb"ITEM: TIMESTEP\n(\d+)\n", head)
+    return m is not None and int(m.group(1)) < step
+
+
 def truncate_dump(path: Path, step: int) -> None:
     """Cut a dump file before its first frame with timestep >= ``step`` (a resumed run writes
     those frames again), dropping a partial last frame too."""
@@ -305,7 +315,11 @@ def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int =
     rundir.write_manifest(out, manifest)
     from drumgen.watch import EngineMonitor, Watch
 
-    monitor = EngineMonitor(Watch(scene, packing), out / DUMP_FILE)
+    # resumed with the dump's earlier frames gone (carried to another session): the energy
+    # budget starts at the restart's state, the first frame the resumed run writes
+    history = resume and _has_frame_before(out / DUMP_FILE, start)
+    monitor = EngineMonitor(Watch(scene, packing), out / DUMP_FILE,
+                            rebase_on_first_frame=resume and not history)
     try:
         result, rc, wall = execute(deck, entry=entry, ranks=ranks, log=log, total=n_steps,
                                    initial=start, progress=progress, desc=f"lammps {scene.name}",

@@ -290,3 +290,25 @@ def test_rough_wall_pocket_is_inside_the_drum() -> None:
     assert msg is not None
     assert "pocket bottom" in msg
     assert "grain 1" in msg
+
+
+def test_rebase_starts_the_budget_at_a_resumed_state() -> None:
+    """A run resumed from a restart file without its earlier frames: the watch takes the
+    restart's state (a grain lifted by h, at rest) as the budget's start. Falling back by h it
+    may then move at sqrt(2 g h) (+1 %), which the start state's budget (the grain never fell)
+    does not allow; moving faster still fails."""
+    scene = _pair_scene()
+    pk = make_packing(scene)
+    h = 1e-3
+    lifted = pk.y.copy()
+    lifted[0] += h
+    v = math.sqrt(2 * 9.81 * h)
+    fallen = _state(pk, vy=np.array([-v, 0.0]), omegaz=np.zeros(2))
+    assert w.Watch(scene, pk).check(2, fallen) is not None  # no history: v out of nowhere
+    watch = w.Watch(scene, pk)
+    watch.rebase(1, _state(pk, y=lifted, vx=np.zeros(2), vy=np.zeros(2), omegaz=np.zeros(2)))
+    assert watch.check(2, fallen) is None
+    assert watch.describe("test")["energy_budget_from_step"] == 1
+    faster = w.Watch(scene, pk)
+    faster.rebase(1, _state(pk, y=lifted, vx=np.zeros(2), vy=np.zeros(2), omegaz=np.zeros(2)))
+    assert faster.check(2, _state(pk, vy=np.array([-1.02 * v, 0.0]), omegaz=np.zeros(2)))

@@ -1,0 +1,123 @@
+"""``drumgen sweep carry``: a sweep interrupted in one "session" continues in another from the
+carried folder alone (no dumps), with the real LAMMPS: the interrupted point resumes from its
+restart file, its final observation joins the carried segment, and no frame is lost or counted
+twice. The settle cache is a temporary folder (``DRUMGEN_CACHE``)."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from drumgen import dumps, sweep_plan
+from drumgen.cli import main
+from drumgen.observables.segments import segment_dirs
+from drumgen.scene import dump_toml
+from drumgen.sweep_carry import DONE_FILES, FIGURES, carry
+
+from .test_sweep import tiny_scene
+
+pytestmark = pytest.mark.lammps
+
+DUMP_EVERY = 2500  # tiny_scene's
+
+
+@pytest.fixture(scope="module")
+def _cache(tmp_path_factory: pytest.TempPathFactory):  # type: ignore[no-untyped-def]
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("DRUMGEN_CACHE", str(tmp_path_factory.mktemp("cache")))
+        yield
+
+
+def _interrupt_after(plan: sweep_plan.Plan, index: int, steps: int) -> None:
+    """Run point ``index`` as ``drumgen sweep`` does and Ctrl-C it after ``steps`` steps."""
+    p = plan.points[index]
+    proc = subprocess.Popen([sys.executable, "-m", "drumgen.sweep_point", str(plan.dir),
+                             "--index", str(index)], stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, start_new_session=True)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline:
+        prog = plan.progress_path(p)
+        if prog.is_file() and int(prog.read_text().split()[0] or 0) >= steps:
+            break
+        assert proc.poll() is None, proc.stdout.read() if proc.stdout else ""
+        time.sleep(0.1)
+    os.killpg(proc.pid, signal.SIGINT)
+    proc.wait(timeout=60)
+
+
+@pytest.mark.usefixtures("_cache")
+def test_a_carried_sweep_continues_elsewhere(small_dict: dict, tmp_path: Path) -> None:
+    scene = tmp_path / "tiny.toml"
+    scene.write_text(dump_toml(tiny_scene(small_dict, 0.12)))
+    work = tmp_path / "session1"
+    plan = sweep_plan.create(scene, ["froude=1e-3,1e-2"], "lammps", 1, work)
+    p0, p1 = plan.points
+    (work / sweep_plan.LOGS).mkdir(exist_ok=True)
+    assert subprocess.run([sys.executable, "-m", "drumgen.sweep_point", str(work), "--index",
+                           "1"], capture_output=True, check=False).returncode == 0
+    _interrupt_after(plan, 0, 4 * DUMP_EVERY)
+    assert sweep_plan.point_state(plan, p0) == sweep_plan.PARTIAL
+    assert sweep_plan.point_state(plan, p1) == sweep_plan.DONE
+
+    dest = tmp_path / "carried"
+    rep = carry(work, dest)
+    assert rep["points"][p0["name"]]["state"] == "partial"
+    assert len(rep["segments_recorded"]) == 1
+    d0, d1 = dest / p0["dir"], dest / p1["dir"]
+    kept = sorted(f.name for f in d0.iterdir() if f.is_file())
+    assert kept[:2] == ["manifest.json", "restart.a.drum"] or kept[:2] == ["manifest.json",
+                                                                           "restart.b.drum"]
+    assert kept[2:] == ["scene.toml"]  # the newest restart file only
+    (seg,) = segment_dirs(d0)
+    for f in DONE_FILES:
+        assert (d1 / f).is_file(), f
+    assert (dest / "figures" / "high_theta_speed.png").is_file()  # p1 is the highest |Omega|
+    # no dump travels
+    assert not [f for f in dest.rglob("*") if "dump" in f.name and f.name != "start.dump"]
+    table = pd.read_csv(dest / "sweep.csv")
+    assert list(table["status"]) == ["incomplete", "done"]
+    carried_rows = pd.read_csv(seg / "theta.rows.csv.gz")
+
+    # session 2: only the carried folder exists
+    shutil.rmtree(work)
+    work2 = tmp_path / "session2"
+    shutil.copytree(dest, work2)
+    for f in FIGURES:  # a restored point may lack its figures; the next carry keeps them
+        (work2 / p1["dir"] / f).unlink(missing_ok=True)
+    assert main(["sweep", "--resume", str(work2)]) == 0
+    m = json.loads((work2 / p0["dir"] / "manifest.json").read_text())
+    assert m["completed"] is True
+    assert len(m["resumed_from"]) == 1
+    obs = pd.read_csv(work2 / p0["dir"] / "observables.csv")
+    # every frame of the point exactly once: the carried ones, then the new session's
+    assert list(obs["step"]) == list(range(0, p0["steps"] + 1, DUMP_EVERY))
+    n = len(carried_rows)
+    assert n >= 4
+    # the carried frames are kept as recorded (observables.csv has 10 significant digits)
+    pd.testing.assert_series_equal(obs["theta_deg"].iloc[:n], carried_rows["theta_deg"],
+                                   rtol=1e-9, check_names=False)
+    summary = json.loads((work2 / p0["dir"] / "summary.json").read_text())
+    assert [s["segment"] for s in summary["segments"]] == [seg.name]
+    # the restart came before the interruption: the new dump's frames up to the last carried
+    # step were skipped, the carried ones kept
+    with dumps.read(work2 / p0["dir"] / m["dumps"][0]) as traj:
+        new_steps = list(traj.steps)
+    assert new_steps[0] == m["resumed_from"][0]
+    last = int(carried_rows["step"].iloc[-1])
+    assert summary["frames_skipped_as_recorded"] == sum(s <= last for s in new_steps)
+
+    rep = carry(work2, dest)
+    assert {v["state"] for v in rep["points"].values()} == {"done"}
+    assert (dest / "figures" / "low_theta_speed.png").is_file()
+    assert (dest / "figures" / "high_theta_speed.png").is_file()  # kept from the first carry
+    assert not (dest / p0["dir"] / "segments").exists()
+    assert list(pd.read_csv(dest / "sweep.csv")["status"]) == ["done", "done"]
