@@ -19,7 +19,8 @@ need, and nothing of size:
    * not started: nothing.
 
    A file that ``DIR`` no longer has but ``DEST`` holds from an earlier carry (a point
-   completed in an earlier session, restored without its figures) is kept.
+   completed in an earlier session, restored without its figures) is kept, and so are the
+   files at ``DEST``'s top that carry does not write (e.g. a diagnostic's table).
 3. ``DEST`` is collected (:func:`drumgen.sweep_collect.collect`: ``sweep.csv``, ``fit.json``,
    plots; unfinished points are listed ``incomplete`` or ``pending``), and the figures of the
    lowest- and highest-|Ω| points are copied to ``DEST/figures/{low,high}_<figure>.png``.
@@ -84,8 +85,7 @@ def carry(sweep_dir: str | Path, dest: str | Path) -> dict[str, Any]:
     """Carry the sweep in ``sweep_dir`` to ``dest`` (module docstring). Returns per point its
     state and what was kept, and the files and bytes written."""
     from drumgen.atomic import atomic_dir
-    from drumgen.observables.run import record_segment
-    from drumgen.observables.segments import SEGMENTS
+    from drumgen.sweep_point import point_lock
 
     plan = sweep_plan.load(sweep_dir)
     dest = Path(dest)
@@ -117,25 +117,14 @@ def carry(sweep_dir: str | Path, dest: str | Path) -> dict[str, Any]:
                         _copy(src, out / n)
                         kept.append(n)
             elif state == sweep_plan.PARTIAL:
-                if _has_frames(here):
-                    seg = record_segment(here)
-                    if seg is not None:
-                        report["segments_recorded"].append(f"{p['dir']}/{SEGMENTS}/{seg.name}")
-                restart = _restart_file(plan.engine, here)
-                src_dir = here
-                if restart is None and before is not None:
-                    restart, src_dir = _restart_file(plan.engine, before), before
-                for n in (*PARTIAL_FILES, SEGMENTS):
-                    src = _first(n, here, before)
-                    if src is not None:
-                        _copy(src, out / n)
-                        kept.append(n)
-                if restart is not None:
-                    _copy(src_dir / restart, out / restart)
-                    kept.append(restart)
-                else:
-                    kept.append("(no restart file: the point starts again)")
+                with point_lock(plan, p):  # refused while the point runs
+                    kept = _carry_partial(plan, p, before, out, report)
             report["points"][p["name"]] = {"state": state, "kept": kept}
+        if old is not None:  # what else DEST holds at its top (e.g. a diagnostic's table)
+            for f in dest.iterdir():
+                if not f.name.startswith(".") and not (tmp / f.name).exists() \
+                        and f.name not in (sweep_plan.POINTS, FIGURES_DIR):
+                    _copy(f, tmp / f.name)
         _collect_quietly(tmp)
         figures = tmp / FIGURES_DIR
         for p in plan.points:
@@ -151,6 +140,37 @@ def carry(sweep_dir: str | Path, dest: str | Path) -> dict[str, Any]:
     report["files"] = len(files)
     report["bytes"] = sum(f.stat().st_size for f in files)
     return report
+
+
+def _carry_partial(plan: sweep_plan.Plan, p: dict[str, Any], before: Path | None, out: Path,
+                   report: dict[str, Any]) -> list[str]:
+    """An unfinished point: record its dump's new frames, keep its manifest, scene, segments
+    and newest restart file (from ``before``, the earlier carry, where the sweep folder has
+    none)."""
+    from drumgen.observables.run import record_segment
+    from drumgen.observables.segments import SEGMENTS
+
+    here = plan.point_dir(p)
+    kept: list[str] = []
+    if _has_frames(here):
+        seg = record_segment(here)
+        if seg is not None:
+            report["segments_recorded"].append(f"{p['dir']}/{SEGMENTS}/{seg.name}")
+    restart = _restart_file(plan.engine, here)
+    src_dir = here
+    if restart is None and before is not None:
+        restart, src_dir = _restart_file(plan.engine, before), before
+    for n in (*PARTIAL_FILES, SEGMENTS):
+        src = _first(n, here, before)
+        if src is not None:
+            _copy(src, out / n)
+            kept.append(n)
+    if restart is not None:
+        _copy(src_dir / restart, out / restart)
+        kept.append(restart)
+    else:
+        kept.append("(no restart file: the point starts again)")
+    return kept
 
 
 def _has_frames(run_dir: Path) -> bool:

@@ -96,6 +96,27 @@ def progress_to_file(path: Path | None, modules: tuple[ModuleType, ...]) -> Iter
             m.Progress = base  # type: ignore[attr-defined]
 
 
+@contextlib.contextmanager
+def point_lock(plan: sweep_plan.Plan, p: dict[str, Any]) -> Iterator[None]:
+    """Hold the point's lock (``DIR/logs/NAME.lock``, an exclusive ``flock``) while running it:
+    a second runner of the same point (a ``--resume`` started beside a running sweep) is
+    refused with one line instead of writing into the same run directory."""
+    import fcntl
+
+    path = plan.dir / sweep_plan.LOGS / f"{p['name']}.lock"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path, "a") as f:
+        try:
+            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            raise DrumgenError(f"point {p['name']}: being run by another process (lock "
+                               f"{path}); wait for it or stop it first") from None
+        try:
+            yield
+        finally:
+            fcntl.flock(f, fcntl.LOCK_UN)
+
+
 def run_point(
     sweep_dir: str | Path,
     index: int,
@@ -105,11 +126,9 @@ def run_point(
     ranks: int | None = None,
 ) -> dict[str, Any]:
     """Run (or continue, or skip) point ``index`` of the sweep in ``sweep_dir`` (module
-    docstring); returns the point's manifest. ``ranks`` overrides the plan's."""
+    docstring); returns the point's manifest. ``ranks`` overrides the plan's. The point runs
+    under its lock (:func:`point_lock`)."""
     from drumgen import rundir
-    from drumgen.engines import get_engine
-    from drumgen.packing import Packing
-    from drumgen.scene import load_scene
 
     plan = sweep_plan.load(sweep_dir)
     p = plan.point(index)
@@ -118,27 +137,42 @@ def run_point(
     if state == sweep_plan.DONE:
         manifest = rundir.read_manifest(out)
     else:
-        scene_path = plan.scene_path(p)
-        scene = load_scene(scene_path)
-        packing = Packing.read(plan.start_path(p), list(p["wall_types"]))
-        engine = get_engine(plan.engine)
-        resume = state == sweep_plan.PARTIAL and can_resume(plan.engine, engine, out)
-        if state == sweep_plan.PARTIAL and not resume:
-            shutil.rmtree(out)
-        start_kw = {"start": packing} if plan.engine == "reference" else {"packing": packing}
-        path = plan.progress_path(p) if progress_file else None
-        with progress_to_file(path, (engine,)):
-            manifest = engine.run(scene, out, scene_path=scene_path,
-                                  ranks=plan.ranks if ranks is None else ranks, resume=resume,
-                                  progress=False, **start_kw)
-        manifest = dict(manifest)
-        manifest["sweep"] = {"point": p["name"], "index": p["index"], "values": p["values"],
-                             "sweep_dir": str(Path(sweep_dir).resolve())}
-        rundir.write_manifest(out, manifest)
+        with point_lock(plan, p):
+            manifest = _run_locked(plan, p, out, ranks, progress_file)
     if observe and manifest.get("completed") and needs_observe(out):
         from drumgen.observables.run import observe_run
 
         observe_run(out)
+    return manifest
+
+
+def _run_locked(plan: sweep_plan.Plan, p: dict[str, Any], out: Path, ranks: int | None,
+                progress_file: bool) -> dict[str, Any]:
+    from drumgen import rundir
+    from drumgen.engines import get_engine
+    from drumgen.packing import Packing
+    from drumgen.scene import load_scene
+
+    state = sweep_plan.point_state(plan, p)  # again, under the lock
+    if state == sweep_plan.DONE:
+        return rundir.read_manifest(out)
+    scene_path = plan.scene_path(p)
+    scene = load_scene(scene_path)
+    packing = Packing.read(plan.start_path(p), list(p["wall_types"]))
+    engine = get_engine(plan.engine)
+    resume = state == sweep_plan.PARTIAL and can_resume(plan.engine, engine, out)
+    if state == sweep_plan.PARTIAL and not resume:
+        shutil.rmtree(out)
+    start_kw = {"start": packing} if plan.engine == "reference" else {"packing": packing}
+    path = plan.progress_path(p) if progress_file else None
+    with progress_to_file(path, (engine,)):
+        manifest = engine.run(scene, out, scene_path=scene_path,
+                              ranks=plan.ranks if ranks is None else ranks, resume=resume,
+                              progress=False, **start_kw)
+    manifest = dict(manifest)
+    manifest["sweep"] = {"point": p["name"], "index": p["index"], "values": p["values"],
+                         "sweep_dir": str(plan.dir.resolve())}
+    rundir.write_manifest(out, manifest)
     return manifest
 
 

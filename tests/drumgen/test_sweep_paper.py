@@ -1,7 +1,8 @@
 """The committed reproduction tables regenerate: ``drumgen sweep collect`` on the per-point
 files committed under validation/paper/<mode>/<model>/points/ (observables.csv, summary.json,
-manifest.json only: no plan, scenes or dumps) reproduces the committed sweep.csv and fit.json,
-and compare_models.py reproduces claims.json from those."""
+manifest.json only: no scenes or dumps; for a sweep still carried across sessions also its plan
+and the unfinished points' manifests and scenes) reproduces the committed sweep.csv and
+fit.json, and compare_models.py reproduces claims.json from those."""
 
 from __future__ import annotations
 
@@ -59,9 +60,17 @@ def test_collect_on_committed_tables_reproduces_committed_numbers(model_dir: Pat
     work = tmp_path / model_dir.name
     points = sorted((model_dir / "points").iterdir())
     assert points
+    carried = (model_dir / "scenes").is_dir()  # a sweep carried across sessions (unfinished)
+    if carried:  # its plan names the points not started yet (collected as pending)
+        work.mkdir()
+        shutil.copy2(model_dir / "sweep.json", work / "sweep.json")
     for p in points:
         (work / "points" / p.name).mkdir(parents=True)
-        for name in ("observables.csv", "summary.json", "manifest.json"):
+        done = json.loads((p / "manifest.json").read_text()).get("completed")
+        # a complete point: its tables; an unfinished one (carried): its manifest and scene
+        names = (("observables.csv", "summary.json", "manifest.json") if done or not carried
+                 else ("manifest.json", "scene.toml"))
+        for name in names:
             shutil.copy2(p / name, work / "points" / p.name / name)
     assert main(["sweep", "collect", "--out", str(work)]) == 0
     _same_table(pd.read_csv(work / "sweep.csv"), pd.read_csv(model_dir / "sweep.csv"))

@@ -179,3 +179,22 @@ def test_reference_point_runs_from_the_plan_start_and_is_not_rerun(
     assert table["status"].tolist() == ["pending", "done"]
     assert np.isfinite(table["theta_mean_deg"].iloc[1])
     assert fit["status"] == "underdetermined"
+
+
+def test_a_point_being_run_is_not_run_twice(plan: sweep_plan.Plan) -> None:
+    """While one process holds a point's lock (it runs the point), a second runner of it (a
+    ``--resume`` beside a running sweep) stops with one line and touches nothing; so does a
+    carry, which would record a segment of a dump still being written."""
+    from drumgen.sweep_carry import carry
+    from drumgen.sweep_point import point_lock, run_point
+
+    p = plan.points[0]
+    with point_lock(plan, p):
+        with pytest.raises(DrumgenError, match=f"point {p['name']}: being run by another"):
+            run_point(plan.dir, 0)
+        assert not plan.point_dir(p).exists()
+        plan.point_dir(p).mkdir(parents=True)
+        (plan.point_dir(p) / "manifest.json").write_text('{"completed": false, "dumps": []}')
+        with pytest.raises(DrumgenError, match="being run by another"):
+            carry(plan.dir, plan.dir.parent / "carried")
+    assert not (plan.dir.parent / "carried").exists()

@@ -10,7 +10,9 @@ drum's Omega: 1 = the shell turns with the drum (no slip at the wall), 0 = the b
 still while the wall slides past it. Also the same ratio over all grain spheres (the mean
 flow: the bed turning with the drum and the surface layer flowing back). Needs the dumps, so
 it runs where the sweep ran (run_sweeps.sh calls it before anything is deleted); the table
-is committed beside sweep.csv.
+is committed beside sweep.csv. A point whose dumps are gone (a sweep carried across
+sessions, drumgen sweep carry) keeps its row from DEST/wall_slip.csv; a point resumed in a new
+session has only that session's dump, whose frames (step_first .. step_last) are used.
 """
 
 from __future__ import annotations
@@ -35,12 +37,13 @@ def point_slip(run_dir: Path) -> dict[str, float]:
     big_r, omega = scene.drum.radius, scene.drum.omega
     r_bar = scene.grains.mean_radius()
     walls = list(manifest["wall_types"])
-    shell, bulk = [], []
+    shell, bulk, steps = [], [], []
     with dumps.read(run_dir / manifest["dumps"][0]) as traj:
         n = len(traj)
         start = n // 4
         for k in np.unique(np.linspace(start, n - 1, MAX_FRAMES).astype(int)):
             f = traj[int(k)]
+            steps.append(int(f.step))
             g = ~np.isin(np.asarray(f["type"]), walls)
             x, y = np.asarray(f["x"])[g], np.asarray(f["y"])[g]
             vx, vy = np.asarray(f["vx"])[g], np.asarray(f["vy"])[g]
@@ -50,7 +53,8 @@ def point_slip(run_dir: Path) -> dict[str, float]:
             shell.append(float(np.mean(w[outer])) / omega)
             bulk.append(float(np.mean(w)) / omega)
     return {"shell_turn_ratio": float(np.mean(shell)), "shell_turn_ratio_sd": float(np.std(shell)),
-            "bulk_turn_ratio": float(np.mean(bulk)), "frames": len(shell)}
+            "bulk_turn_ratio": float(np.mean(bulk)), "frames": len(shell),
+            "step_first": min(steps), "step_last": max(steps)}
 
 
 def main(argv: list[str]) -> int:
@@ -59,11 +63,18 @@ def main(argv: list[str]) -> int:
         return 2
     src, dest = Path(argv[1]), Path(argv[2])
     plan = json.loads((src / "sweep.json").read_text())
+    before = dest / "wall_slip.csv"
+    kept = ({r["point"]: r for r in pd.read_csv(before).to_dict("records")}
+            if before.is_file() else {})
     rows = []
     for p in plan["points"]:
         d = src / p["dir"]
         m = d / "manifest.json"
-        if not m.is_file() or not json.loads(m.read_text()).get("completed"):
+        if not m.is_file() or not (manifest := json.loads(m.read_text())).get("completed"):
+            continue
+        if not (d / manifest["dumps"][0]).is_file():
+            if p["name"] in kept:
+                rows.append(kept[p["name"]])
             continue
         rows.append({"point": p["name"], "froude": p["froude"],
                      "omega_rad_per_s": p["omega_rad_per_s"], **point_slip(d)})

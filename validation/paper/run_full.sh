@@ -1,0 +1,56 @@
+#!/bin/bash
+# The full-size sweeps of REPORT.md, a session at a time (they take about 25 h on 2 cores;
+# a session lasts 3 h and keeps nothing but what is committed).
+#
+#   validation/paper/run_full.sh MODEL SECONDS      # MODEL: spheres or clumps
+#
+# 1. The sweep folder RUNS/full/MODEL (RUNS: $DRUMGEN_PAPER_RUNS, default ~/drumgen-paper-runs)
+#    is restored from the carried state committed in validation/paper/full/MODEL/ if it does
+#    not exist; with nothing committed yet the sweep is planned (scenes from the presets,
+#    settled once, no run).
+# 2. `drumgen sweep --resume` runs what is not complete, JOBS points at a time (default 2,
+#    RANKS ranks each, default 1: set when planned), for at most SECONDS; then the running
+#    points are interrupted (SIGINT: they leave restart files).
+# 3. `drumgen sweep carry` records the unfinished points' new frames as segments and writes
+#    the small resumable state, the tables and the figures to validation/paper/full/MODEL/;
+#    wall_slip.py adds the wall-slip diagnostic of the points whose dumps are here, and
+#    compare_models.py the cross-model claims once both models have tables.
+# Commit validation/paper/full/ afterwards; the next session runs the same command.
+set -euo pipefail
+MODEL="${1:?usage: run_full.sh MODEL SECONDS}"
+BUDGET="${2:?usage: run_full.sh MODEL SECONDS}"
+HERE="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+RUNS="${DRUMGEN_PAPER_RUNS:-$HOME/drumgen-paper-runs}/full"
+PYTHON="${PYTHON:-python3}"
+DRUMGEN="${DRUMGEN:-drumgen}"
+JOBS="${JOBS:-2}"
+RANKS="${RANKS:-1}"
+case "$MODEL" in spheres|clumps) ;; *) echo "run_full.sh: MODEL '$MODEL' (allowed: spheres, clumps)" >&2; exit 2 ;; esac
+DEST="$HERE/full/$MODEL"
+work="$RUNS/$MODEL"
+# the window and run lengths of run_sweeps.sh full
+FROUDE=(1e-4 2.5e-4 6.3e-4 1.6e-3 4e-3 1e-2)
+REVS=(1 1.5 2 3 3 4)
+ZIP=""
+for k in "${!FROUDE[@]}"; do ZIP="${ZIP:+$ZIP,}${FROUDE[$k]}:${REVS[$k]}"; done
+
+mkdir -p "$RUNS"
+if [ ! -f "$work/sweep.json" ]; then
+    if [ -f "$DEST/sweep.json" ]; then
+        echo "run_full.sh: restoring $work from $DEST"
+        cp -r "$DEST" "$work"
+    else
+        "$PYTHON" "$HERE/make_scenes.py" "$RUNS/scenes"
+        "$DRUMGEN" sweep "$RUNS/scenes/$MODEL.toml" --vary "froude+revolutions=$ZIP" \
+            --engine lammps --ranks "$RANKS" --job slurm --out "$work"
+    fi
+fi
+rc=0
+timeout -s INT -k 180 "$BUDGET" "$DRUMGEN" sweep --resume "$work" --jobs "$JOBS" || rc=$?
+# 0 all complete, 1 some point incomplete, 124/130 the budget ended (points interrupted)
+case "$rc" in 0|1|124|130) ;; *) exit "$rc" ;; esac
+"$DRUMGEN" sweep carry "$work" --to "$DEST"
+"$PYTHON" "$HERE/wall_slip.py" "$work" "$DEST"
+if [ -f "$HERE/full/spheres/sweep.csv" ] && [ -f "$HERE/full/clumps/sweep.csv" ]; then
+    "$PYTHON" "$HERE/compare_models.py" "$HERE/full"
+fi
