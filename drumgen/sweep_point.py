@@ -201,6 +201,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--ranks", type=int, default=None, help="override the plan's ranks")
     ap.add_argument("--no-observe", action="store_true")
     args = ap.parse_args(argv)
+    from drumgen.signals import interruptible
+
+    interruptible()  # stop cleanly on SIGINT/SIGTERM even when started in the background
     try:
         manifest = run_point(args.dir, args.index, observe=not args.no_observe,
                              ranks=args.ranks)

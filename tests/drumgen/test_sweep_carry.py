@@ -38,11 +38,14 @@ def _cache(tmp_path_factory: pytest.TempPathFactory):  # type: ignore[no-untyped
 
 
 def _interrupt_after(plan: sweep_plan.Plan, index: int, steps: int) -> None:
-    """Run point ``index`` as ``drumgen sweep`` does and Ctrl-C it after ``steps`` steps."""
+    """Run point ``index`` as ``drumgen sweep`` does and Ctrl-C it after ``steps`` steps.
+    It starts with SIGINT ignored, as a background job of a script does (``cmd &``): the
+    point must still stop cleanly (drumgen.signals)."""
     p = plan.points[index]
     proc = subprocess.Popen([sys.executable, "-m", "drumgen.sweep_point", str(plan.dir),
                              "--index", str(index)], stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, start_new_session=True)
+                            stderr=subprocess.STDOUT, start_new_session=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline:
         prog = plan.progress_path(p)

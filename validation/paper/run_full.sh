@@ -46,7 +46,7 @@ if [ ! -f "$work/sweep.json" ]; then
     fi
 fi
 rc=0
-timeout -s INT -k 180 "$BUDGET" "$DRUMGEN" sweep --resume "$work" --jobs "$JOBS" || rc=$?
+timeout -s TERM -k 180 "$BUDGET" "$DRUMGEN" sweep --resume "$work" --jobs "$JOBS" || rc=$?
 # 0 all complete, 1 some point incomplete, 124/130 the budget ended (points interrupted)
 case "$rc" in 0|1|124|130) ;; *) exit "$rc" ;; esac
 "$DRUMGEN" sweep carry "$work" --to "$DEST"
