@@ -77,7 +77,8 @@ def test_collect_on_committed_tables_reproduces_committed_numbers(model_dir: Pat
     got = json.loads((work / "fit.json").read_text())
     ref = json.loads((model_dir / "fit.json").read_text())
     _same_json(got, ref)
-    assert (work / "theta_omega.png").is_file()
+    # the plot is regenerated where one is committed (a sweep with no point done has none)
+    assert (work / "theta_omega.png").is_file() == (model_dir / "theta_omega.png").is_file()
 
 
 @pytest.mark.skipif(not CLAIMED, reason="no committed claims.json under validation/paper yet")
