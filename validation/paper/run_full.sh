@@ -28,11 +28,9 @@ RANKS="${RANKS:-1}"
 case "$MODEL" in spheres|clumps) ;; *) echo "run_full.sh: MODEL '$MODEL' (allowed: spheres, clumps)" >&2; exit 2 ;; esac
 DEST="$HERE/full/$MODEL"
 work="$RUNS/$MODEL"
-# the window and run lengths of run_sweeps.sh full
-FROUDE=(1e-4 2.5e-4 6.3e-4 1.6e-3 4e-3 1e-2)
-REVS=(1 1.5 2 3 3 4)
-ZIP=""
-for k in "${!FROUDE[@]}"; do ZIP="${ZIP:+$ZIP,}${FROUDE[$k]}:${REVS[$k]}"; done
+# shellcheck source=window.sh
+source "$HERE/window.sh"
+window full
 
 mkdir -p "$RUNS"
 if [ ! -f "$work/sweep.json" ]; then

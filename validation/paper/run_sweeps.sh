@@ -26,19 +26,10 @@ RANKS="${RANKS:-2}"
 JOBS="${JOBS:-1}"
 MODELS="${MODELS:-spheres clumps}"
 
-# The Froude window: 6 values, logarithmically spaced from 1e-4 to 1e-2.
-FROUDE=(1e-4 2.5e-4 6.3e-4 1.6e-3 4e-3 1e-2)
-case "$MODE" in
-    # full: at least one revolution at the lowest Omega, several at the highest.
-    full)  REVS=(1 1.5 2 3 3 4) ; SUFFIX="" ;;
-    # pilot: what one session's budget allowed on a shared 2-core machine.
-    pilot) REVS=(0.4 0.5 0.6 0.8 1 1.5) ; SUFFIX="-pilot" ;;
-    *) echo "run_sweeps.sh: mode '$MODE' (allowed: full, pilot)" >&2; exit 2 ;;
-esac
-ZIP=""
-for k in "${!FROUDE[@]}"; do
-    ZIP="${ZIP:+$ZIP,}${FROUDE[$k]}:${REVS[$k]}"
-done
+# shellcheck source=window.sh
+source "$HERE/window.sh"
+window "$MODE" || { echo "run_sweeps.sh: see above" >&2; exit 2; }
+SUFFIX=""; [ "$MODE" = pilot ] && SUFFIX="-pilot"
 
 mkdir -p "$RUNS"
 "$PYTHON" "$HERE/make_scenes.py" "$RUNS/scenes"
