@@ -254,10 +254,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     func: Callable[[argparse.Namespace], int] = args.func
-    if argv is None:  # the command itself (not a call from Python): Ctrl-C/SIGTERM stop it
-        from drumgen.signals import interruptible
-
-        interruptible()
     try:
         return func(args)
     except DrumgenError as exc:
