@@ -2,6 +2,8 @@
 # The labelled sensitivity runs of REPORT.md section 4, on the pilot scenes, at the Froude
 # window's two ends (Fr 1e-4 for 0.4 turns, Fr 1e-2 for 1.5 turns), one field changed each.
 # Resumable like run_sweeps.sh (rerun the same command); tables go to validation/paper/pilot/.
+# Interrupted at a session's end: `drumgen sweep carry RUNS/pilot/sens-NAME --to
+# validation/paper/pilot/sens-NAME` keeps its state; the next run restores it from there.
 #
 #   validation/paper/run_sensitivity.sh [NAME ...]      (runs in $DRUMGEN_PAPER_RUNS/pilot)
 #
@@ -32,6 +34,10 @@ mkdir -p "$RUNS"
 for name in "${names[@]}"; do
   [ -n "${VARY[$name]:-}" ] || { echo "run_sensitivity.sh: '$name' (allowed: ${!VARY[*]})" >&2; exit 2; }
   out="$RUNS/sens-$name"
+  # a run carried from an earlier session (drumgen sweep carry, after an interruption)
+  if [ ! -f "$out/sweep.json" ] && [ -d "$HERE/pilot/sens-$name/scenes" ]; then
+    cp -r "$HERE/pilot/sens-$name" "$out"
+  fi
   rc=0
   if [ -f "$out/sweep.json" ]; then
     "$DRUMGEN" sweep --resume "$out" --jobs 1 || rc=$?
