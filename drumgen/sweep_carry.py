@@ -85,6 +85,7 @@ def carry(sweep_dir: str | Path, dest: str | Path) -> dict[str, Any]:
     """Carry the sweep in ``sweep_dir`` to ``dest`` (module docstring). Returns per point its
     state and what was kept, and the files and bytes written."""
     from drumgen.atomic import atomic_dir
+    from drumgen.sweep_collect import collect
     from drumgen.sweep_point import point_lock
 
     plan = sweep_plan.load(sweep_dir)
@@ -125,7 +126,7 @@ def carry(sweep_dir: str | Path, dest: str | Path) -> dict[str, Any]:
                 if not f.name.startswith(".") and not (tmp / f.name).exists() \
                         and f.name not in (sweep_plan.POINTS, FIGURES_DIR):
                     _copy(f, tmp / f.name)
-        _collect_quietly(tmp)
+        collect(tmp)
         figures = tmp / FIGURES_DIR
         for p in plan.points:
             tag = figure_points.get(p["name"])
@@ -183,12 +184,6 @@ def _has_frames(run_dir: Path) -> bool:
         return False
     paths = [run_dir / str(d) for d in manifest.get("dumps") or []]
     return bool(paths) and all(p.is_file() and p.stat().st_size > 0 for p in paths)
-
-
-def _collect_quietly(folder: Path) -> None:
-    from drumgen.sweep_collect import collect
-
-    collect(folder)
 
 
 def main_carry(sweep_dir: str, dest: str | None) -> int:

@@ -234,7 +234,7 @@ def observe_run(
     run_dir = Path(run_dir)
     scene, manifest, ctx, run_names, skipped, dump_paths = _prepare(run_dir, names, all_)
     carried, seg_infos = segments.load(run_dir, run_names)
-    after = segments.last_step(run_dir)
+    after = int(seg_infos[-1]["steps"][1]) if seg_infos else None  # the last recorded step
 
     counter = {"frames": 0, "dropped": 0, "truncated": 0, "before": 0}
     with warnings.catch_warnings():

@@ -18,11 +18,10 @@ import shutil
 import sys
 from pathlib import Path
 
+from drumgen.sweep_carry import DONE_FILES as POINT_FILES
+from drumgen.sweep_carry import FIGURES
+
 TOP_FILES = ("sweep.csv", "fit.json", "sweep.json", "theta_omega.png", "sweep_summary.png")
-POINT_FILES = ("observables.csv", "summary.json", "manifest.json", "scene.toml",
-               "avalanches.csv")
-FIGURES = ("snapshot.png", "traces.png", "convection.png", "spacetime.png", "theta_speed.png",
-           "series.png")
 
 
 def main(argv: list[str]) -> int:
