@@ -53,6 +53,15 @@ def _same_json(got, ref, where: str = "") -> None:  # type: ignore[no-untyped-de
         assert got == ref, where
 
 
+def _load(script: str):  # type: ignore[no-untyped-def]
+    spec = importlib.util.spec_from_file_location(Path(script).stem, PAPER / script)
+    assert spec is not None
+    assert spec.loader is not None
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
 @pytest.mark.skipif(not COMMITTED, reason="no committed tables under validation/paper yet")
 @pytest.mark.parametrize("model_dir", COMMITTED, ids=lambda p: f"{p.parent.name}/{p.name}")
 def test_collect_on_committed_tables_reproduces_committed_numbers(model_dir: Path,
@@ -84,12 +93,7 @@ def test_collect_on_committed_tables_reproduces_committed_numbers(model_dir: Pat
 @pytest.mark.skipif(not CLAIMED, reason="no committed claims.json under validation/paper yet")
 @pytest.mark.parametrize("mode_dir", CLAIMED, ids=lambda p: p.name)
 def test_compare_models_reproduces_claims(mode_dir: Path, tmp_path: Path) -> None:
-    spec = importlib.util.spec_from_file_location("compare_models",
-                                                  PAPER / "compare_models.py")
-    assert spec is not None
-    assert spec.loader is not None
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
+    mod = _load("compare_models.py")
     work = tmp_path / mode_dir.name
     for model in mod.MODELS:
         if (mode_dir / model / "sweep.csv").is_file():
@@ -99,3 +103,33 @@ def test_compare_models_reproduces_claims(mode_dir: Path, tmp_path: Path) -> Non
     assert mod.main(["compare_models.py", str(work)]) == 0
     _same_json(json.loads((work / "claims.json").read_text()),
                json.loads((mode_dir / "claims.json").read_text()))
+
+
+PROGRESS = PAPER / "full" / "progress.json"
+
+
+@pytest.mark.skipif(not PROGRESS.is_file(), reason="no full-size sweep carried yet")
+def test_full_progress_reproduces_committed_progress(tmp_path: Path) -> None:
+    """REPORT §5's progress figures come from the carried plans and tables by full_progress.py."""
+    mod = _load("full_progress.py")
+    for plan in (PAPER / "full").glob("*/sweep.json"):
+        (tmp_path / plan.parent.name).mkdir()
+        for name in ("sweep.json", "sweep.csv"):
+            shutil.copy2(plan.parent / name, tmp_path / plan.parent.name / name)
+    assert mod.main(["full_progress.py", str(tmp_path)]) == 0
+    _same_json(json.loads((tmp_path / "progress.json").read_text()),
+               json.loads(PROGRESS.read_text()))
+
+
+@pytest.mark.skipif(shutil.which("bash") is None, reason="needs bash to source window.sh")
+def test_cost_estimate_reads_the_window_the_scripts_run() -> None:
+    """estimate_cost.py parses window.sh; the values must be those `window full` gives bash."""
+    import subprocess
+
+    zip_full = subprocess.run(
+        ["bash", "-c", f'source "{PAPER / "window.sh"}" && window full && echo "$ZIP"'],
+        capture_output=True, text=True, check=True).stdout.strip()
+    pairs = [tuple(float(v) for v in item.split(":")) for item in zip_full.split(",")]
+    froude, revs = _load("estimate_cost.py").full_plan()
+    assert list(zip(froude, revs, strict=True)) == pairs
+    assert len(pairs) >= 6  # the issue: at least 6 values of Omega

@@ -3,7 +3,7 @@
     python validation/paper/estimate_cost.py [PILOT_DIR]     # default validation/paper/pilot
 
 For each model: the full sweep's points (Froude numbers and revolutions of run_sweeps.sh's
-``full`` mode, parsed from the script so there is one source), the particles of the full
+``full`` mode, parsed from window.sh so there is one source), the particles of the full
 scene (the generated packing, drum-wall spheres included), its time step, hence steps and
 particle-steps per point; divided by (a) the pilot's measured particle-steps per second
 (sum of particle-steps over sum of wall seconds, as run: see the pilot's manifests for the
@@ -29,12 +29,19 @@ TWO_RANK_SPEEDUP = 1.21e7 / 6.4e6
 
 
 def full_plan() -> tuple[list[float], list[float]]:
-    text = (HERE / "run_sweeps.sh").read_text()
+    """The full mode's Froude numbers and revolutions, read from window.sh (their one source:
+    the bash arrays ``FROUDE=(...)`` and, in ``window()``, ``full)  revs=(...)``)."""
+    text = (HERE / "window.sh").read_text()
     froude = re.search(r"^FROUDE=\(([^)]*)\)", text, re.M)
-    revs = re.search(r"^\s*full\)\s*REVS=\(([^)]*)\)", text, re.M)
+    revs = re.search(r"^\s*full\)\s*revs=\(([^)]*)\)", text, re.M)
     if froude is None or revs is None:
-        raise SystemExit("run_sweeps.sh: FROUDE=(...) or full) REVS=(...) not found")
-    return [float(x) for x in froude.group(1).split()], [float(x) for x in revs.group(1).split()]
+        raise SystemExit("window.sh: FROUDE=(...) or full) revs=(...) not found")
+    froude_values = [float(x) for x in froude.group(1).split()]
+    rev_values = [float(x) for x in revs.group(1).split()]
+    if len(froude_values) != len(rev_values):
+        raise SystemExit(f"window.sh: {len(froude_values)} Froude numbers but "
+                         f"{len(rev_values)} revolutions in full mode")
+    return froude_values, rev_values
 
 
 def main(argv: list[str]) -> int:

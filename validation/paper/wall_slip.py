@@ -7,8 +7,13 @@ three quarters of the run, the steady rule of drumgen.observables.steady), the m
 velocity about the drum centre, w = (x v_y - y v_x) / r^2, of the grain spheres in the outer
 shell r > R_drum - 4 R (R the mean sphere radius; wall spheres excluded), divided by the
 drum's Omega: 1 = the shell turns with the drum (no slip at the wall), 0 = the bed stands
-still while the wall slides past it. Also the same ratio over all grain spheres (the mean
-flow: the bed turning with the drum and the surface layer flowing back). Needs the dumps, so
+still while the wall slides past it. In stick-slip the shell alternates between the two, so
+the mean alone can read "half slipping" for a bed that is stuck most of the time and slips
+fast in between: the table also has the frames' median and the fraction of frames in which
+the shell turns with the drum (ratio >= STUCK_RATIO). Also the mean ratio over all grain
+spheres (the mean flow: the bed turning with the drum and the surface layer flowing back).
+Rows written before the median and stuck fraction were added (points whose dumps are gone)
+leave those two columns empty. Needs the dumps, so
 it runs where the sweep ran (run_sweeps.sh calls it before anything is deleted); the table
 is committed beside sweep.csv. A point whose dumps are gone (a sweep carried across
 sessions, drumgen sweep carry) keeps its row from DEST/wall_slip.csv; a point resumed in a new
@@ -26,6 +31,9 @@ import pandas as pd
 
 MAX_FRAMES = 40
 SHELL_RADII = 4.0
+#: a frame's shell "turns with the drum" when its ratio is at least this: within 10 % of
+#: rigid rotation, a convention (not a physical threshold), printed in the table's column name
+STUCK_RATIO = 0.9
 
 
 def point_slip(run_dir: Path) -> dict[str, float]:
@@ -53,6 +61,9 @@ def point_slip(run_dir: Path) -> dict[str, float]:
             shell.append(float(np.mean(w[outer])) / omega)
             bulk.append(float(np.mean(w)) / omega)
     return {"shell_turn_ratio": float(np.mean(shell)), "shell_turn_ratio_sd": float(np.std(shell)),
+            "shell_turn_ratio_median": float(np.median(shell)),
+            f"shell_stuck_fraction_ge{STUCK_RATIO:g}": float(np.mean(np.asarray(shell)
+                                                                    >= STUCK_RATIO)),
             "bulk_turn_ratio": float(np.mean(bulk)), "frames": len(shell),
             "step_first": min(steps), "step_last": max(steps)}
 
