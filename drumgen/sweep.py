@@ -17,7 +17,8 @@ and writes each point's scene; every point then starts from that settled packing
 progress bar counts the steps of the whole sweep. Each point is observed when it completes;
 when every point is complete the sweep is collected (:func:`drumgen.sweep_collect.collect`).
 ``--resume DIR`` runs what is not complete: finished points are never rerun, interrupted
-ones continue through the engine's resume. Ctrl-C (or SIGTERM) interrupts the running points,
+ones continue through the engine's resume, the furthest along first
+(:func:`drumgen.sweep_plan.run_order`). Ctrl-C (or SIGTERM) interrupts the running points,
 which leave resumable run directories. ``--job slurm`` writes the plan and
 ``DIR/sweep_array.slurm`` (:mod:`drumgen.sweep_slurm`) and runs nothing.
 
@@ -86,7 +87,7 @@ def execute(plan: Plan, jobs: int = 1, *, progress: bool = True) -> dict[str, st
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
         raise DrumgenError(f"--jobs: {jobs!r} (allowed: an integer >= 1)")
     pts = plan.points
-    todo = [p for p in pts if sweep_plan.point_state(plan, p) != sweep_plan.DONE]
+    todo = sweep_plan.run_order(plan)
     total = sum(int(p["steps"]) for p in pts)
     finished = total - sum(int(p["steps"]) for p in todo)
     skipped = len(pts) - len(todo)

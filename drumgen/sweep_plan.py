@@ -119,6 +119,24 @@ def point_state(plan: Plan, p: dict[str, Any]) -> str:
     return DONE if manifest.get("completed") is True else PARTIAL
 
 
+def steps_run(plan: Plan, p: dict[str, Any]) -> int:
+    """Steps point ``p`` has run so far (its manifest's ``steps``; 0 when never started or
+    unreadable)."""
+    try:
+        return int(json.loads((plan.point_dir(p) / "manifest.json").read_text())["steps"] or 0)
+    except (OSError, ValueError, KeyError, TypeError):
+        return 0
+
+
+def run_order(plan: Plan) -> list[dict[str, Any]]:
+    """The points not complete, in the order a run takes them: the interrupted ones first,
+    the furthest along (largest fraction of their planned steps) first, then the points never
+    started in plan order. So a sweep resumed session after session finishes points one by
+    one instead of starting new ones beside half-done ones."""
+    todo = [p for p in plan.points if point_state(plan, p) != DONE]
+    return sorted(todo, key=lambda p: -steps_run(plan, p) / max(int(p["steps"]), 1))
+
+
 def _check_engine(engine: str, ranks: int) -> None:
     from drumgen.engines import get_engine
 

@@ -320,11 +320,17 @@ def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int =
     history = resume and _has_frame_before(out / DUMP_FILE, start)
     monitor = EngineMonitor(Watch(scene, packing), out / DUMP_FILE,
                             rebase_on_first_frame=resume and not history)
+    t0 = time.perf_counter()
     try:
         result, rc, wall = execute(deck, entry=entry, ranks=ranks, log=log, total=n_steps,
                                    initial=start, progress=progress, desc=f"lammps {scene.name}",
                                    monitor=monitor)
     except KeyboardInterrupt:
+        # the cost so far: its wall time and the dump's last complete frame (a resume
+        # restarts from the newest restart file, at or before that step)
+        manifest["wall_s"] = float(manifest.get("wall_s") or 0.0) + time.perf_counter() - t0
+        monitor.finish()
+        manifest["steps"] = max(start, monitor.watch.last_step or 0)
         rundir.finish(out, manifest, completed=False,
                       failure="interrupted (continue with drumgen run --resume)")
         raise

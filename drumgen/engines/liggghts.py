@@ -389,8 +389,18 @@ def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int =
 
     monitor = EngineMonitor(Watch(scene, packing, guard=report, spring_rest="start"),
                             out / DUMP_FILE)
-    ex = execute(out, ranks=ranks, total_steps=scene.run.n_steps, progress=progress,
-                 monitor=monitor)
+    t0 = time.perf_counter()
+    try:
+        ex = execute(out, ranks=ranks, total_steps=scene.run.n_steps, progress=progress,
+                     monitor=monitor)
+    except KeyboardInterrupt:  # as LAMMPS's: the cost so far, then the interrupt goes on
+        manifest["wall_s"] = time.perf_counter() - t0
+        monitor.finish()
+        manifest["steps"] = monitor.watch.last_step or 0
+        manifest["dumps"] = [DUMP_FILE] if (out / DUMP_FILE).exists() else []
+        rundir.finish(out, manifest, completed=False,
+                      failure="interrupted (LIGGGHTS runs do not resume: run the scene again)")
+        raise
     watched = monitor.finish()
     manifest["watch"] = monitor.describe("the deck's thermo_modify lost error: a lost atom is "
                                          "an ERROR")

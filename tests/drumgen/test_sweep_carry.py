@@ -70,6 +70,11 @@ def test_a_carried_sweep_continues_elsewhere(small_dict: dict, tmp_path: Path) -
     _interrupt_after(plan, 0, 4 * DUMP_EVERY)
     assert sweep_plan.point_state(plan, p0) == sweep_plan.PARTIAL
     assert sweep_plan.point_state(plan, p1) == sweep_plan.DONE
+    # the interrupted run keeps its cost (wall time; steps to the dump's last complete frame,
+    # at least the frame before the 4 * DUMP_EVERY the progress file had shown)
+    m0 = json.loads((plan.point_dir(p0) / "manifest.json").read_text())
+    assert m0["wall_s"] > 0
+    assert 3 * DUMP_EVERY <= m0["steps"] < p0["steps"]
 
     dest = tmp_path / "carried"
     rep = carry(work, dest)
@@ -100,6 +105,7 @@ def test_a_carried_sweep_continues_elsewhere(small_dict: dict, tmp_path: Path) -
     m = json.loads((work2 / p0["dir"] / "manifest.json").read_text())
     assert m["completed"] is True
     assert len(m["resumed_from"]) == 1
+    assert m["wall_s"] > m0["wall_s"]  # both sessions' wall time, carried in the manifest
     obs = pd.read_csv(work2 / p0["dir"] / "observables.csv")
     # every frame of the point exactly once: the carried ones, then the new session's
     assert list(obs["step"]) == list(range(0, p0["steps"] + 1, DUMP_EVERY))

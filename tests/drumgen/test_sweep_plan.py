@@ -198,3 +198,21 @@ def test_a_point_being_run_is_not_run_twice(plan: sweep_plan.Plan) -> None:
         with pytest.raises(DrumgenError, match="being run by another"):
             carry(plan.dir, plan.dir.parent / "carried")
     assert not (plan.dir.parent / "carried").exists()
+
+
+def test_resume_takes_the_furthest_along_points_first(plan: sweep_plan.Plan) -> None:
+    """Interrupted points run before new ones, the largest fraction done first; complete
+    points are not in the order at all; new points keep the plan's order."""
+    pts = plan.points
+
+    def manifest(k: int, fraction: float, completed: bool = False) -> None:
+        d = plan.point_dir(pts[k])
+        d.mkdir(parents=True)
+        steps = round(fraction * int(pts[k]["steps"]))
+        (d / "manifest.json").write_text(json.dumps({"completed": completed, "steps": steps}))
+
+    manifest(1, 1.0, completed=True)
+    manifest(3, 0.05)
+    manifest(5, 0.35)
+    order = [p["index"] for p in sweep_plan.run_order(plan)]
+    assert order == [5, 3, 0, 2, 4]

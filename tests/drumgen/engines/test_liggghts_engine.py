@@ -373,6 +373,31 @@ def test_killed_run_is_incomplete(tmp_path: Path) -> None:
     assert msg.startswith(("incomplete", "liggghts: exited"))
 
 
+def test_interrupted_run_records_its_cost(tmp_path: Path, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    """Ctrl-C (a KeyboardInterrupt in the progress loop at step >= 2000) stops LIGGGHTS and
+    leaves a manifest saying so, with the wall time spent and the dump's last frame."""
+    from drumgen import progress
+
+    real = progress.Progress.update_to
+
+    def interrupt(self, step):  # type: ignore[no-untyped-def]
+        real(self, step)
+        if step >= 2000:
+            raise KeyboardInterrupt
+
+    monkeypatch.setattr(progress.Progress, "update_to", interrupt)
+    scene = scene_of("small", steps=1_000_000)
+    out = tmp_path / "run"
+    with pytest.raises(KeyboardInterrupt):
+        liggghts.run(scene, out, progress=True, packing=packing_of(scene))
+    m = rundir.read_manifest(out)
+    assert m["completed"] is False
+    assert m["failure"].startswith("interrupted")
+    assert m["wall_s"] > 0
+    assert 0 <= m["steps"] < 1_000_000
+    assert m["dumps"] == ["dump.drum"]
+
+
 def test_clump_at_rest_stays_at_rest(tmp_path: Path) -> None:
     """A bonded clump built at rest shape: no bond force (r0 as LIGGGHTS computes r) and the
     corner-middle contacts at zero overlap, so 200 steps without gravity leave it in place."""
