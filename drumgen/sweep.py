@@ -90,6 +90,9 @@ def execute(plan: Plan, jobs: int = 1, *, progress: bool = True) -> dict[str, st
     todo = sweep_plan.run_order(plan)
     total = sum(int(p["steps"]) for p in pts)
     finished = total - sum(int(p["steps"]) for p in todo)
+    # steps the unfinished points ran in earlier sessions: counted from the start, so the bar's
+    # rate and time left are this session's (a resumed point's progress file starts there)
+    before = {p["index"]: min(sweep_plan.steps_run(plan, p), int(p["steps"])) for p in todo}
     skipped = len(pts) - len(todo)
     if skipped:
         sys.stderr.write(f"sweep: {skipped} of {len(pts)} points already complete (not rerun)\n")
@@ -97,7 +100,8 @@ def execute(plan: Plan, jobs: int = 1, *, progress: bool = True) -> dict[str, st
     running: dict[int, tuple[subprocess.Popen[bytes], Any, dict[str, Any]]] = {}
     (plan.dir / sweep_plan.LOGS).mkdir(exist_ok=True)
     bar = Progress(total, f"sweep {plan.data['scene_name']} ({len(pts)} points, "
-                          f"{plan.engine})", enabled=progress, initial=finished)
+                          f"{plan.engine})", enabled=progress,
+                   initial=finished + sum(before.values()))
     try:
         with _sigterm_as_interrupt():
             while queue or running:
@@ -122,8 +126,10 @@ def execute(plan: Plan, jobs: int = 1, *, progress: bool = True) -> dict[str, st
                         if state != sweep_plan.DONE:
                             sys.stderr.write(f"sweep: point {p['name']} ended {state} (exit "
                                              f"{proc.returncode}; see {plan.log_path(p)})\n")
-                now = finished + sum(min(_read_progress(plan.progress_path(p)), int(p["steps"]))
-                                     for _proc, _log, p in running.values())
+                now = finished + sum(before[p["index"]] for p in queue) + sum(
+                    max(before[p["index"]],
+                        min(_read_progress(plan.progress_path(p)), int(p["steps"])))
+                    for _proc, _log, p in running.values())
                 bar.update_to(now)
                 if queue or running:
                     time.sleep(POLL_S)
