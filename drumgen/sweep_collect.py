@@ -37,6 +37,7 @@ import pandas as pd
 
 from drumgen import sweep_plan
 from drumgen.errors import DrumgenError
+from drumgen.json_ready import json_ready
 
 SWEEP_CSV = "sweep.csv"
 FIT_JSON = "fit.json"
@@ -216,22 +217,10 @@ def collect(
                omega_unit="rad/s", theta_unit="deg", steady_rule=STEADY_RULE)
     with atomic_path(sweep_dir / SWEEP_CSV) as tmp:
         table.to_csv(tmp, index=False, float_format="%.10g")
-    write_text(sweep_dir / FIT_JSON, json.dumps(_clean(fit), indent=2, sort_keys=True) + "\n")
+    write_text(sweep_dir / FIT_JSON, json.dumps(json_ready(fit), indent=2, sort_keys=True) + "\n")
     if plots:
         _plots(table, fit, sweep_dir)
     return table, fit
-
-
-def _clean(obj: Any) -> Any:
-    if isinstance(obj, dict):
-        return {str(k): _clean(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_clean(v) for v in obj]
-    if isinstance(obj, np.generic):
-        obj = obj.item()
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    return obj
 
 
 def _plots(table: pd.DataFrame, fit: dict[str, Any], out: Path) -> None:

@@ -22,6 +22,8 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
+from drumgen.json_ready import json_ready
+
 PASSED, FAILED, UNDERPOWERED = "passed", "failed", "underpowered"
 STATUSES = (PASSED, FAILED, UNDERPOWERED)
 
@@ -74,7 +76,7 @@ class Check:
         d["engines"] = list(self.engines)
         d["passed"] = self.passed
         d["margin"] = self.margin
-        return _clean(d)
+        return json_ready(d)
 
     def line(self) -> str:
         """One printed line: status, tier, name, value vs tolerance."""
@@ -102,27 +104,10 @@ def _fmt(v: float) -> str:
     return "nan" if v is None or (isinstance(v, float) and math.isnan(v)) else f"{v:.4g}"
 
 
-def _clean(obj: Any) -> Any:
-    """JSON-ready: NaN/inf -> None, numpy scalars and arrays -> Python."""
-    import numpy as np
-
-    if isinstance(obj, dict):
-        return {str(k): _clean(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_clean(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return _clean(obj.tolist())
-    if isinstance(obj, np.generic):
-        obj = obj.item()
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    return obj
-
-
 def to_json(checks: Iterable[Check], **extra: Any) -> dict[str, Any]:
     """The ``comparison.json`` document: ``{"checks": [...], **extra}``."""
     doc: dict[str, Any] = {"checks": [c.as_dict() for c in checks]}
-    doc.update(_clean(extra))
+    doc.update(json_ready(extra))
     return doc
 
 

@@ -28,15 +28,14 @@ skipped and the reason recorded.
 from __future__ import annotations
 
 import json
-import math
 import warnings
 from collections.abc import Iterable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import pandas as pd
 
+from drumgen.json_ready import json_ready
 from drumgen.observables import NAMES, REQUIRED_COLUMNS, compute
 from drumgen.observables.base import Context, DrumgenError, check_columns
 from drumgen.observables.steady import steady_mean
@@ -105,19 +104,6 @@ def _choose(names: Iterable[str] | None, all_: bool, scene_names: Sequence[str])
         if n not in NAMES:
             raise DrumgenError(f"observable {n!r} unknown (allowed: {', '.join(NAMES)})")
     return list(dict.fromkeys(chosen))
-
-
-def _clean(obj: Any) -> Any:
-    """JSON-ready: NaN/inf -> None, numpy scalars -> Python."""
-    if isinstance(obj, dict):
-        return {str(k): _clean(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_clean(v) for v in obj]
-    if isinstance(obj, np.generic):
-        obj = obj.item()
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    return obj
 
 
 def _write_csv(df: pd.DataFrame, path: Path) -> None:
@@ -316,7 +302,7 @@ def observe_run(
         "results": summaries,
         "files": [*files, SUMMARY_JSON],
     }
-    summary = _clean(summary)
+    summary = json_ready(summary)
     from drumgen.atomic import write_text
 
     write_text(run_dir / SUMMARY_JSON, json.dumps(summary, indent=2) + "\n")

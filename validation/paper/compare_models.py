@@ -21,7 +21,6 @@ Everything is computed from the committed tables, so it regenerates exactly
 from __future__ import annotations
 
 import json
-import math
 import sys
 from pathlib import Path
 from typing import Any
@@ -29,22 +28,12 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from drumgen.json_ready import json_ready
+
 MODELS = ("spheres", "clumps")
 AT = ("froude", "omega_rad_per_s", "theta_mean_deg", "theta_se_deg", "theta_ci_low_deg",
       "theta_ci_high_deg", "intermittency_cv", "n_avalanches", "avalanche_rate_per_s",
       "n_cells_mean", "surface_s_shape_mean", "revolutions", "sim_time_s")
-
-
-def _clean(x: Any) -> Any:
-    if isinstance(x, dict):
-        return {k: _clean(v) for k, v in x.items()}
-    if isinstance(x, list | tuple):
-        return [_clean(v) for v in x]
-    if isinstance(x, np.generic):
-        x = x.item()
-    if isinstance(x, float) and not math.isfinite(x):
-        return None
-    return x
 
 
 def _row(table: pd.DataFrame, k: int) -> dict[str, Any]:
@@ -97,7 +86,7 @@ def main(argv: list[str]) -> int:
             "rule": "Theta_clumps / Theta_spheres at equal Froude number; 1-sigma error from "
                     "the block-average standard errors in quadrature",
         }
-    (mode_dir / "claims.json").write_text(json.dumps(_clean(claims), indent=2) + "\n")
+    (mode_dir / "claims.json").write_text(json.dumps(json_ready(claims), indent=2) + "\n")
     _plots(tables, mode_dir)
     print(f"{mode_dir / 'claims.json'}: {', '.join(tables)}")
     return 0
