@@ -230,8 +230,10 @@ def build_parser() -> argparse.ArgumentParser:
     bn.set_defaults(func=cmd_bench)
 
     sw = sub.add_parser("sweep", help="parameter sweeps (resumable; cluster job scripts)")
-    sw.add_argument("scene", nargs="?", help="the scene file, or `collect`, or `carry`")
-    sw.add_argument("dir", nargs="?", help="with `collect` or `carry`: the sweep folder")
+    sw.add_argument("scene", nargs="?",
+                    help="the scene file, or `collect`, `carry` or `status`")
+    sw.add_argument("dir", nargs="?",
+                    help="with `collect`, `carry` or `status`: the sweep folder")
     sw.add_argument("--to", default=None,
                     help="with `carry`: the folder that receives the resumable state")
     sw.add_argument("--vary", action="append", default=[])
@@ -241,6 +243,8 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--out", default=None)
     sw.add_argument("--resume", default=None)
     sw.add_argument("--job", default=None, choices=("slurm",))
+    sw.add_argument("--json", action="store_true",
+                    help="with `status`: print the status as JSON")
     sw.set_defaults(func=cmd_sweep)
 
     dm = sub.add_parser("demo", help="the main job on the small preset")

@@ -8,6 +8,7 @@ Command line (the verb's arguments; :func:`run_sweep`)::
     drumgen sweep --resume DIR [--jobs J]
     drumgen sweep collect --out DIR          (or: drumgen sweep collect DIR)
     drumgen sweep carry DIR --to DEST        (the resumable state, small: drumgen.sweep_carry)
+    drumgen sweep status DIR [--jobs J] [--json]   (steps done and left: drumgen.sweep_status)
 
 A new sweep (:func:`drumgen.sweep_plan.create`) validates every point (``--vary`` grammar:
 :mod:`drumgen.sweep_spec`), settles the base scene once (:func:`drumgen.settle.start_state`)
@@ -30,6 +31,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import json
 import signal
 import subprocess
 import sys
@@ -203,6 +205,17 @@ def run_sweep(args: argparse.Namespace) -> int:
         from drumgen.sweep_carry import main_carry
 
         return main_carry(target, getattr(args, "to", None))
+    if scene == "status":
+        target = getattr(args, "dir", None) or args.out or args.resume
+        if not target:
+            raise DrumgenError("sweep status: give the sweep folder (drumgen sweep status DIR)")
+        from drumgen.sweep_status import format_status, status
+
+        st = status(target, jobs=jobs)
+        print(json.dumps(st, indent=2) if getattr(args, "json", False) else format_status(st))
+        return 0
+    if getattr(args, "json", False):
+        raise DrumgenError("--json: only with `drumgen sweep status DIR`")
     if getattr(args, "to", None):
         raise DrumgenError("--to: only with `drumgen sweep carry DIR --to DEST`")
     if getattr(args, "dir", None):

@@ -110,12 +110,16 @@ PROGRESS = PAPER / "full" / "progress.json"
 
 @pytest.mark.skipif(not PROGRESS.is_file(), reason="no full-size sweep carried yet")
 def test_full_progress_reproduces_committed_progress(tmp_path: Path) -> None:
-    """REPORT §5's progress figures come from the carried plans and tables by full_progress.py."""
+    """REPORT §5's progress figures come from the carried plans and the points' manifests
+    (drumgen sweep status, through full_progress.py)."""
     mod = _load("full_progress.py")
     for plan in (PAPER / "full").glob("*/sweep.json"):
         (tmp_path / plan.parent.name).mkdir()
-        for name in ("sweep.json", "sweep.csv"):
-            shutil.copy2(plan.parent / name, tmp_path / plan.parent.name / name)
+        shutil.copy2(plan, tmp_path / plan.parent.name / "sweep.json")
+        for m in plan.parent.glob("points/*/manifest.json"):
+            dest = tmp_path / m.relative_to(PAPER / "full")
+            dest.parent.mkdir(parents=True)
+            shutil.copy2(m, dest)
     assert mod.main(["full_progress.py", str(tmp_path)]) == 0
     _same_json(json.loads((tmp_path / "progress.json").read_text()),
                json.loads(PROGRESS.read_text()))

@@ -1,0 +1,112 @@
+"""``drumgen sweep status DIR``: where a sweep stands and what is left of it.
+
+Per point: its state (``done``, ``running``: another process holds its lock, ``partial``:
+interrupted or failed, ``new``), steps run of those planned, and the wall seconds its runs
+took (summed over resumes, from its manifest). For the sweep: the measured rate, in
+particle-steps per second per point (Σ particles × steps run / Σ wall seconds over the points
+that ran; each point runs on the plan's ranks), and the particle-steps left divided by it, for
+``--jobs`` points at a time. Running points count the steps of their progress file
+(``logs/NAME.progress``), their wall seconds only once they stop. Reads only: safe beside a
+running sweep.
+
+The remaining time assumes the points left run as fast as those run so far; the rate of a
+point depends on its Ω (the bed's state) and on what else the machine runs.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+from drumgen import sweep_plan
+
+RUNNING = "running"
+
+
+def _held(plan: sweep_plan.Plan, p: dict[str, Any]) -> bool:
+    """True while a process holds the point's lock (:func:`drumgen.sweep_point.point_lock`)."""
+    import fcntl
+
+    path = plan.dir / sweep_plan.LOGS / f"{p['name']}.lock"
+    if not path.is_file():
+        return False
+    with open(path, "a") as f:
+        try:
+            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            return True
+        fcntl.flock(f, fcntl.LOCK_UN)
+    return False
+
+
+def _manifest(plan: sweep_plan.Plan, p: dict[str, Any]) -> dict[str, Any]:
+    try:
+        return json.loads((plan.point_dir(p) / "manifest.json").read_text())
+    except (OSError, ValueError):
+        return {}
+
+
+def _progress_step(plan: sweep_plan.Plan, p: dict[str, Any]) -> int:
+    try:
+        return int(plan.progress_path(p).read_text().split()[0])
+    except (OSError, ValueError, IndexError):
+        return 0
+
+
+def status(sweep_dir: str | Path, jobs: int = 1) -> dict[str, Any]:
+    """The state of every point of the sweep in ``sweep_dir`` and the remaining cost."""
+    plan = sweep_plan.load(sweep_dir)
+    points = []
+    for p in plan.points:
+        state = sweep_plan.point_state(plan, p)
+        manifest = _manifest(plan, p)
+        planned = int(p["steps"])
+        steps = planned if state == sweep_plan.DONE else sweep_plan.steps_run(plan, p)
+        if state != sweep_plan.DONE and _held(plan, p):
+            state = RUNNING
+            steps = max(steps, _progress_step(plan, p))
+        points.append({"point": p["name"], "state": state, "particles": int(p["particles"]),
+                       "planned_steps": planned, "steps": min(steps, planned),
+                       "wall_s": float(manifest.get("wall_s") or 0.0)})
+    ran = [q for q in points if q["wall_s"] > 0]
+    rate = (sum(q["particles"] * min(sweep_plan.steps_run(plan, p), q["planned_steps"])
+                for q, p in zip(points, plan.points, strict=True) if q["wall_s"] > 0)
+            / sum(q["wall_s"] for q in ran)) if ran else None
+    left = sum(q["particles"] * (q["planned_steps"] - q["steps"]) for q in points)
+    return {
+        "sweep": str(plan.dir), "engine": plan.engine, "ranks": plan.ranks, "points": points,
+        "counts": {s: sum(q["state"] == s for q in points)
+                   for s in (sweep_plan.DONE, RUNNING, sweep_plan.PARTIAL, sweep_plan.NEW)},
+        "planned_particle_steps": sum(q["particles"] * q["planned_steps"] for q in points),
+        "particle_steps_run": sum(q["particles"] * q["steps"] for q in points),
+        "wall_s": sum(q["wall_s"] for q in points),
+        "rate_particle_steps_per_s_per_point": rate,
+        "remaining_particle_steps": left,
+        "jobs": jobs,
+        "remaining_hours": left / rate / 3600 / jobs if rate else None,
+    }
+
+
+def format_status(st: dict[str, Any]) -> str:
+    """The status as a table and a two-line summary."""
+    width = max(len(q["point"]) for q in st["points"])
+    lines = [f"{'point':<{width}}  {'state':<8} {'steps':>12} {'of':>12} {'done':>6} "
+             f"{'wall (h)':>9}"]
+    for q in st["points"]:
+        lines.append(f"{q['point']:<{width}}  {q['state']:<8} {q['steps']:>12} "
+                     f"{q['planned_steps']:>12} {100 * q['steps'] / q['planned_steps']:>5.1f}% "
+                     f"{q['wall_s'] / 3600:>9.2f}")
+    c = st["counts"]
+    lines.append(f"{st['sweep']}: {c['done']} of {len(st['points'])} points done, "
+                 f"{c['running']} running, {c['partial']} interrupted, {c['new']} not started; "
+                 f"{100 * st['particle_steps_run'] / st['planned_particle_steps']:.1f} % of "
+                 f"{st['planned_particle_steps']:.3g} particle-steps")
+    rate = st["rate_particle_steps_per_s_per_point"]
+    if rate:
+        lines.append(f"measured {rate:.3g} particle-steps/s per point ({st['ranks']} rank(s) "
+                     f"each): about {st['remaining_hours']:.1f} h left at {st['jobs']} "
+                     f"point(s) at a time")
+    else:
+        lines.append("no point has run yet: no rate to estimate the time left from")
+    return "\n".join(lines)

@@ -1,0 +1,68 @@
+"""``drumgen sweep status``: states, steps and the remaining cost from the points' manifests,
+progress files and locks (nothing run: the manifests are written by the test)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from drumgen import sweep_plan
+from drumgen.cli import main
+from drumgen.packing import make_packing
+from drumgen.sweep_point import point_lock
+from drumgen.sweep_status import status
+
+
+@pytest.fixture
+def plan(write_scene, small_dict: dict, tmp_path: Path) -> sweep_plan.Plan:
+    scene = write_scene(small_dict)
+    return sweep_plan.create(scene, ["froude=1e-3,4e-3,1e-2"], "lammps", 1, tmp_path / "sw",
+                             start_state=make_packing)
+
+
+def _manifest(plan: sweep_plan.Plan, k: int, steps: int, wall: float, done: bool) -> None:
+    d = plan.point_dir(plan.points[k])
+    d.mkdir(parents=True)
+    (d / "manifest.json").write_text(json.dumps({"completed": done, "steps": steps,
+                                                 "wall_s": wall}))
+
+
+def test_states_steps_and_time_left(plan: sweep_plan.Plan) -> None:
+    p0, p1, p2 = plan.points
+    n, s0, s1, s2 = int(p0["particles"]), int(p0["steps"]), int(p1["steps"]), int(p2["steps"])
+    _manifest(plan, 0, s0, 10.0, done=True)
+    _manifest(plan, 1, s1 // 2, 5.0, done=False)
+    st = status(plan.dir, jobs=2)
+    assert [q["state"] for q in st["points"]] == ["done", "partial", "new"]
+    assert [q["steps"] for q in st["points"]] == [s0, s1 // 2, 0]
+    rate = n * (s0 + s1 // 2) / 15.0  # particle-steps run / wall seconds of the points run
+    assert st["rate_particle_steps_per_s_per_point"] == pytest.approx(rate, rel=1e-15)
+    left = n * (s1 - s1 // 2 + s2)
+    assert st["remaining_particle_steps"] == left
+    # float64 round-off of two divisions
+    assert st["remaining_hours"] == pytest.approx(left / rate / 3600 / 2, rel=1e-14)
+
+    # a point whose lock is held is running; its progress file counts, its manifest's wall
+    # time (this session's not known yet) does not change the rate
+    plan.progress_path(p1).write_text(f"{s1 - 10} {s1}\n")
+    with point_lock(plan, p1):
+        st = status(plan.dir, jobs=2)
+    assert st["points"][1]["state"] == "running"
+    assert st["points"][1]["steps"] == s1 - 10
+    assert st["rate_particle_steps_per_s_per_point"] == pytest.approx(rate, rel=1e-15)
+    assert status(plan.dir)["points"][1]["state"] == "partial"  # lock released
+
+
+def test_cli_prints_a_table_or_json(plan: sweep_plan.Plan, capsys) -> None:  # type: ignore[no-untyped-def]
+    assert main(["sweep", "status", str(plan.dir)]) == 0
+    out = capsys.readouterr().out
+    assert "0 of 3 points done" in out
+    assert "no point has run yet" in out
+    assert main(["sweep", "status", str(plan.dir), "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["counts"] == {"done": 0, "running": 0, "partial": 0, "new": 3}
+    assert data["remaining_hours"] is None
+    assert main(["sweep", "--resume", str(plan.dir), "--json"]) == 2
+    assert "--json: only with" in capsys.readouterr().err
