@@ -183,6 +183,32 @@ class ReferenceForces:
     bonds: int
 
 
+def bond_indices(packing: Packing, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The packing indices of the two atoms of each bond (``rows[:, 0]``, ``rows[:, 1]``:
+    atom ids)."""
+    pos = {int(a): k for k, a in enumerate(packing.id)}
+    return (np.array([pos[int(a)] for a in rows[:, 0]]),
+            np.array([pos[int(b)] for b in rows[:, 1]]))
+
+
+def setup_evaluation(scene: Scene, parts: Any, pair_table: dict, wall_table: dict | None,
+                     drum: Any, bonds: Any, prescribed: Any, gravity: tuple | None,
+                     rotation: bool) -> tuple[Any, np.ndarray, np.ndarray, np.ndarray]:
+    """One force evaluation of the reference at set-up (step 0, as an engine's ``run 0``), in
+    the engines' order of terms: the state, F_x, F_y (N) and the torque τ_z (N m; zeros
+    without rotation)."""
+    from reference_impl.system import System
+
+    system = System(parts, contact=pair_table, wall=drum, wall_contact=wall_table,
+                    gravity=gravity, bonds=bonds, prescribed=prescribed,
+                    skin=0.2 * scene.grains.mean_radius(), rotation=rotation,
+                    order=("pair", "bonds", "wall", "gravity"))
+    st = system.initial_state()
+    system.compute_forces(st, scene.run.dt, setup=True)
+    tq = st.T.copy() if st.T is not None else np.zeros(parts.x.shape[0])
+    return st, st.F[0].copy(), st.F[1].copy(), tq
+
+
 def lammps_reference_forces(scene: Scene, packing: Packing) -> ReferenceForces:
     """One setup force evaluation of the reference with exactly the LAMMPS deck's law and
     coefficients (step 0, region wall velocity 0 as LAMMPS has it at setup), plus the per-atom
@@ -194,7 +220,7 @@ def lammps_reference_forces(scene: Scene, packing: Packing) -> ReferenceForces:
     from reference_impl import laws as L
     from reference_impl.bonds import Bonds
     from reference_impl.neighbours import cell_list_pairs
-    from reference_impl.system import FREE, PRESCRIBED, Particles, System
+    from reference_impl.system import FREE, PRESCRIBED, Particles
     from reference_impl.walls import RigidRotation, SmoothDrum
 
     eff = active_effects(scene)
@@ -225,9 +251,7 @@ def lammps_reference_forces(scene: Scene, packing: Packing) -> ReferenceForces:
     table = None
     if scene.grains.model == "clumps":
         table = bond_table(scene, packing)
-        pos = {int(a): k for k, a in enumerate(packing.id)}
-        bi = np.array([pos[int(a)] for a in table.rows[:, 0]])
-        bj = np.array([pos[int(b)] for b in table.rows[:, 1]])
+        bi, bj = bond_indices(packing, table.rows)
         xr, yr = rest_shape(scene, packing)
         # r0 as bpm/spring computes it at the first setup: sqrt(dx dx + dy dy + dz dz)
         dxr, dyr = xr[bi] - xr[bj], yr[bi] - yr[bj]
@@ -235,14 +259,8 @@ def lammps_reference_forces(scene: Scene, packing: Packing) -> ReferenceForces:
         gam = np.array(table.gamma)[table.rows[:, 2] - 1]
         bonds = Bonds.create(bi, bj, rest, table.alpha, gam)
     gravity = (0.0, -scene.gravity) if "gravity" in eff else None
-    system = System(parts, contact=pair_table, wall=drum, wall_contact=wall_table,
-                    gravity=gravity, bonds=bonds, prescribed=prescribed,
-                    skin=0.2 * scene.grains.mean_radius(), rotation=rotation,
-                    order=("pair", "bonds", "wall", "gravity"))
-    st = system.initial_state()
-    system.compute_forces(st, scene.run.dt, setup=True)
-    fx, fy = st.F[0].copy(), st.F[1].copy()
-    tq = st.T.copy() if st.T is not None else np.zeros(packing.n)
+    st, fx, fy, tq = setup_evaluation(scene, parts, pair_table, wall_table, drum, bonds,
+                                      prescribed, gravity, rotation)
 
     # --- the scales: Σ|term| per atom, and the contact counts ---------------------------
     n = packing.n

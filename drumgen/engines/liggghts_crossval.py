@@ -107,12 +107,11 @@ def reference_particles(scene: Scene, packing: Packing, *, rotation: bool) -> tu
 def liggghts_reference_forces(scene: Scene, packing: Packing) -> ReferenceForces:
     """The reference's forces and torques of one setup evaluation with the LIGGGHTS deck's law
     and coefficients, and the per-atom scales Σ|term| of the bound."""
-    from drumgen.crossval.forces import ReferenceForces
+    from drumgen.crossval.forces import ReferenceForces, bond_indices, setup_evaluation
     from drumgen.engines.liggghts_clumps import bond_table
     from drumgen.physics import active_effects
     from reference_impl import laws as L
     from reference_impl.bonds import Bonds
-    from reference_impl.system import System
     from reference_impl.walls import SmoothDrum
 
     _check_supported(scene)
@@ -135,21 +134,13 @@ def liggghts_reference_forces(scene: Scene, packing: Packing) -> ReferenceForces
             raise DrumgenError("tier 1 (liggghts): rigid clumps have no reference counterpart "
                                "in a single force evaluation")
         table = bond_table(scene, packing)
-        pos = {int(a): k for k, a in enumerate(packing.id)}
-        bi = np.array([pos[int(a)] for a in table.rows[:, 0]])
-        bj = np.array([pos[int(b)] for b in table.rows[:, 1]])
+        bi, bj = bond_indices(packing, table.rows)
         rest = table.rest_lengths[table.rows[:, 2] - 1]
         # harmonic: F = 2K (r0 - r) = alpha (r0 - r); no bond damping in LIGGGHTS
         bonds = Bonds.create(bi, bj, rest, 2.0 * table.stiffness, np.zeros(bi.size))
     gravity = (0.0, -scene.gravity) if "gravity" in eff else None
-    system = System(parts, contact=pair_table, wall=drum, wall_contact=wall_table,
-                    gravity=gravity, bonds=bonds, prescribed=prescribed,
-                    skin=0.2 * scene.grains.mean_radius(), rotation=rotation,
-                    order=("pair", "bonds", "wall", "gravity"))
-    st = system.initial_state()
-    system.compute_forces(st, scene.run.dt, setup=True)
-    fx, fy = st.F[0].copy(), st.F[1].copy()
-    tq = st.T.copy() if st.T is not None else np.zeros(packing.n)
+    st, fx, fy, tq = setup_evaluation(scene, parts, pair_table, wall_table, drum, bonds,
+                                      prescribed, gravity, rotation)
     scales = _scales(scene, packing, pair_table, wall_table, drum, mass, omega, bonds, st, L)
     return ReferenceForces(fx, fy, tq, *scales)
 
