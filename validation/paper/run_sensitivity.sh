@@ -7,7 +7,8 @@
 #
 #   validation/paper/run_sensitivity.sh [NAME ...]      (runs in $DRUMGEN_PAPER_RUNS/pilot)
 #
-# NAMES (default: all): spheres-sd20 clumps-wall1.5r clumps-wall2r spheres-mu0.1 spheres-ysi
+# NAMES (default: all): spheres-sd20 clumps-wall1.5r clumps-wall2r spheres-mu0.1
+#                       spheres-mugrains0.1 spheres-ysi
 set -euo pipefail
 HERE="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 RUNS="${DRUMGEN_PAPER_RUNS:-$HOME/drumgen-paper-runs}/pilot"
@@ -15,7 +16,8 @@ PYTHON="${PYTHON:-python3}"
 DRUMGEN="${DRUMGEN:-drumgen}"
 ENDS="froude+revolutions=1e-4:0.4,1e-2:1.5"
 declare -A MODEL=( [spheres-sd20]=spheres [clumps-wall1.5r]=clumps [clumps-wall2r]=clumps
-                   [spheres-mu0.1]=spheres [spheres-ysi]=spheres )
+                   [spheres-mu0.1]=spheres [spheres-mugrains0.1]=spheres
+                   [spheres-ysi]=spheres )
 declare -A VARY=(
   # 20 % radius spread instead of 10 %
   [spheres-sd20]="grains.radius_sd=0.0002"
@@ -24,11 +26,14 @@ declare -A VARY=(
   [clumps-wall2r]="drum.wall_sphere_spacing=0.0015"
   # Coulomb friction a fifth of the preset's, grains and wall
   [spheres-mu0.1]="contact.mu+drum.wall_contact.mu=0.1:0.1"
+  # the grains' Coulomb friction only (the wall keeps mu = 0.5): separates grain from wall
+  [spheres-mugrains0.1]="contact.mu=0.1"
   # the paper's Y = 1e4 read literally in SI (N/m^1.5), grains and wall
   [spheres-ysi]="contact.youngs+drum.wall_contact.youngs=1e4:1e4"
 )
 names=("$@")
-[ ${#names[@]} -gt 0 ] || names=(spheres-sd20 clumps-wall1.5r clumps-wall2r spheres-mu0.1 spheres-ysi)
+[ ${#names[@]} -gt 0 ] || names=(spheres-sd20 clumps-wall1.5r clumps-wall2r spheres-mu0.1
+                                  spheres-mugrains0.1 spheres-ysi)
 mkdir -p "$RUNS"
 [ -d "$RUNS/scenes" ] || "$PYTHON" "$HERE/make_scenes.py" "$RUNS/scenes"
 for name in "${names[@]}"; do
