@@ -213,9 +213,12 @@ def _guard(scene: Scene, packing: Packing, allow_unstable: bool) -> None:
 
 
 def restart_step(path: Path) -> int | None:
-    """The timestep stored in a LAMMPS restart file (``lmp -restart2info``), None if unreadable."""
+    """The timestep stored in a LAMMPS restart file (``lmp -restart2info``), None if unreadable.
+    ``-log none``: without it LAMMPS writes its default ``log.lammps`` in the run directory,
+    over the run's own log."""
     try:
-        res = subprocess.run([str(_need(lmp_path(), "LAMMPS")), "-restart2info", path.name],
+        res = subprocess.run([str(_need(lmp_path(), "LAMMPS")), "-log", "none",
+                              "-restart2info", path.name],
                              cwd=path.parent, capture_output=True, text=True, timeout=120,
                              env=_env(), check=False)
     except (OSError, subprocess.TimeoutExpired):

@@ -78,6 +78,8 @@ def test_a_carried_sweep_continues_elsewhere(small_dict: dict, tmp_path: Path) -
 
     dest = tmp_path / "carried"
     rep = carry(work, dest)
+    # reading the restart files' steps leaves the run's own log as it was
+    assert "read_data" in (plan.point_dir(p0) / "log.lammps").read_text()
     assert rep["points"][p0["name"]]["state"] == "partial"
     assert len(rep["segments_recorded"]) == 1
     d0, d1 = dest / p0["dir"], dest / p1["dir"]
