@@ -88,6 +88,10 @@ class Plan:
     def progress_path(self, p: dict[str, Any]) -> Path:
         return self.dir / LOGS / f"{p['name']}.progress"
 
+    def lock_path(self, p: dict[str, Any]) -> Path:
+        """The point's lock file (held while a process runs the point)."""
+        return self.dir / LOGS / f"{p['name']}.lock"
+
 
 def load(sweep_dir: str | Path) -> Plan:
     """Read ``DIR/sweep.json``; one-line errors for a missing or foreign file."""

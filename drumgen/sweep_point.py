@@ -103,7 +103,7 @@ def point_lock(plan: sweep_plan.Plan, p: dict[str, Any]) -> Iterator[None]:
     refused with one line instead of writing into the same run directory."""
     import fcntl
 
-    path = plan.dir / sweep_plan.LOGS / f"{p['name']}.lock"
+    path = plan.lock_path(p)
     path.parent.mkdir(parents=True, exist_ok=True)
     with open(path, "a") as f:
         try:

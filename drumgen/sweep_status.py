@@ -28,7 +28,7 @@ def _held(plan: sweep_plan.Plan, p: dict[str, Any]) -> bool:
     """True while a process holds the point's lock (:func:`drumgen.sweep_point.point_lock`)."""
     import fcntl
 
-    path = plan.dir / sweep_plan.LOGS / f"{p['name']}.lock"
+    path = plan.lock_path(p)
     if not path.is_file():
         return False
     with open(path, "a") as f:
@@ -58,21 +58,24 @@ def status(sweep_dir: str | Path, jobs: int = 1) -> dict[str, Any]:
     """The state of every point of the sweep in ``sweep_dir`` and the remaining cost."""
     plan = sweep_plan.load(sweep_dir)
     points = []
+    recorded = 0  # particle-steps of the recorded runs (manifests), for the rate
     for p in plan.points:
         state = sweep_plan.point_state(plan, p)
         manifest = _manifest(plan, p)
         planned = int(p["steps"])
-        steps = planned if state == sweep_plan.DONE else sweep_plan.steps_run(plan, p)
+        run = min(int(manifest.get("steps") or 0), planned)
+        wall = float(manifest.get("wall_s") or 0.0)
+        if wall > 0:
+            recorded += int(p["particles"]) * run
+        steps = planned if state == sweep_plan.DONE else run
         if state != sweep_plan.DONE and _held(plan, p):
             state = RUNNING
             steps = max(steps, _progress_step(plan, p))
         points.append({"point": p["name"], "state": state, "particles": int(p["particles"]),
                        "planned_steps": planned, "steps": min(steps, planned),
-                       "wall_s": float(manifest.get("wall_s") or 0.0)})
-    ran = [q for q in points if q["wall_s"] > 0]
-    rate = (sum(q["particles"] * min(sweep_plan.steps_run(plan, p), q["planned_steps"])
-                for q, p in zip(points, plan.points, strict=True) if q["wall_s"] > 0)
-            / sum(q["wall_s"] for q in ran)) if ran else None
+                       "wall_s": wall})
+    wall_total = sum(q["wall_s"] for q in points)
+    rate = recorded / wall_total if wall_total > 0 else None
     left = sum(q["particles"] * (q["planned_steps"] - q["steps"]) for q in points)
     return {
         "sweep": str(plan.dir), "engine": plan.engine, "ranks": plan.ranks, "points": points,
@@ -80,7 +83,7 @@ def status(sweep_dir: str | Path, jobs: int = 1) -> dict[str, Any]:
                    for s in (sweep_plan.DONE, RUNNING, sweep_plan.PARTIAL, sweep_plan.NEW)},
         "planned_particle_steps": sum(q["particles"] * q["planned_steps"] for q in points),
         "particle_steps_run": sum(q["particles"] * q["steps"] for q in points),
-        "wall_s": sum(q["wall_s"] for q in points),
+        "wall_s": wall_total,
         "rate_particle_steps_per_s_per_point": rate,
         "remaining_particle_steps": left,
         "jobs": jobs,
