@@ -239,7 +239,8 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--vary", action="append", default=[])
     sw.add_argument("--engine", default="lammps")
     sw.add_argument("--ranks", type=int, default=1)
-    sw.add_argument("--jobs", type=int, default=1)
+    sw.add_argument("--jobs", type=int, default=None,
+                    help="points at a time (default 1; with `status`: as many as run now)")
     sw.add_argument("--out", default=None)
     sw.add_argument("--resume", default=None)
     sw.add_argument("--job", default=None, choices=("slurm",))

@@ -191,7 +191,7 @@ def run_sweep(args: argparse.Namespace) -> int:
     ``engine``, ``ranks``, ``jobs``, ``out``, ``resume``, ``job`` (and ``dir``, the folder
     after ``collect``, if the parser has it)."""
     scene = getattr(args, "scene", None)
-    jobs = getattr(args, "jobs", 1)
+    jobs = getattr(args, "jobs", None)  # None: status counts the running points; a run takes 1
     if scene == "collect":
         target = getattr(args, "dir", None) or args.out or args.resume
         if not target:
@@ -245,6 +245,7 @@ def run_sweep(args: argparse.Namespace) -> int:
         return 0
     import os
 
+    jobs = 1 if jobs is None else jobs
     cores = os.cpu_count() or 1
     if isinstance(jobs, int) and jobs * plan.ranks > cores:
         sys.stderr.write(f"warning: --jobs {jobs} x {plan.ranks} rank(s) = {jobs * plan.ranks} "

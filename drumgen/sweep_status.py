@@ -4,18 +4,25 @@ Per point: its state (``done``, ``running``: another process holds its lock, ``p
 interrupted or failed, ``new``), steps run of those planned, and the wall seconds its runs
 took (summed over resumes, from its manifest). For the sweep: the measured rate, in
 particle-steps per second per point (Σ particles × steps run / Σ wall seconds over the points
-that ran; each point runs on the plan's ranks), and the particle-steps left divided by it, for
-``--jobs`` points at a time. Running points count the steps of their progress file
-(``logs/NAME.progress``), their wall seconds only once they stop. Reads only: safe beside a
-running sweep.
+that ran; each point runs on the plan's ranks), and the time left for ``--jobs`` points at a
+time (default: as many as are running now, at least 1). Running points count the steps of
+their progress file (``logs/NAME.progress``), their wall seconds only once they stop. Reads
+only: safe beside a running sweep.
 
-The remaining time assumes the points left run as fast as those run so far; the rate of a
-point depends on its Ω (the bed's state) and on what else the machine runs.
+The time left is the finish time of the points left when each point's remaining
+particle-steps run at the measured rate and the points take ``jobs`` slots in the order a run
+takes them (the running ones first, then :func:`drumgen.sweep_plan.run_order`), each the slot
+that frees first: so one long point left alone is not divided among idle slots (the
+particle-steps left divided by the rate and ``jobs`` is only a lower bound). It assumes the
+points left run as fast as those run so far; the rate of a point depends on its Ω (the bed's
+state) and on what else the machine runs.
 """
 
 from __future__ import annotations
 
+import heapq
 import json
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -54,8 +61,18 @@ def _progress_step(plan: sweep_plan.Plan, p: dict[str, Any]) -> int:
         return 0
 
 
-def status(sweep_dir: str | Path, jobs: int = 1) -> dict[str, Any]:
-    """The state of every point of the sweep in ``sweep_dir`` and the remaining cost."""
+def finish_time(durations: Sequence[float], jobs: int) -> float:
+    """When the last of ``durations`` (s, in the order they start) ends, on ``jobs`` slots that
+    each take the next one as they free (list scheduling); 0 for none."""
+    slots = [0.0] * max(jobs, 1)
+    for d in durations:
+        heapq.heapreplace(slots, slots[0] + d)
+    return max(slots)
+
+
+def status(sweep_dir: str | Path, jobs: int | None = None) -> dict[str, Any]:
+    """The state of every point of the sweep in ``sweep_dir`` and the remaining cost, for
+    ``jobs`` points at a time (None: as many as are running, at least 1)."""
     plan = sweep_plan.load(sweep_dir)
     points = []
     recorded = 0  # particle-steps of the recorded runs (manifests), for the rate
@@ -77,6 +94,16 @@ def status(sweep_dir: str | Path, jobs: int = 1) -> dict[str, Any]:
     wall_total = sum(q["wall_s"] for q in points)
     rate = recorded / wall_total if wall_total > 0 else None
     left = sum(q["particles"] * (q["planned_steps"] - q["steps"]) for q in points)
+    by_name = {q["point"]: q for q in points}
+    order = [q for q in points if q["state"] == RUNNING] + [
+        by_name[p["name"]] for p in sweep_plan.run_order(plan)
+        if by_name[p["name"]]["state"] != RUNNING]
+    if jobs is None:
+        jobs = max(1, sum(q["state"] == RUNNING for q in points))
+    hours = None
+    if rate:
+        hours = finish_time([q["particles"] * (q["planned_steps"] - q["steps"]) / rate
+                             for q in order], jobs) / 3600
     return {
         "sweep": str(plan.dir), "engine": plan.engine, "ranks": plan.ranks, "points": points,
         "counts": {s: sum(q["state"] == s for q in points)
@@ -87,7 +114,7 @@ def status(sweep_dir: str | Path, jobs: int = 1) -> dict[str, Any]:
         "rate_particle_steps_per_s_per_point": rate,
         "remaining_particle_steps": left,
         "jobs": jobs,
-        "remaining_hours": left / rate / 3600 / jobs if rate else None,
+        "remaining_hours": hours,
     }
 
 

@@ -12,7 +12,7 @@ from drumgen import sweep_plan
 from drumgen.cli import main
 from drumgen.packing import make_packing
 from drumgen.sweep_point import point_lock
-from drumgen.sweep_status import status
+from drumgen.sweep_status import finish_time, status
 
 
 @pytest.fixture
@@ -41,14 +41,21 @@ def test_states_steps_and_time_left(plan: sweep_plan.Plan) -> None:
     assert st["rate_particle_steps_per_s_per_point"] == pytest.approx(rate, rel=1e-15)
     left = n * (s1 - s1 // 2 + s2)
     assert st["remaining_particle_steps"] == left
-    # float64 round-off of two divisions
-    assert st["remaining_hours"] == pytest.approx(left / rate / 3600 / 2, rel=1e-14)
+    d1, d2 = n * (s1 - s1 // 2) / rate, n * s2 / rate  # seconds left of each point
+    # two slots: the two points left run side by side (float64 round-off of a few divisions)
+    assert st["remaining_hours"] == pytest.approx(max(d1, d2) / 3600, rel=1e-14)
+    assert st["jobs"] == 2
+    # one slot: one after the other
+    assert status(plan.dir, jobs=1)["remaining_hours"] == pytest.approx((d1 + d2) / 3600,
+                                                                         rel=1e-14)
+    assert status(plan.dir)["jobs"] == 1  # none running: at least one slot
 
     # a point whose lock is held is running; its progress file counts, its manifest's wall
     # time (this session's not known yet) does not change the rate
     plan.progress_path(p1).write_text(f"{s1 - 10} {s1}\n")
     with point_lock(plan, p1):
         st = status(plan.dir, jobs=2)
+        assert status(plan.dir)["jobs"] == 1  # default: as many slots as points running
     assert st["points"][1]["state"] == "running"
     assert st["points"][1]["steps"] == s1 - 10
     assert st["rate_particle_steps_per_s_per_point"] == pytest.approx(rate, rel=1e-15)
@@ -66,3 +73,12 @@ def test_cli_prints_a_table_or_json(plan: sweep_plan.Plan, capsys) -> None:  # t
     assert data["remaining_hours"] is None
     assert main(["sweep", "--resume", str(plan.dir), "--json"]) == 2
     assert "--json: only with" in capsys.readouterr().err
+
+
+def test_finish_time_is_list_scheduling() -> None:
+    # each duration takes the slot that frees first, in order; exact in float64 (small integers)
+    assert finish_time([], 2) == 0.0
+    assert finish_time([3.0, 1.0, 1.0, 1.0], 2) == 3.0  # the long one alone, the rest beside it
+    assert finish_time([1.0, 1.0, 1.0], 2) == 2.0
+    assert finish_time([1.0, 1.0, 1.0], 1) == 3.0
+    assert finish_time([5.0], 4) == 5.0  # one point is not divided among idle slots

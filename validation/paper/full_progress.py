@@ -6,9 +6,9 @@ For each carried sweep folder ``FULL_DIR/<model>/`` (a ``sweep.json`` plan and t
 manifests): ``drumgen sweep status`` (:func:`drumgen.sweep_status.status`): per point the steps
 run of those planned and their wall seconds summed over every session; per model the measured
 rate (particle-steps per second per point; one rank per point, so per core, on whatever
-machines the sessions had) and the remaining particle-steps divided by it at JOBS points at a
-time. Writes ``FULL_DIR/progress.json`` (the numbers REPORT.md §5 quotes) and prints the
-tables.
+machines the sessions had) and the time left at JOBS points at a time (each point left on
+the slot that frees first, :func:`drumgen.sweep_status.finish_time`). Writes
+``FULL_DIR/progress.json`` (the numbers REPORT.md §5 quotes) and prints the tables.
 """
 
 from __future__ import annotations
