@@ -53,6 +53,59 @@ def _same_json(got, ref, where: str = "") -> None:  # type: ignore[no-untyped-de
         assert got == ref, where
 
 
+#: the float64 unit round-off
+U = float(np.finfo(float).eps) / 2
+#: round-offs in one residual (θ_i − Θ_c − A ω_i^m)/se_i: the power (numpy may use a SIMD libm
+#: that differs between CPUs by a few ulps), the product, the two subtractions, the division
+RESIDUAL_ULPS = 8
+FIT_PARAMS = ("theta_c_deg", "A_deg", "m")
+
+
+def _fit_resolution(ref: dict, table: pd.DataFrame) -> tuple[float, float]:  # type: ignore[type-arg]
+    """(s, δχ²): how far, in units of each parameter's 1-σ error, float64 lets the optimum of a
+    committed fit move between machines.
+
+    Near its minimum χ²(p) = χ²_min + Δpᵀ C⁻¹ Δp (C the covariance, weighted fits; an unweighted
+    fit's C is scaled by s² = χ²/dof): the optimizer cannot tell apart points whose χ² differs
+    by less than the noise δχ² of evaluating it, so each |Δp_k| ≤ σ_k √δχ² (unweighted:
+    σ_k √(δχ²/s²)), and two machines' optima differ by at most twice that. δχ² from the residuals:
+    δ(r_i²) = 2 |r_i| δr_i with δr_i = RESIDUAL_ULPS u |θ_i| / se_i (se_i = 1 unweighted)."""
+    done = table[table["status"] == "done"]
+    w = np.abs(done["omega_rad_per_s"].to_numpy(float))
+    th = done["theta_mean_deg"].to_numpy(float)
+    se = done["theta_se_deg"].to_numpy(float) if ref["weighted"] else np.ones_like(th)
+    r = (th - ref["theta_c_deg"] - ref["A_deg"] * w ** ref["m"]) / se
+    noise = float(np.sum(2 * np.abs(r) * RESIDUAL_ULPS * U * np.abs(th) / se))
+    scale = 1.0 if ref["weighted"] else ref["chi2_red"]
+    return 2 * float(np.sqrt(noise / scale)), noise
+
+
+def _same_fit(got: dict, ref: dict, table: pd.DataFrame) -> None:  # type: ignore[type-arg]
+    """fit.json against the committed one: the exact fields exactly; the fitted parameters
+    within the float64 resolution of the optimum (:func:`_fit_resolution`), not to the last
+    digit (scipy's least squares reached the committed optimum along another path on a CPU
+    with other SIMD kernels: 3e-7 relative, 3e-7 σ); their errors, evaluated at the moved
+    optimum, within the sum of the parameters' moves in σ (the covariance changes by O(1)
+    over 1 σ of the parameters: the power law's Jacobian ω^m ln ω changes by the factor
+    ω^σ_m, ≤ 2.2 over these Ω), and χ²_red, the quantity the optimizer minimised, to the
+    noise of evaluating it."""
+    if ref["status"] != "ok":
+        _same_json(got, ref)
+        return
+    assert set(got) == set(ref)
+    s, noise = _fit_resolution(ref, table)
+    fitted = {k + suffix for k in FIT_PARAMS for suffix in ("", "_err", "_ci95")} | {"chi2_red"}
+    _same_json({k: v for k, v in got.items() if k not in fitted},
+               {k: v for k, v in ref.items() if k not in fitted})
+    for k in FIT_PARAMS:
+        assert abs(got[k] - ref[k]) <= s * ref[k + "_err"], k
+        for suffix in ("_err", "_ci95"):
+            assert got[k + suffix] == pytest.approx(ref[k + suffix], rel=len(FIT_PARAMS) * s), k
+    # χ²_red to the noise of evaluating χ² (χ² is the sum of squared residuals, weighted or not)
+    chi2 = ref["chi2_red"] * ref["dof"]
+    assert got["chi2_red"] == pytest.approx(ref["chi2_red"], rel=noise / chi2 + RTOL)
+
+
 def _load(script: str):  # type: ignore[no-untyped-def]
     spec = importlib.util.spec_from_file_location(Path(script).stem, PAPER / script)
     assert spec is not None
@@ -85,7 +138,7 @@ def test_collect_on_committed_tables_reproduces_committed_numbers(model_dir: Pat
     _same_table(pd.read_csv(work / "sweep.csv"), pd.read_csv(model_dir / "sweep.csv"))
     got = json.loads((work / "fit.json").read_text())
     ref = json.loads((model_dir / "fit.json").read_text())
-    _same_json(got, ref)
+    _same_fit(got, ref, pd.read_csv(model_dir / "sweep.csv"))
     # the plot is regenerated where one is committed (a sweep with no point done has none)
     assert (work / "theta_omega.png").is_file() == (model_dir / "theta_omega.png").is_file()
 
