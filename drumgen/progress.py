@@ -24,6 +24,22 @@ class Progress:
             self._bar.update(step - self._last)
             self._last = step
 
+    def drop(self, steps: int) -> None:
+        """Take ``steps`` out of the total: work that will not be done in this run (a point of a
+        sweep that stopped short), so the bar's fraction and time left stay those of the work
+        still to come."""
+        if steps > 0 and self._bar.total is not None:
+            self._bar.total = max(self._bar.total - steps, self._last)
+            self._bar.refresh()
+
+    @property
+    def total(self) -> int:
+        return int(self._bar.total or 0)
+
+    @property
+    def done(self) -> int:
+        return self._last
+
     def close(self) -> None:
         self._bar.close()
 

@@ -123,8 +123,12 @@ def execute(plan: Plan, jobs: int = 1, *, progress: bool = True) -> dict[str, st
                     if proc.poll() is not None:
                         log.close()
                         del running[idx]
-                        finished += int(p["steps"])
                         state = sweep_plan.point_state(plan, p)
+                        ran = (int(p["steps"]) if state == sweep_plan.DONE
+                               else min(sweep_plan.steps_run(plan, p), int(p["steps"])))
+                        finished += ran
+                        # a point that stopped short: its rest is not done in this run
+                        bar.drop(int(p["steps"]) - ran)
                         if state != sweep_plan.DONE:
                             sys.stderr.write(f"sweep: point {p['name']} ended {state} (exit "
                                              f"{proc.returncode}; see {plan.log_path(p)})\n")

@@ -241,14 +241,14 @@ def latest_restart(run_dir: Path) -> tuple[str, int]:
     return name, step
 
 
-def _has_frame_before(path: Path, step: int) -> bool:
-    """Whether the dump at ``path`` holds a frame with timestep below ``step``."""
+def first_frame_step(path: Path) -> int | None:
+    """The timestep of the first frame of the dump at ``path`` (None: no dump, or no frame)."""
     if not path.is_file():
-        return False
+        return None
     with open(path, "rb") as f:
         head = f.read(4096)
     m = re.search(rb"ITEM: TIMESTEP\n(\d+)\n", head)
-    return m is not None and int(m.group(1)) < step
+    return None if m is None else int(m.group(1))
 
 
 def truncate_dump(path: Path, step: int) -> None:
@@ -318,11 +318,13 @@ def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int =
     rundir.write_manifest(out, manifest)
     from drumgen.watch import EngineMonitor, Watch
 
-    # resumed with the dump's earlier frames gone (carried to another session): the energy
-    # budget starts at the restart's state, the first frame the resumed run writes
-    history = resume and _has_frame_before(out / DUMP_FILE, start)
+    # The energy budget starts at the packing (step 0) and adds the wall's work frame by frame,
+    # so it needs the dump from step 0. A resumed run whose dump lacks the first frames (carried
+    # to another session: no dump, or the frames since the carried state's restart file; then
+    # carried again and resumed in the same folder) starts the budget at the dump's first
+    # frame instead: the earliest state at hand (the watch reads the dump from its start).
     monitor = EngineMonitor(Watch(scene, packing), out / DUMP_FILE,
-                            rebase_on_first_frame=resume and not history)
+                            rebase_on_first_frame=resume and first_frame_step(out / DUMP_FILE) != 0)
     t0 = time.perf_counter()
     try:
         result, rc, wall = execute(deck, entry=entry, ranks=ranks, log=log, total=n_steps,

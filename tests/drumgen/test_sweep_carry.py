@@ -132,3 +132,45 @@ def test_a_carried_sweep_continues_elsewhere(small_dict: dict, tmp_path: Path) -
     assert (dest / "figures" / "high_theta_speed.png").is_file()  # kept from the first carry
     assert not (dest / p0["dir"] / "segments").exists()
     assert list(pd.read_csv(dest / "sweep.csv")["status"]) == ["done", "done"]
+
+
+@pytest.mark.usefixtures("_cache")
+def test_a_carried_sweep_carried_again_resumes_in_the_same_folder(small_dict: dict,
+                                                                  tmp_path: Path) -> None:
+    """A session that runs the carried sweep in chunks (run, interrupt, carry, resume in the
+    same folder): the second resume finds a dump that starts at the first resume's restart, not
+    at step 0. The watch's energy budget must start at that dump's first frame (it once started
+    at the packing, without the wall's work since: a bound below zero stopped the point)."""
+    scene = tmp_path / "tiny.toml"
+    scene.write_text(dump_toml(tiny_scene(small_dict, 0.4)))  # 200 000 steps: a few s
+    work = tmp_path / "session1"
+    plan = sweep_plan.create(scene, ["froude=1e-2"], "lammps", 1, work)
+    (p0,) = plan.points
+    (work / sweep_plan.LOGS).mkdir(exist_ok=True)
+    _interrupt_after(plan, 0, 4 * DUMP_EVERY)
+    dest = tmp_path / "carried"
+    carry(work, dest)
+
+    work2 = tmp_path / "session2"
+    shutil.copytree(dest, work2)
+    plan2 = sweep_plan.load(work2)
+    _interrupt_after(plan2, 0, 40 * DUMP_EVERY)
+    m1 = json.loads((work2 / p0["dir"] / "manifest.json").read_text())
+    assert m1["completed"] is False
+    first_resume = m1["resumed_from"][0]
+    with dumps.read(work2 / p0["dir"] / m1["dumps"][0]) as traj:
+        assert next(iter(traj.steps)) == first_resume  # the dump starts at that restart
+    rep = carry(work2, dest)
+    assert len(rep["segments_recorded"]) == 1
+    # the same folder again, its dump from the first resume on
+    assert main(["sweep", "--resume", str(work2)]) == 0
+    m = json.loads((work2 / p0["dir"] / "manifest.json").read_text())
+    assert m["completed"] is True, m.get("failure")
+    assert len(m["resumed_from"]) == 2
+    assert m["watch"]["energy_checked"] is True
+    assert m["watch"]["energy_budget_from_step"] == first_resume
+    obs = pd.read_csv(work2 / p0["dir"] / "observables.csv")
+    # every frame once: two carried segments, then this resume's new frames
+    assert list(obs["step"]) == list(range(0, p0["steps"] + 1, DUMP_EVERY))
+    summary = json.loads((work2 / p0["dir"] / "summary.json").read_text())
+    assert len(summary["segments"]) == 2
