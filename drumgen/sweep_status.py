@@ -6,8 +6,10 @@ took (summed over resumes, from its manifest). For the sweep: the measured rate,
 particle-steps per second per point (Σ particles × steps run / Σ wall seconds over the points
 that ran; each point runs on the plan's ranks), and the time left for ``--jobs`` points at a
 time (default: as many as are running now, at least 1). Running points count the steps of
-their progress file (``logs/NAME.progress``), their wall seconds only once they stop. Reads
-only: safe beside a running sweep.
+their progress file (``logs/NAME.progress``), their wall seconds only once they stop. A
+partial point that stopped on a failure, not an interruption (its manifest's ``failure``, e.g.
+the watch's), is listed with it under the table (``stopped`` in the JSON): resuming it starts
+again from its last restart file. Reads only: safe beside a running sweep.
 
 The time left is the finish time of the points left when each point's remaining
 particle-steps run at the measured rate and the points take ``jobs`` slots in the order a run
@@ -29,6 +31,8 @@ from typing import Any
 from drumgen import sweep_plan
 
 RUNNING = "running"
+#: how the engines' manifests begin the ``failure`` of a run stopped by Ctrl-C / SIGTERM
+INTERRUPTED = "interrupted"
 
 
 def _held(plan: sweep_plan.Plan, p: dict[str, Any]) -> bool:
@@ -88,9 +92,12 @@ def status(sweep_dir: str | Path, jobs: int | None = None) -> dict[str, Any]:
         if state != sweep_plan.DONE and _held(plan, p):
             state = RUNNING
             steps = max(steps, _progress_step(plan, p))
+        failure = manifest.get("failure")
+        stopped = (str(failure) if state == sweep_plan.PARTIAL and failure
+                   and not str(failure).startswith(INTERRUPTED) else None)
         points.append({"point": p["name"], "state": state, "particles": int(p["particles"]),
                        "planned_steps": planned, "steps": min(steps, planned),
-                       "wall_s": wall})
+                       "wall_s": wall, "stopped": stopped})
     wall_total = sum(q["wall_s"] for q in points)
     rate = recorded / wall_total if wall_total > 0 else None
     left = sum(q["particles"] * (q["planned_steps"] - q["steps"]) for q in points)
@@ -115,6 +122,7 @@ def status(sweep_dir: str | Path, jobs: int | None = None) -> dict[str, Any]:
         "remaining_particle_steps": left,
         "jobs": jobs,
         "remaining_hours": hours,
+        "stopped": {q["point"]: q["stopped"] for q in points if q["stopped"]},
     }
 
 
@@ -132,6 +140,8 @@ def format_status(st: dict[str, Any]) -> str:
                  f"{c['running']} running, {c['partial']} interrupted, {c['new']} not started; "
                  f"{100 * st['particle_steps_run'] / st['planned_particle_steps']:.1f} % of "
                  f"{st['planned_particle_steps']:.3g} particle-steps")
+    for name, failure in st["stopped"].items():
+        lines.append(f"  {name} stopped on a failure, not an interruption: {failure}")
     rate = st["rate_particle_steps_per_s_per_point"]
     if rate:
         lines.append(f"measured {rate:.3g} particle-steps/s per point ({st['ranks']} rank(s) "

@@ -22,11 +22,12 @@ def plan(write_scene, small_dict: dict, tmp_path: Path) -> sweep_plan.Plan:
                              start_state=make_packing)
 
 
-def _manifest(plan: sweep_plan.Plan, k: int, steps: int, wall: float, done: bool) -> None:
+def _manifest(plan: sweep_plan.Plan, k: int, steps: int, wall: float, done: bool,
+              failure: str | None = None) -> None:
     d = plan.point_dir(plan.points[k])
-    d.mkdir(parents=True)
+    d.mkdir(parents=True, exist_ok=True)
     (d / "manifest.json").write_text(json.dumps({"completed": done, "steps": steps,
-                                                 "wall_s": wall}))
+                                                 "wall_s": wall, "failure": failure}))
 
 
 def test_states_steps_and_time_left(plan: sweep_plan.Plan) -> None:
@@ -82,3 +83,20 @@ def test_finish_time_is_list_scheduling() -> None:
     assert finish_time([1.0, 1.0, 1.0], 2) == 2.0
     assert finish_time([1.0, 1.0, 1.0], 1) == 3.0
     assert finish_time([5.0], 4) == 5.0  # one point is not divided among idle slots
+
+
+def test_a_point_stopped_on_a_failure_is_named(plan: sweep_plan.Plan, capsys) -> None:  # type: ignore[no-untyped-def]
+    """Interrupted and failed points are both partial (resumable); the failed ones are listed
+    with their failure, the interrupted ones are not."""
+    s1 = int(plan.points[1]["steps"])
+    _manifest(plan, 0, 100, 1.0, done=False,
+              failure="interrupted (continue with drumgen run --resume)")
+    _manifest(plan, 1, s1 // 2, 5.0, done=False, failure="watch: step 50: grain 3: outside")
+    st = status(plan.dir)
+    assert [q["state"] for q in st["points"]] == ["partial", "partial", "new"]
+    assert st["stopped"] == {plan.points[1]["name"]: "watch: step 50: grain 3: outside"}
+    assert main(["sweep", "status", str(plan.dir)]) == 0
+    out = capsys.readouterr().out
+    assert (f"{plan.points[1]['name']} stopped on a failure, not an interruption: "
+            "watch: step 50: grain 3: outside") in out
+    assert "stopped on a failure" not in out.replace(plan.points[1]["name"] + " stopped", "")
