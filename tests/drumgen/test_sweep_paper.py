@@ -120,9 +120,10 @@ def _load(script: str):  # type: ignore[no-untyped-def]
 def test_collect_on_committed_tables_reproduces_committed_numbers(model_dir: Path,
                                                                   tmp_path: Path) -> None:
     work = tmp_path / model_dir.name
-    points = sorted((model_dir / "points").iterdir())
-    assert points
     carried = (model_dir / "scenes").is_dir()  # a sweep carried across sessions (unfinished)
+    # a carried sweep planned but not started has no point folders yet; a collected one has
+    points = sorted((model_dir / "points").iterdir()) if (model_dir / "points").is_dir() else []
+    assert points or carried
     if carried:  # its plan names the points not started yet (collected as pending)
         work.mkdir()
         shutil.copy2(model_dir / "sweep.json", work / "sweep.json")
