@@ -60,7 +60,9 @@ def _interrupt_after(plan: sweep_plan.Plan, index: int, steps: int) -> None:
 @pytest.mark.usefixtures("_cache")
 def test_a_carried_sweep_continues_elsewhere(small_dict: dict, tmp_path: Path) -> None:
     scene = tmp_path / "tiny.toml"
-    scene.write_text(dump_toml(tiny_scene(small_dict, 0.12)))
+    # 200 000 steps (a few s): an interrupt sent at step 10 000 lands long before the end even
+    # on an idle machine (at 0.12 s = 60 000 steps the point could finish first)
+    scene.write_text(dump_toml(tiny_scene(small_dict, 0.4)))
     work = tmp_path / "session1"
     plan = sweep_plan.create(scene, ["froude=1e-3,1e-2"], "lammps", 1, work)
     p0, p1 = plan.points
