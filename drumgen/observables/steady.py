@@ -125,7 +125,8 @@ def fit_power_law(
     se_deg: Sequence[float] | np.ndarray | None = None,
 ) -> dict[str, Any]:
     """Fit Θ = Θ_c + A |Ω|^m (module docstring). Returns ``status`` (``ok``,
-    ``underdetermined``, ``failed``), ``theta_c_deg``, ``A_deg``, ``m`` and their ``*_err``
+    ``underdetermined``, ``failed``, ``at_bound``: a parameter ended on its bound, m ∈ [0.01, 10]
+    or A ≥ 0), ``theta_c_deg``, ``A_deg``, ``m`` and their ``*_err``
     (1 σ) and ``*_ci95`` half-widths, ``chi2_red``, ``n_points``, ``dof``, ``weighted``,
     ``message``. Points with a non-finite Θ or Ω = 0 are left out.
     ``A_deg`` has units deg/(rad/s)^m."""
@@ -153,7 +154,7 @@ def fit_power_law(
     try:
         popt, pcov = curve_fit(
             _power, w, th, p0=p0, sigma=sigma, absolute_sigma=weighted,
-            bounds=([-np.inf, 0.0, 0.01], [np.inf, np.inf, 10.0]), maxfev=20000,
+            bounds=(FIT_LOWER, FIT_UPPER), maxfev=20000,
             # converged to round-off, not to scipy's default 1.5e-8: the optimum then does not
             # depend on the optimizer's path, which changes between scipy releases (seen: A
             # moved by 3e-7 relative from one release to the next at the default tolerances)
@@ -175,7 +176,30 @@ def fit_power_law(
                chi2_red=chi2 / dof, weighted=weighted, dof=dof)
     if out["status"] != "ok":
         out["message"] = "covariance not finite (parameters not identifiable from these points)"
+    on_bound = _on_bound(popt)
+    if on_bound:
+        hint = (" (m -> 0 is the log-linear limit Theta_c + A + A m ln|Omega|)"
+                if "m = 0.01" in on_bound else "")
+        out.update(status="at_bound", message=(
+            f"{on_bound} ended on its bound: the optimum lies outside the fit's range, so the "
+            f"errors are not meaningful{hint}"))
     return out
+
+
+#: The bounds of (Θ_c, A, m) in :func:`fit_power_law`.
+FIT_LOWER = (-np.inf, 0.0, 0.01)
+FIT_UPPER = (np.inf, np.inf, 10.0)
+
+
+def _on_bound(popt: np.ndarray) -> str:
+    """Names of the fitted parameters that sit on a finite bound (relative 1e-9, a few float64
+    epsilons above the optimiser's 1e-15 tolerance), as ``"m = 0.01"``; ``""`` if none."""
+    hits = []
+    for name, value, lo, hi in zip(("Theta_c", "A", "m"), popt, FIT_LOWER, FIT_UPPER, strict=True):
+        for bound in (lo, hi):
+            if np.isfinite(bound) and abs(value - bound) <= 1e-9 * max(abs(bound), 1.0):
+                hits.append(f"{name} = {bound:g}")
+    return ", ".join(hits)
 
 
 RunSeries = tuple[float, Sequence[float] | np.ndarray, Sequence[float] | np.ndarray]

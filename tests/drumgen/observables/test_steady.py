@@ -130,3 +130,14 @@ def test_steady_mean_reports_where_it_starts():
     st = steady_mean(t, t)
     assert st["steady_from_s"] == 3.0  # first sample at or after 2.5 s
     assert st["mean"] == pytest.approx(np.mean(t[3:]), rel=1e-15)
+
+
+def test_log_linear_data_end_on_the_m_bound():
+    # Θ exactly linear in ln Ω has no power-law threshold: the optimum is m -> 0, so the fit
+    # must end on m's lower bound and say so instead of reporting errors as if it were ok.
+    w = np.array([0.11, 0.175, 0.278, 0.443, 0.700, 1.107])
+    th = 22.0 + 2.1 * np.log(w)
+    fit = fit_power_law(w, th, np.full(w.size, 0.05))
+    assert fit["status"] == "at_bound"
+    assert fit["m"] == pytest.approx(0.01)
+    assert "m = 0.01" in fit["message"]
