@@ -117,6 +117,9 @@ def _power(omega: np.ndarray, theta_c: float, a: float, m: float) -> np.ndarray:
 
 #: ``curve_fit``'s ftol/xtol/gtol in :func:`fit_power_law` (a few float64 epsilons).
 FIT_TOL = 1e-15
+#: The bounds of (Θ_c, A, m) in :func:`fit_power_law`.
+FIT_LOWER = (-np.inf, 0.0, 0.01)
+FIT_UPPER = (np.inf, np.inf, 10.0)
 
 
 def fit_power_law(
@@ -179,27 +182,23 @@ def fit_power_law(
     on_bound = _on_bound(popt)
     if on_bound:
         hint = (" (m -> 0 is the log-linear limit Theta_c + A + A m ln|Omega|)"
-                if "m = 0.01" in on_bound else "")
+                if ("m", FIT_LOWER[2]) in on_bound else "")
+        names = ", ".join(f"{name} = {bound:g}" for name, bound in on_bound)
         out.update(status="at_bound", message=(
-            f"{on_bound} ended on its bound: the optimum lies outside the fit's range, so the "
+            f"{names} ended on its bound: the optimum lies outside the fit's range, so the "
             f"errors are not meaningful{hint}"))
     return out
 
 
-#: The bounds of (Θ_c, A, m) in :func:`fit_power_law`.
-FIT_LOWER = (-np.inf, 0.0, 0.01)
-FIT_UPPER = (np.inf, np.inf, 10.0)
-
-
-def _on_bound(popt: np.ndarray) -> str:
-    """Names of the fitted parameters that sit on a finite bound (relative 1e-9, a few float64
-    epsilons above the optimiser's 1e-15 tolerance), as ``"m = 0.01"``; ``""`` if none."""
-    hits = []
-    for name, value, lo, hi in zip(("Theta_c", "A", "m"), popt, FIT_LOWER, FIT_UPPER, strict=True):
-        for bound in (lo, hi):
-            if np.isfinite(bound) and abs(value - bound) <= 1e-9 * max(abs(bound), 1.0):
-                hits.append(f"{name} = {bound:g}")
-    return ", ".join(hits)
+def _on_bound(popt: np.ndarray) -> list[tuple[str, float]]:
+    """(name, bound) of each fitted parameter that sits on a finite bound (relative 1e-9, far
+    above the optimiser's 1e-15 tolerance and far below any distance an interior optimum keeps);
+    empty if none."""
+    return [(name, bound)
+            for name, value, lo, hi in zip(("Theta_c", "A", "m"), popt, FIT_LOWER, FIT_UPPER,
+                                           strict=True)
+            for bound in (lo, hi)
+            if np.isfinite(bound) and abs(value - bound) <= 1e-9 * max(abs(bound), 1.0)]
 
 
 RunSeries = tuple[float, Sequence[float] | np.ndarray, Sequence[float] | np.ndarray]

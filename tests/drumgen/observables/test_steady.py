@@ -139,5 +139,6 @@ def test_log_linear_data_end_on_the_m_bound():
     th = 22.0 + 2.1 * np.log(w)
     fit = fit_power_law(w, th, np.full(w.size, 0.05))
     assert fit["status"] == "at_bound"
+    # on the bound: _on_bound's 1e-9 relative, well inside approx's default 1e-6
     assert fit["m"] == pytest.approx(0.01)
     assert "m = 0.01" in fit["message"]
