@@ -16,6 +16,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
+from matplotlib import ticker
 from matplotlib.collections import EllipseCollection
 from matplotlib.figure import Figure
 
@@ -139,23 +140,40 @@ def plot_force_distribution(dist: pd.DataFrame, path: str) -> None:
 
 
 def plot_theta_omega(table: pd.DataFrame, fit: dict[str, Any], path: str) -> None:
-    """Steady Θ against |Ω| with confidence intervals and the fitted Θ_c + A |Ω|^m."""
-    fig, ax = plt.subplots(figsize=(6.0, 4.5))
+    """Steady Θ against |Ω| with confidence intervals and the fitted Θ_c + A |Ω|^m.
+
+    Two panels of the same points: a linear Ω axis from 0 (where the threshold Θ_c of the
+    power law sits) and a logarithmic one (sweeps are spaced evenly in log Fr, so there the
+    points are evenly spread and a log-linear rise, the m → 0 limit, is a straight line).
+    """
+    fig, (ax_lin, ax_log) = plt.subplots(1, 2, figsize=(10.0, 4.5), sharey=True)
     w = np.abs(table["omega_rad_per_s"].to_numpy(float))
     th = table["theta_mean_deg"].to_numpy(float)
     lo = th - table["theta_ci_low_deg"].to_numpy(float)
     hi = table["theta_ci_high_deg"].to_numpy(float) - th
-    ax.errorbar(w, th, yerr=[np.nan_to_num(lo), np.nan_to_num(hi)], fmt="o", capsize=3)
-    if fit.get("status") == "ok" and w.size:
-        ww = np.linspace(0.0, float(w.max()) * 1.05, 200)
-        ax.plot(ww, fit["theta_c_deg"] + fit["A_deg"] * ww ** fit["m"], "-",
-                label=(f"Θ_c = {fit['theta_c_deg']:.3g} ± {fit['theta_c_deg_err']:.2g}°, "
-                       f"m = {fit['m']:.3g} ± {fit['m_err']:.2g}"))
-        ax.legend()
+    finite = w.size > 0 and math.isfinite(float(w.max()))
+    positive = w[np.isfinite(w) & (w > 0)]
+    for ax in (ax_lin, ax_log):
+        ax.errorbar(w, th, yerr=[np.nan_to_num(lo), np.nan_to_num(hi)], fmt="o", capsize=3)
+    if fit.get("status") == "ok" and finite:
+        label = (f"Θ_c = {fit['theta_c_deg']:.3g} ± {fit['theta_c_deg_err']:.2g}°, "
+                 f"m = {fit['m']:.3g} ± {fit['m_err']:.2g}")
+        curves = [(ax_lin, np.linspace(0.0, float(w.max()) * 1.05, 200))]
+        if positive.size:
+            curves.append((ax_log, np.geomspace(positive.min() / 1.2, positive.max() * 1.2, 200)))
+        for ax, ww in curves:
+            ax.plot(ww, fit["theta_c_deg"] + fit["A_deg"] * ww ** fit["m"], "-", label=label)
+        ax_lin.legend()
     else:
-        ax.set_title(f"fit {fit.get('status', 'n/a')}")
-    ax.set_xlabel("|Ω| (rad/s)")
-    ax.set_ylabel("Θ (deg)")
-    if w.size and math.isfinite(float(w.max())):
-        ax.set_xlim(left=0)
+        fig.suptitle(f"fit {fit.get('status', 'n/a')}")
+    for ax in (ax_lin, ax_log):
+        ax.set_xlabel("|Ω| (rad/s)")
+    ax_lin.set_ylabel("Θ (deg)")
+    if finite:
+        ax_lin.set_xlim(left=0)
+    if positive.size:
+        ax_log.set_xscale("log")
+        ax_log.xaxis.set_major_locator(ticker.LogLocator(subs=(1.0, 2.0, 5.0)))
+        ax_log.xaxis.set_major_formatter(ticker.FormatStrFormatter("%g"))
+        ax_log.xaxis.set_minor_formatter(ticker.NullFormatter())
     save(fig, path)

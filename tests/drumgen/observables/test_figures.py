@@ -64,3 +64,28 @@ def test_theta_omega_plot(tmp_path):
     plots.plot_theta_omega(table, fit, str(tmp_path / "theta_omega.png"))
     assert (tmp_path / "theta_omega.png").stat().st_size > 1000
     assert math.isfinite(fit["m_err"])
+
+
+@pytest.mark.parametrize("status", ["ok", "at_bound"])
+def test_theta_omega_plot_has_a_linear_and_a_log_panel(monkeypatch, tmp_path, status):
+    import pandas as pd
+
+    from drumgen.observables import plots
+
+    drawn = []
+    monkeypatch.setattr(plots, "save", lambda fig, path: drawn.append(fig))
+    w = np.array([0.1, 0.25, 0.63])
+    th = 10 + 5 * w**0.5
+    table = pd.DataFrame({"omega_rad_per_s": w, "theta_mean_deg": th,
+                          "theta_ci_low_deg": th - 0.5, "theta_ci_high_deg": th + 0.5})
+    fit = {"status": status, "theta_c_deg": 10.0, "A_deg": 5.0, "m": 0.5,
+           "theta_c_deg_err": 0.1, "m_err": 0.01}
+    plots.plot_theta_omega(table, fit, str(tmp_path / "t.png"))
+    (fig,) = drawn
+    lin, log = fig.axes
+    assert (lin.get_xscale(), log.get_xscale()) == ("linear", "log")
+    assert lin.get_xlim()[0] == 0.0  # the linear panel starts at Ω = 0, where Θ_c sits
+    # the fitted curve is drawn on both panels only when the fit is usable
+    curves = [sum(line.get_label().startswith("Θ_c") for line in ax.get_lines())
+              for ax in (lin, log)]
+    assert curves == ([1, 1] if status == "ok" else [0, 0])
