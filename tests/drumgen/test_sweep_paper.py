@@ -191,3 +191,24 @@ def test_cost_estimate_reads_the_window_the_scripts_run() -> None:
     froude, revs = _load("estimate_cost.py").full_plan()
     assert list(zip(froude, revs, strict=True)) == pairs
     assert len(pairs) >= 6  # the issue: at least 6 values of Omega
+
+
+@pytest.mark.parametrize("earlier", [None, "", "\n"], ids=["none", "empty", "headerless"])
+def test_wall_slip_table_with_no_point_complete_reads_back(tmp_path: Path, earlier) -> None:
+    """A carried sweep's first chunks have no complete point: wall_slip.py writes the header
+    alone, and the next chunk reads it back (before the fix, pandas could not parse the
+    headerless file an empty table left, and run_full.sh stopped after the carry)."""
+    mod = _load("wall_slip.py")
+    src, dest = tmp_path / "sweep", tmp_path / "dest"
+    src.mkdir()
+    (src / "sweep.json").write_text(json.dumps(
+        {"points": [{"name": "p00", "dir": "points/p00", "froude": 1e-4,
+                     "omega_rad_per_s": -0.1}]}))
+    if earlier is not None:
+        dest.mkdir()
+        (dest / "wall_slip.csv").write_text(earlier)
+    for _ in range(2):  # the chunk that writes the table, then the next one that reads it
+        assert mod.main(["wall_slip.py", str(src), str(dest)]) == 0
+        table = pd.read_csv(dest / "wall_slip.csv")
+        assert list(table.columns) == list(mod.COLUMNS)
+        assert table.empty

@@ -29,11 +29,18 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from drumgen.atomic import atomic_path
+
 MAX_FRAMES = 40
 SHELL_RADII = 4.0
 #: a frame's shell "turns with the drum" when its ratio is at least this: within 10 % of
 #: rigid rotation, a convention (not a physical threshold), printed in the table's column name
 STUCK_RATIO = 0.9
+#: the table's columns, written as a header even when no point is complete yet (a carried
+#: sweep's first chunks), so that the next chunk reads the table back
+COLUMNS = ("point", "froude", "omega_rad_per_s", "shell_turn_ratio", "shell_turn_ratio_sd",
+           "shell_turn_ratio_median", f"shell_stuck_fraction_ge{STUCK_RATIO:g}",
+           "bulk_turn_ratio", "frames", "step_first", "step_last")
 
 
 def point_slip(run_dir: Path) -> dict[str, float]:
@@ -68,6 +75,14 @@ def point_slip(run_dir: Path) -> dict[str, float]:
             "step_first": min(steps), "step_last": max(steps)}
 
 
+def read_table(path: Path) -> pd.DataFrame:
+    """The rows of an earlier wall_slip.csv; none if it is missing or empty (the versions
+    before COLUMNS wrote a file without a header when no point was complete)."""
+    if not path.is_file() or not path.read_text().strip():
+        return pd.DataFrame(columns=list(COLUMNS))
+    return pd.read_csv(path)
+
+
 def main(argv: list[str]) -> int:
     if len(argv) != 3:
         sys.stderr.write("usage: wall_slip.py SWEEP_DIR DEST\n")
@@ -75,8 +90,7 @@ def main(argv: list[str]) -> int:
     src, dest = Path(argv[1]), Path(argv[2])
     plan = json.loads((src / "sweep.json").read_text())
     before = dest / "wall_slip.csv"
-    kept = ({r["point"]: r for r in pd.read_csv(before).to_dict("records")}
-            if before.is_file() else {})
+    kept = {r["point"]: r for r in read_table(before).to_dict("records")}
     rows = []
     for p in plan["points"]:
         d = src / p["dir"]
@@ -90,7 +104,8 @@ def main(argv: list[str]) -> int:
         rows.append({"point": p["name"], "froude": p["froude"],
                      "omega_rad_per_s": p["omega_rad_per_s"], **point_slip(d)})
     dest.mkdir(parents=True, exist_ok=True)
-    pd.DataFrame(rows).to_csv(dest / "wall_slip.csv", index=False, float_format="%.6g")
+    with atomic_path(dest / "wall_slip.csv") as tmp:
+        pd.DataFrame(rows, columns=list(COLUMNS)).to_csv(tmp, index=False, float_format="%.6g")
     print(f"{dest / 'wall_slip.csv'}: {len(rows)} points")
     return 0
 
