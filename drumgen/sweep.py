@@ -185,6 +185,10 @@ def _collect(sweep_dir: Path) -> int:
                f"m = {fit['m']:.3g} +- {fit['m_err']:.2g}")
     else:
         msg = f"fit {fit['status']}: {fit.get('message', '')}"
+    lin = fit.get("log_linear", {})
+    if lin.get("status") == "ok":
+        msg += (f"; log-linear: {lin['slope_deg_per_decade']:.3g} +- "
+                f"{lin['slope_deg_per_decade_err']:.2g} deg per decade of |Omega|")
     print(f"{sweep_dir}: {SWEEP_CSV} ({len(table)} points, {n_ok} with a steady Theta), "
           f"{FIT_JSON}: {msg}")
     return 0

@@ -20,7 +20,9 @@ Writes (each to a temporary name moved into place):
   the run cost (``particles``, ``steps``, ``wall_s``, ``particle_steps_per_s``);
 * ``DIR/fit.json``: :func:`drumgen.observables.steady.fit_power_law` of Θ − Θ_c = A |Ω|^m over
   the points with a steady Θ (``status`` ``ok``, ``underdetermined`` with fewer than 4 points
-  or 3 distinct |Ω|, or ``failed``), plus the points used and the steady rule;
+  or 3 distinct |Ω|, ``failed``, or ``at_bound``), with
+  :func:`drumgen.observables.steady.fit_log_linear` of Θ = a + b log₁₀|Ω| (the power law's
+  m → 0 limit) under ``log_linear``, plus the points used and the steady rule;
 * ``DIR/theta_omega.png`` (Θ against |Ω| with 95 % intervals and the fit) and
   ``DIR/sweep_summary.png`` (Θ, intermittency, cells and S-shape against the Froude number).
 """
@@ -198,9 +200,10 @@ def collect(
         theta = theta.drop(columns=["omega_rad_per_s"]).rename(columns={"run": "point"})
     else:
         theta = pd.DataFrame(columns=["point", *THETA_COLS])
-        from drumgen.observables.steady import fit_power_law
+        from drumgen.observables.steady import fit_log_linear, fit_power_law
 
         fit = fit_power_law([], [])
+        fit["log_linear"] = fit_log_linear([], [])
     if table.empty:
         table = pd.DataFrame(columns=["point", "status", "engine", "froude", "omega_rad_per_s",
                                       *THETA_COLS])

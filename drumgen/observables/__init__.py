@@ -30,7 +30,13 @@ from drumgen.observables.contacts import Coordination, NormalForces, SlidingFrac
 from drumgen.observables.convection import Convection
 from drumgen.observables.energy import KineticEnergy
 from drumgen.observables.figures import Snapshot, Traces
-from drumgen.observables.steady import block_average, fit_power_law, steady_mean, theta_vs_omega
+from drumgen.observables.steady import (
+    block_average,
+    fit_log_linear,
+    fit_power_law,
+    steady_mean,
+    theta_vs_omega,
+)
 from drumgen.observables.surface import SpaceTime, SurfaceProfile, SurfaceSpeed
 from drumgen.observables.theta import Theta
 from drumgen.scene import OBSERVABLE_NAMES
@@ -113,6 +119,7 @@ __all__ = [
     "Observable",
     "block_average",
     "compute",
+    "fit_log_linear",
     "fit_power_law",
     "make",
     "required_columns",

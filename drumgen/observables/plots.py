@@ -144,9 +144,14 @@ def plot_theta_omega(table: pd.DataFrame, fit: dict[str, Any], path: str) -> Non
 
     Two panels of the same points: a linear Ω axis from 0 (where the threshold Θ_c of the
     power law sits) and a logarithmic one (sweeps are spaced evenly in log Fr, so there the
-    points are evenly spread and a log-linear rise, the m → 0 limit, is a straight line).
+    points are evenly spread and a log-linear rise, the m → 0 limit, is a straight line: the
+    log-linear fit of ``fit["log_linear"]``, dashed, where it is ``ok``).
     """
-    fig, (ax_lin, ax_log) = plt.subplots(1, 2, figsize=(10.0, 4.5), sharey=True)
+    fig, (ax_lin, ax_log) = plt.subplots(1, 2, figsize=(10.0, 5.2), sharey=True)
+    fig.subplots_adjust(bottom=0.28)
+    # legends under the panels, off the points
+    below = {"loc": "upper center", "bbox_to_anchor": (0.5, -0.14), "fontsize": "small",
+             "frameon": False}
     w = np.abs(table["omega_rad_per_s"].to_numpy(float))
     th = table["theta_mean_deg"].to_numpy(float)
     lo = th - table["theta_ci_low_deg"].to_numpy(float)
@@ -163,9 +168,17 @@ def plot_theta_omega(table: pd.DataFrame, fit: dict[str, Any], path: str) -> Non
             curves.append((ax_log, np.geomspace(positive.min() / 1.2, positive.max() * 1.2, 200)))
         for ax, ww in curves:
             ax.plot(ww, fit["theta_c_deg"] + fit["A_deg"] * ww ** fit["m"], "-", label=label)
-        ax_lin.legend()
+        ax_lin.legend(**below)
     else:
-        fig.suptitle(f"fit {fit.get('status', 'n/a')}")
+        fig.suptitle(f"power-law fit Θ_c + A |Ω|^m: {fit.get('status', 'n/a')}")
+    lin = fit.get("log_linear", {})
+    if lin.get("status") == "ok" and positive.size:
+        ww = np.geomspace(positive.min() / 1.2, positive.max() * 1.2, 200)
+        ax_log.plot(ww, lin["intercept_deg"] + lin["slope_deg_per_decade"] * np.log10(ww), "--",
+                    label=(f"a + b log₁₀|Ω|: b = {lin['slope_deg_per_decade']:.2f} ± "
+                           f"{lin['slope_deg_per_decade_err']:.2f}° per decade\n"
+                           f"χ²_red = {lin['chi2_red']:.2g} ({lin['dof']} dof)"))
+        ax_log.legend(**below)
     for ax in (ax_lin, ax_log):
         ax.set_xlabel("|Ω| (rad/s)")
     ax_lin.set_ylabel("Θ (deg)")

@@ -19,6 +19,13 @@ from the given errors), else unweighted (errors scaled by the residuals). Bounds
 0.01 ≤ m ≤ 10. Uncertainties are the square roots of the covariance's diagonal; the 95 %
 intervals use Student t with n − 3 degrees of freedom. With fewer than 4 points or fewer
 than 3 distinct |Ω| the fit is ``underdetermined`` (the table is still returned; no error).
+
+Log-linear fit (:func:`fit_log_linear`): Θ = a + b log₁₀|Ω|, the m → 0 limit of the power law
+(Θ_c + A |Ω|^m → Θ_c + A + A m ln|Ω|), by weighted linear least squares with the same
+weighting rule. A sweep whose power-law optimum runs to the bound m = 0.01 has no threshold to
+measure; its rise per decade, b (deg per decade of |Ω|; per decade of Fr = Ω² R/g it is b/2),
+with its error, is then the number the points do determine. :func:`theta_vs_omega` returns it
+under the power-law dict's key ``log_linear``.
 """
 
 from __future__ import annotations
@@ -190,6 +197,55 @@ def fit_power_law(
     return out
 
 
+def fit_log_linear(
+    omega: Sequence[float] | np.ndarray,
+    theta_deg: Sequence[float] | np.ndarray,
+    se_deg: Sequence[float] | np.ndarray | None = None,
+) -> dict[str, Any]:
+    """Fit Θ = a + b log₁₀|Ω| (module docstring) by linear least squares.
+
+    Weighted by 1/se² when every ``se_deg`` is finite and positive (covariance (XᵀWX)⁻¹, the
+    errors taken as given), else unweighted (covariance scaled by χ²/dof). Returns ``status``
+    (``ok``; ``underdetermined`` with fewer than 3 points or 2 distinct |Ω|, where no error can
+    be estimated), ``intercept_deg`` (a: Θ at |Ω| = 1 rad/s), ``slope_deg_per_decade`` (b, deg
+    per decade of |Ω|), their ``*_err`` (1 σ) and ``*_ci95`` half-widths (Student t, n − 2
+    degrees of freedom), ``chi2_red``, ``n_points``, ``dof``, ``weighted``, ``model``,
+    ``message``. Points with a non-finite Θ or Ω = 0 are left out."""
+    w = np.abs(np.asarray(omega, dtype=float))
+    th = np.asarray(theta_deg, dtype=float)
+    se = None if se_deg is None else np.asarray(se_deg, dtype=float)
+    ok = np.isfinite(w) & np.isfinite(th) & (w > 0)
+    w, th = w[ok], th[ok]
+    se = None if se is None else se[ok]
+    out: dict[str, Any] = {"status": "underdetermined", "model": "Theta = a + b log10|Omega|",
+                           "n_points": int(w.size), "dof": max(int(w.size) - 2, 0),
+                           "weighted": False, "message": "", "chi2_red": math.nan}
+    for key in ("intercept_deg", "slope_deg_per_decade"):
+        out[key] = out[key + "_err"] = out[key + "_ci95"] = math.nan
+    n_distinct = np.unique(w).size
+    if w.size < 3 or n_distinct < 2:
+        out["message"] = (f"{w.size} points with {n_distinct} distinct |Omega|: a 2-parameter "
+                          "fit with an error needs at least 3 points and 2 distinct |Omega|")
+        return out
+    weighted = se is not None and bool(np.all(np.isfinite(se) & (se > 0)))
+    sigma = se if weighted else np.ones_like(th)
+    design = np.column_stack([np.ones_like(w), np.log10(w)]) / sigma[:, None]
+    coef, *_ = np.linalg.lstsq(design, th / sigma, rcond=None)
+    dof = w.size - 2
+    chi2 = float(np.sum((th / sigma - design @ coef) ** 2))
+    cov = np.linalg.inv(design.T @ design)
+    if not weighted:
+        cov = cov * chi2 / dof
+    err = np.sqrt(np.diag(cov))
+    tq = float(stats.t.ppf(0.975, dof))
+    for k, key in enumerate(("intercept_deg", "slope_deg_per_decade")):
+        out[key] = float(coef[k])
+        out[key + "_err"] = float(err[k])
+        out[key + "_ci95"] = float(tq * err[k])
+    out.update(status="ok", chi2_red=chi2 / dof, weighted=weighted, dof=dof)
+    return out
+
+
 def _on_bound(popt: np.ndarray) -> list[tuple[str, float]]:
     """(name, bound) of each fitted parameter that sits on a finite bound (relative 1e-9, far
     above the optimiser's 1e-15 tolerance and far below any distance an interior optimum keeps);
@@ -219,7 +275,7 @@ def theta_vs_omega(
     Returns (table, fit): one row per run with ``run``, ``omega_rad_per_s``,
     ``theta_mean_deg``, ``theta_se_deg``, ``theta_ci_low_deg``, ``theta_ci_high_deg``,
     ``n_samples``, ``n_blocks``, ``block_lag1_corr``, ``steady_from_s``, sorted by |Ω|; and
-    :func:`fit_power_law`'s dict."""
+    :func:`fit_power_law`'s dict, with :func:`fit_log_linear`'s under ``log_linear``."""
     series: list[tuple[str, float, np.ndarray, np.ndarray]] = []
     if isinstance(runs, pd.DataFrame):
         need = {"omega_rad_per_s", "time_s", "theta_deg"}
@@ -257,7 +313,9 @@ def theta_vs_omega(
     if len(table):
         table = table.iloc[np.argsort(np.abs(table["omega_rad_per_s"].to_numpy()),
                                       kind="stable")].reset_index(drop=True)
-    fit = fit_power_law(table["omega_rad_per_s"], table["theta_mean_deg"], table["theta_se_deg"])
+    args = (table["omega_rad_per_s"], table["theta_mean_deg"], table["theta_se_deg"])
+    fit = fit_power_law(*args)
+    fit["log_linear"] = fit_log_linear(*args)
     return table, fit
 
 

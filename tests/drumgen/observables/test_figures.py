@@ -89,3 +89,31 @@ def test_theta_omega_plot_has_a_linear_and_a_log_panel(monkeypatch, tmp_path, st
     curves = [sum(line.get_label().startswith("Θ_c") for line in ax.get_lines())
               for ax in (lin, log)]
     assert curves == ([1, 1] if status == "ok" else [0, 0])
+
+
+@pytest.mark.parametrize("lin_status", ["ok", "underdetermined"])
+def test_theta_omega_plot_draws_the_log_linear_fit_on_the_log_panel(monkeypatch, tmp_path,
+                                                                     lin_status):
+    import pandas as pd
+
+    from drumgen.observables import plots
+    from drumgen.observables.steady import fit_log_linear
+
+    drawn = []
+    monkeypatch.setattr(plots, "save", lambda fig, path: drawn.append(fig))
+    w = np.array([0.1, 0.25, 0.63, 1.0])
+    th = 20 + 3 * np.log10(w)
+    table = pd.DataFrame({"omega_rad_per_s": w, "theta_mean_deg": th,
+                          "theta_ci_low_deg": th - 0.5, "theta_ci_high_deg": th + 0.5})
+    lin = fit_log_linear(w if lin_status == "ok" else w[:2], th if lin_status == "ok" else th[:2])
+    assert lin["status"] == lin_status
+    plots.plot_theta_omega(table, {"status": "at_bound", "log_linear": lin},
+                           str(tmp_path / "t.png"))
+    (fig,) = drawn
+    lin_ax, log_ax = fig.axes
+    dashed = [[line for line in ax.get_lines() if line.get_label().startswith("a + b")]
+              for ax in (lin_ax, log_ax)]
+    assert [len(d) for d in dashed] == ([0, 1] if lin_status == "ok" else [0, 0])
+    if lin_status == "ok":  # the line is the fit: Θ(1 rad/s) = a = 20 (float64 round-off)
+        x, y = dashed[1][0].get_data()
+        np.testing.assert_allclose(y, 20 + 3 * np.log10(x), rtol=1e-12)

@@ -11,6 +11,7 @@ import pytest
 
 from drumgen.observables.steady import (
     block_average,
+    fit_log_linear,
     fit_power_law,
     steady_mean,
     steady_slice,
@@ -142,3 +143,75 @@ def test_log_linear_data_end_on_the_m_bound():
     # on the bound: _on_bound's 1e-9 relative, well inside approx's default 1e-6
     assert fit["m"] == pytest.approx(0.01)
     assert "m = 0.01" in fit["message"]
+
+
+def test_log_linear_fit_recovers_the_slope_where_the_power_law_ends_on_its_bound():
+    # the same log-linear data: the power law cannot measure them, the log-linear fit does,
+    # exactly (noise-free; float64 round-off of a 2-parameter least squares, 1e-12 relative)
+    w = np.array([0.11, 0.175, 0.278, 0.443, 0.700, 1.107])
+    th = 22.0 + 4.8 * np.log10(w)
+    fit = fit_log_linear(w, th, np.full(w.size, 0.05))
+    assert fit["status"] == "ok"
+    assert fit["weighted"]
+    assert fit["dof"] == 4
+    assert fit["slope_deg_per_decade"] == pytest.approx(4.8, rel=1e-12)
+    assert fit["intercept_deg"] == pytest.approx(22.0, rel=1e-12)
+    assert fit["chi2_red"] < 1e-20  # residuals at round-off (1e-14 deg) over se = 0.05 deg
+    # weighted errors are the given ones propagated: sd(b) = se / sqrt(sum (x - x̄)^2)
+    x = np.log10(w)
+    assert fit["slope_deg_per_decade_err"] == pytest.approx(
+        0.05 / np.sqrt(np.sum((x - x.mean()) ** 2)), rel=1e-12)
+
+
+def test_theta_vs_omega_reports_the_log_linear_fit():
+    rng = np.random.default_rng(4)
+    runs = pd.concat([
+        pd.DataFrame({"run": f"r{k}", "omega_rad_per_s": om, "time_s": t, "theta_deg": th})
+        for k, om in enumerate(OMEGAS) for t, th in [series(om, rng)]
+    ])
+    table, fit = theta_vs_omega(runs)
+    lin = fit["log_linear"]
+    assert lin["status"] == "ok"
+    assert lin["n_points"] == len(table)
+    direct = fit_log_linear(table["omega_rad_per_s"], table["theta_mean_deg"],
+                            table["theta_se_deg"])
+    assert lin == direct
+
+
+def test_log_linear_interval_coverage():
+    # 95 % intervals of the slope cover the truth in 95 % of noisy draws (weighted, errors
+    # known: the linear estimator is exactly normal). Bounds [0.91, 0.99]: ±2.2 binomial sd
+    # (1.0 % at n = 500).
+    rng = np.random.default_rng(12)
+    w = np.array([0.11, 0.175, 0.278, 0.443, 0.700, 1.107])
+    sd = np.full(w.size, 0.3)
+    hits = 0
+    for _ in range(500):
+        th = 20.0 + 3.0 * np.log10(w) + sd * rng.standard_normal(w.size)
+        fit = fit_log_linear(w, th, sd)
+        hits += abs(fit["slope_deg_per_decade"] - 3.0) <= 1.96 * fit["slope_deg_per_decade_err"]
+    assert 0.91 <= hits / 500 <= 0.99
+
+
+@pytest.mark.parametrize("omegas", [[0.1, 0.2], [0.1, 0.1, 0.1]])
+def test_log_linear_needs_three_points_and_two_omegas(omegas):
+    fit = fit_log_linear(omegas, np.ones(len(omegas)))
+    assert fit["status"] == "underdetermined"
+    assert math.isnan(fit["slope_deg_per_decade"])
+    assert fit["message"]
+
+
+def test_unweighted_log_linear_scales_errors_by_the_residuals():
+    rng = np.random.default_rng(5)
+    w = np.geomspace(0.1, 1.0, 6)
+    th = 20.0 + 3.0 * np.log10(w) + 0.2 * rng.standard_normal(w.size)
+    fit = fit_log_linear(w, th)
+    assert not fit["weighted"]
+    x = np.log10(w)
+    b, a = np.polyfit(x, th, 1)
+    resid = th - (a + b * x)
+    s2 = np.sum(resid**2) / (w.size - 2)
+    # the textbook formulas; round-off of both computations, 1e-10 relative
+    assert fit["slope_deg_per_decade"] == pytest.approx(b, rel=1e-10)
+    assert fit["slope_deg_per_decade_err"] == pytest.approx(
+        np.sqrt(s2 / np.sum((x - x.mean()) ** 2)), rel=1e-10)
