@@ -129,6 +129,36 @@ FIT_LOWER = (-np.inf, 0.0, 0.01)
 FIT_UPPER = (np.inf, np.inf, 10.0)
 
 
+def _fit_points(
+    omega: Sequence[float] | np.ndarray,
+    theta_deg: Sequence[float] | np.ndarray,
+    se_deg: Sequence[float] | np.ndarray | None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """(|Ω|, Θ, se) as float arrays without the points a fit leaves out (non-finite Θ or Ω,
+    Ω = 0)."""
+    w = np.abs(np.asarray(omega, dtype=float))
+    th = np.asarray(theta_deg, dtype=float)
+    ok = np.isfinite(w) & np.isfinite(th) & (w > 0)
+    se = None if se_deg is None else np.asarray(se_deg, dtype=float)[ok]
+    return w[ok], th[ok], se
+
+
+def _too_few(w: np.ndarray, n_params: int) -> str:
+    """Why ``n_params`` parameters and their errors cannot be fitted to the |Ω| ``w`` (at least
+    n_params + 1 points, so that one degree of freedom is left, and n_params distinct |Ω|);
+    empty if they can."""
+    n_distinct = int(np.unique(w).size)
+    if w.size > n_params and n_distinct >= n_params:
+        return ""
+    return (f"{w.size} points with {n_distinct} distinct |Omega|: a {n_params}-parameter fit "
+            f"needs at least {n_params + 1} points and {n_params} distinct |Omega|")
+
+
+def _weighted(se: np.ndarray | None) -> bool:
+    """Whether a fit is weighted: every standard error finite and positive."""
+    return se is not None and bool(np.all(np.isfinite(se) & (se > 0)))
+
+
 def fit_power_law(
     omega: Sequence[float] | np.ndarray,
     theta_deg: Sequence[float] | np.ndarray,
@@ -140,23 +170,16 @@ def fit_power_law(
     (1 σ) and ``*_ci95`` half-widths, ``chi2_red``, ``n_points``, ``dof``, ``weighted``,
     ``message``. Points with a non-finite Θ or Ω = 0 are left out.
     ``A_deg`` has units deg/(rad/s)^m."""
-    w = np.abs(np.asarray(omega, dtype=float))
-    th = np.asarray(theta_deg, dtype=float)
-    se = None if se_deg is None else np.asarray(se_deg, dtype=float)
-    ok = np.isfinite(w) & np.isfinite(th) & (w > 0)
-    w, th = w[ok], th[ok]
-    se = None if se is None else se[ok]
+    w, th, se = _fit_points(omega, theta_deg, se_deg)
     out: dict[str, Any] = {"status": "underdetermined", "n_points": int(w.size),
                            "dof": max(int(w.size) - 3, 0), "weighted": False, "message": ""}
     for key in ("theta_c_deg", "A_deg", "m"):
         out[key] = out[key + "_err"] = out[key + "_ci95"] = math.nan
     out["chi2_red"] = math.nan
-    n_distinct = np.unique(w).size
-    if w.size < 4 or n_distinct < 3:
-        out["message"] = (f"{w.size} points with {n_distinct} distinct |Omega|: a 3-parameter "
-                          "fit needs at least 4 points and 3 distinct |Omega|")
+    if short := _too_few(w, 3):
+        out["message"] = short
         return out
-    weighted = se is not None and bool(np.all(np.isfinite(se) & (se > 0)))
+    weighted = _weighted(se)
     sigma = se if weighted else None
     # start: a straight line through the points (m = 1)
     slope, intercept = np.polyfit(w, th, 1)
@@ -211,23 +234,16 @@ def fit_log_linear(
     per decade of |Ω|), their ``*_err`` (1 σ) and ``*_ci95`` half-widths (Student t, n − 2
     degrees of freedom), ``chi2_red``, ``n_points``, ``dof``, ``weighted``, ``model``,
     ``message``. Points with a non-finite Θ or Ω = 0 are left out."""
-    w = np.abs(np.asarray(omega, dtype=float))
-    th = np.asarray(theta_deg, dtype=float)
-    se = None if se_deg is None else np.asarray(se_deg, dtype=float)
-    ok = np.isfinite(w) & np.isfinite(th) & (w > 0)
-    w, th = w[ok], th[ok]
-    se = None if se is None else se[ok]
+    w, th, se = _fit_points(omega, theta_deg, se_deg)
     out: dict[str, Any] = {"status": "underdetermined", "model": "Theta = a + b log10|Omega|",
                            "n_points": int(w.size), "dof": max(int(w.size) - 2, 0),
                            "weighted": False, "message": "", "chi2_red": math.nan}
     for key in ("intercept_deg", "slope_deg_per_decade"):
         out[key] = out[key + "_err"] = out[key + "_ci95"] = math.nan
-    n_distinct = np.unique(w).size
-    if w.size < 3 or n_distinct < 2:
-        out["message"] = (f"{w.size} points with {n_distinct} distinct |Omega|: a 2-parameter "
-                          "fit with an error needs at least 3 points and 2 distinct |Omega|")
+    if short := _too_few(w, 2):
+        out["message"] = short
         return out
-    weighted = se is not None and bool(np.all(np.isfinite(se) & (se > 0)))
+    weighted = _weighted(se)
     sigma = se if weighted else np.ones_like(th)
     design = np.column_stack([np.ones_like(w), np.log10(w)]) / sigma[:, None]
     coef, *_ = np.linalg.lstsq(design, th / sigma, rcond=None)
