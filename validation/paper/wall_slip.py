@@ -78,9 +78,10 @@ def point_slip(run_dir: Path) -> dict[str, float]:
 def read_table(path: Path) -> pd.DataFrame:
     """The rows of an earlier wall_slip.csv; none if it is missing or empty (the versions
     before COLUMNS wrote a file without a header when no point was complete)."""
-    if not path.is_file() or not path.read_text().strip():
+    try:
+        return pd.read_csv(path)
+    except (FileNotFoundError, pd.errors.EmptyDataError):
         return pd.DataFrame(columns=list(COLUMNS))
-    return pd.read_csv(path)
 
 
 def main(argv: list[str]) -> int:
