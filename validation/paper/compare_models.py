@@ -5,7 +5,8 @@
 Reads ``MODE_DIR/<model>/sweep.csv`` and ``fit.json`` for the models present (spheres,
 clumps) and writes
 
-* ``MODE_DIR/claims.json``: per model the fit (Theta_c, m with 1-sigma errors and status), the
+* ``MODE_DIR/claims.json``: per model the fit (Theta_c, m with 1-sigma errors and status) and
+  the log-linear fit (Theta = a + b log10|Omega|: the slope b in deg per decade of |Omega|), the
   steady Theta, intermittency (CV of the mean surface speed), avalanche count, mean number of
   convection cells and S-shape measure at the lowest and the highest Froude number, the run
   cost (wall seconds, particle-steps per second, summed over points); and, when both models
@@ -50,6 +51,10 @@ def model_claims(d: Path) -> tuple[pd.DataFrame, dict[str, Any]]:
         "fit": {k: fit.get(k) for k in ("status", "theta_c_deg", "theta_c_deg_err", "m",
                                         "m_err", "A_deg", "A_deg_err", "chi2_red", "n_points",
                                         "message")},
+        "log_linear": {k: fit.get("log_linear", {}).get(k)
+                       for k in ("status", "slope_deg_per_decade", "slope_deg_per_decade_err",
+                                 "intercept_deg", "intercept_deg_err", "chi2_red", "n_points",
+                                 "message")},
         "froude_range": [float(done["froude"].min()), float(done["froude"].max())]
         if len(done) else None,
         "theta_range_deg": [float(done["theta_mean_deg"].min()),
