@@ -180,8 +180,8 @@ def test_theta_vs_omega_reports_the_log_linear_fit():
 
 def test_log_linear_interval_coverage():
     # 95 % intervals of the slope cover the truth in 95 % of noisy draws (weighted, errors
-    # known: the linear estimator is exactly normal). Bounds [0.91, 0.99]: ±2.2 binomial sd
-    # (1.0 % at n = 500).
+    # known: the linear estimator is exactly normal). Bounds [0.91, 0.99]: ±4 binomial sd
+    # (0.97 % at n = 500; a false failure about once in 10⁴ seeds).
     rng = np.random.default_rng(12)
     w = np.array([0.11, 0.175, 0.278, 0.443, 0.700, 1.107])
     sd = np.full(w.size, 0.3)
