@@ -200,10 +200,9 @@ def collect(
         theta = theta.drop(columns=["omega_rad_per_s"]).rename(columns={"run": "point"})
     else:
         theta = pd.DataFrame(columns=["point", *THETA_COLS])
-        from drumgen.observables.steady import fit_log_linear, fit_power_law
+        from drumgen.observables.steady import fit_theta_omega
 
-        fit = fit_power_law([], [])
-        fit["log_linear"] = fit_log_linear([], [])
+        fit = fit_theta_omega([], [])
     if table.empty:
         table = pd.DataFrame(columns=["point", "status", "engine", "froude", "omega_rad_per_s",
                                       *THETA_COLS])

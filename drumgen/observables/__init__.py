@@ -34,6 +34,7 @@ from drumgen.observables.steady import (
     block_average,
     fit_log_linear,
     fit_power_law,
+    fit_theta_omega,
     steady_mean,
     theta_vs_omega,
 )
@@ -121,6 +122,7 @@ __all__ = [
     "compute",
     "fit_log_linear",
     "fit_power_law",
+    "fit_theta_omega",
     "make",
     "required_columns",
     "steady_mean",

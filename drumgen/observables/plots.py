@@ -158,23 +158,26 @@ def plot_theta_omega(table: pd.DataFrame, fit: dict[str, Any], path: str) -> Non
     hi = table["theta_ci_high_deg"].to_numpy(float) - th
     finite = w.size > 0 and math.isfinite(float(w.max()))
     positive = w[np.isfinite(w) & (w > 0)]
+    # the curves' |Ω| on the log panel: the points' range and a margin
+    w_log = (np.geomspace(positive.min() / 1.2, positive.max() * 1.2, 200) if positive.size
+             else None)
     for ax in (ax_lin, ax_log):
         ax.errorbar(w, th, yerr=[np.nan_to_num(lo), np.nan_to_num(hi)], fmt="o", capsize=3)
     if fit.get("status") == "ok" and finite:
         label = (f"Θ_c = {fit['theta_c_deg']:.3g} ± {fit['theta_c_deg_err']:.2g}°, "
                  f"m = {fit['m']:.3g} ± {fit['m_err']:.2g}")
         curves = [(ax_lin, np.linspace(0.0, float(w.max()) * 1.05, 200))]
-        if positive.size:
-            curves.append((ax_log, np.geomspace(positive.min() / 1.2, positive.max() * 1.2, 200)))
+        if w_log is not None:
+            curves.append((ax_log, w_log))
         for ax, ww in curves:
             ax.plot(ww, fit["theta_c_deg"] + fit["A_deg"] * ww ** fit["m"], "-", label=label)
         ax_lin.legend(**below)
     else:
         fig.suptitle(f"power-law fit Θ_c + A |Ω|^m: {fit.get('status', 'n/a')}")
     lin = fit.get("log_linear", {})
-    if lin.get("status") == "ok" and positive.size:
-        ww = np.geomspace(positive.min() / 1.2, positive.max() * 1.2, 200)
-        ax_log.plot(ww, lin["intercept_deg"] + lin["slope_deg_per_decade"] * np.log10(ww), "--",
+    if lin.get("status") == "ok" and w_log is not None:
+        ax_log.plot(w_log, lin["intercept_deg"] + lin["slope_deg_per_decade"] * np.log10(w_log),
+                    "--",
                     label=(f"a + b log₁₀|Ω|: b = {lin['slope_deg_per_decade']:.2f} ± "
                            f"{lin['slope_deg_per_decade_err']:.2f}° per decade\n"
                            f"χ²_red = {lin['chi2_red']:.2g} ({lin['dof']} dof)"))

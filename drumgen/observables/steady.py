@@ -24,8 +24,8 @@ Log-linear fit (:func:`fit_log_linear`): Θ = a + b log₁₀|Ω|, the m → 0 l
 (Θ_c + A |Ω|^m → Θ_c + A + A m ln|Ω|), by weighted linear least squares with the same
 weighting rule. A sweep whose power-law optimum runs to the bound m = 0.01 has no threshold to
 measure; its rise per decade, b (deg per decade of |Ω|; per decade of Fr = Ω² R/g it is b/2),
-with its error, is then the number the points do determine. :func:`theta_vs_omega` returns it
-under the power-law dict's key ``log_linear``.
+with its error, is then the number the points do determine. :func:`fit_theta_omega` (and so
+:func:`theta_vs_omega`) returns it under the power-law dict's key ``log_linear``.
 """
 
 from __future__ import annotations
@@ -262,6 +262,18 @@ def fit_log_linear(
     return out
 
 
+def fit_theta_omega(
+    omega: Sequence[float] | np.ndarray,
+    theta_deg: Sequence[float] | np.ndarray,
+    se_deg: Sequence[float] | np.ndarray | None = None,
+) -> dict[str, Any]:
+    """Both fits of Θ against Ω: :func:`fit_power_law`'s dict, with :func:`fit_log_linear`'s
+    under ``log_linear``."""
+    fit = fit_power_law(omega, theta_deg, se_deg)
+    fit["log_linear"] = fit_log_linear(omega, theta_deg, se_deg)
+    return fit
+
+
 def _on_bound(popt: np.ndarray) -> list[tuple[str, float]]:
     """(name, bound) of each fitted parameter that sits on a finite bound (relative 1e-9, far
     above the optimiser's 1e-15 tolerance and far below any distance an interior optimum keeps);
@@ -291,7 +303,7 @@ def theta_vs_omega(
     Returns (table, fit): one row per run with ``run``, ``omega_rad_per_s``,
     ``theta_mean_deg``, ``theta_se_deg``, ``theta_ci_low_deg``, ``theta_ci_high_deg``,
     ``n_samples``, ``n_blocks``, ``block_lag1_corr``, ``steady_from_s``, sorted by |Ω|; and
-    :func:`fit_power_law`'s dict, with :func:`fit_log_linear`'s under ``log_linear``."""
+    :func:`fit_theta_omega`'s dict."""
     series: list[tuple[str, float, np.ndarray, np.ndarray]] = []
     if isinstance(runs, pd.DataFrame):
         need = {"omega_rad_per_s", "time_s", "theta_deg"}
@@ -329,10 +341,8 @@ def theta_vs_omega(
     if len(table):
         table = table.iloc[np.argsort(np.abs(table["omega_rad_per_s"].to_numpy()),
                                       kind="stable")].reset_index(drop=True)
-    args = (table["omega_rad_per_s"], table["theta_mean_deg"], table["theta_se_deg"])
-    fit = fit_power_law(*args)
-    fit["log_linear"] = fit_log_linear(*args)
-    return table, fit
+    return table, fit_theta_omega(table["omega_rad_per_s"], table["theta_mean_deg"],
+                                  table["theta_se_deg"])
 
 
 def runs_from_dirs(run_dirs: Iterable[str | Path]) -> pd.DataFrame:
