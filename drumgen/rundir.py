@@ -5,7 +5,9 @@ Every ``drumgen run ... --out DIR`` leaves
 - the dumps (LAMMPS text format; paths in the manifest, relative to DIR);
 - ``DIR/manifest.json`` with at least ``engine``, ``engine_version``, ``scene_sha256``, ``seed``,
   ``particles``, ``steps``, ``wall_s``, ``particle_steps_per_s``, ``completed``, ``failure``,
-  ``dumps``, ``wall_types`` and, for deck engines, ``deck`` (the entry input file).
+  ``dumps``, ``wall_types`` and, for deck engines, ``deck`` (the entry input file);
+  ``runs``: one entry per run of the folder (the first and each ``--resume``), with its
+  ``from_step``, ``to_step``, ``wall_s`` and ``ended`` (UTC); ``wall_s`` is their sum.
 In every engine and dump the drum's centre is the origin and the box spans the drum's square in
 x and y. Later issues add keys; none is ever renamed or removed.
 """
@@ -84,6 +86,16 @@ def base_manifest(scene: Scene, engine: str, engine_version: str, **extra: Any) 
         "started": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
         **extra,
     }
+
+
+def record_run(manifest: dict[str, Any], *, from_step: int, wall_s: float) -> None:
+    """Add one run of the folder (``wall_s`` seconds, from step ``from_step`` to the manifest's
+    ``steps``) to its ``runs`` and to its summed ``wall_s`` (in place)."""
+    manifest["wall_s"] = float(manifest.get("wall_s") or 0.0) + wall_s
+    manifest["runs"] = [*manifest.get("runs", []), {
+        "from_step": int(from_step), "to_step": int(manifest.get("steps") or 0),
+        "wall_s": wall_s,
+        "ended": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")}]
 
 
 def write_manifest(out: Path, manifest: dict[str, Any]) -> None:

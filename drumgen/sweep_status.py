@@ -5,8 +5,10 @@ interrupted or failed, ``new``), steps run of those planned, and the wall second
 took (summed over resumes, from its manifest). For the sweep: the measured rate, in
 particle-steps per second per point (Σ particles × steps run / Σ wall seconds over the points
 that ran; each point runs on the plan's ranks), and the time left for ``--jobs`` points at a
-time (default: as many as are running now, at least 1). Running points count the steps of
-their progress file (``logs/NAME.progress``), their wall seconds only once they stop. A
+time (default: as many as are running now, at least 1), at that rate and at the rate of each
+point's latest run (its manifest's last ``runs`` entry: the machine's load now rather than
+averaged over every session; None when no manifest lists its runs). Running points count the
+steps of their progress file (``logs/NAME.progress``), their wall seconds only once they stop. A
 partial point that stopped on a failure, not an interruption (its manifest's ``failure``, e.g.
 the watch's), is listed with it under the table (``stopped`` in the JSON): resuming it starts
 again from its last restart file. Reads only: safe beside a running sweep.
@@ -65,6 +67,19 @@ def _progress_step(plan: sweep_plan.Plan, p: dict[str, Any]) -> int:
         return 0
 
 
+def _latest_run(manifest: dict[str, Any]) -> dict[str, Any] | None:
+    """The manifest's last ``runs`` entry if it ran steps in measured time, else None."""
+    runs = manifest.get("runs") or []
+    if not runs:
+        return None
+    try:
+        last = {"from_step": int(runs[-1]["from_step"]), "to_step": int(runs[-1]["to_step"]),
+                "wall_s": float(runs[-1]["wall_s"])}
+    except (KeyError, TypeError, ValueError):
+        return None
+    return last if last["wall_s"] > 0 and last["to_step"] > last["from_step"] else None
+
+
 def finish_time(durations: Sequence[float], jobs: int) -> float:
     """When the last of ``durations`` (s, in the order they start) ends, on ``jobs`` slots that
     each take the next one as they free (list scheduling); 0 for none."""
@@ -80,6 +95,7 @@ def status(sweep_dir: str | Path, jobs: int | None = None) -> dict[str, Any]:
     plan = sweep_plan.load(sweep_dir)
     points = []
     recorded = 0  # particle-steps of the recorded runs (manifests), for the rate
+    latest_steps, latest_wall = 0, 0.0  # the same over each point's latest run
     for p in plan.points:
         state = sweep_plan.point_state(plan, p)
         manifest = _manifest(plan, p)
@@ -88,6 +104,10 @@ def status(sweep_dir: str | Path, jobs: int | None = None) -> dict[str, Any]:
         wall = float(manifest.get("wall_s") or 0.0)
         if wall > 0:
             recorded += int(p["particles"]) * run
+        last = _latest_run(manifest)
+        if last is not None:
+            latest_steps += int(p["particles"]) * (last["to_step"] - last["from_step"])
+            latest_wall += last["wall_s"]
         steps = planned if state == sweep_plan.DONE else run
         if state != sweep_plan.DONE and _held(plan, p):
             state = RUNNING
@@ -107,10 +127,14 @@ def status(sweep_dir: str | Path, jobs: int | None = None) -> dict[str, Any]:
         if by_name[p["name"]]["state"] != RUNNING]
     if jobs is None:
         jobs = max(1, sum(q["state"] == RUNNING for q in points))
-    hours = None
-    if rate:
-        hours = finish_time([q["particles"] * (q["planned_steps"] - q["steps"]) / rate
-                             for q in order], jobs) / 3600
+    rate_latest = latest_steps / latest_wall if latest_wall > 0 else None
+
+    def hours_left(r: float | None) -> float | None:
+        if not r:
+            return None
+        return finish_time([q["particles"] * (q["planned_steps"] - q["steps"]) / r
+                            for q in order], jobs) / 3600
+
     return {
         "sweep": str(plan.dir), "engine": plan.engine, "ranks": plan.ranks, "points": points,
         "counts": {s: sum(q["state"] == s for q in points)
@@ -121,7 +145,9 @@ def status(sweep_dir: str | Path, jobs: int | None = None) -> dict[str, Any]:
         "rate_particle_steps_per_s_per_point": rate,
         "remaining_particle_steps": left,
         "jobs": jobs,
-        "remaining_hours": hours,
+        "remaining_hours": hours_left(rate),
+        "rate_latest_particle_steps_per_s_per_point": rate_latest,
+        "remaining_hours_latest": hours_left(rate_latest),
         "stopped": {q["point"]: q["stopped"] for q in points if q["stopped"]},
     }
 
@@ -147,6 +173,10 @@ def format_status(st: dict[str, Any]) -> str:
         lines.append(f"measured {rate:.3g} particle-steps/s per point ({st['ranks']} rank(s) "
                      f"each): about {st['remaining_hours']:.1f} h left at {st['jobs']} "
                      f"point(s) at a time")
+        latest = st["rate_latest_particle_steps_per_s_per_point"]
+        if latest:
+            lines.append(f"each point's latest run: {latest:.3g} particle-steps/s per point, "
+                         f"about {st['remaining_hours_latest']:.1f} h left at that rate")
     else:
         lines.append("no point has run yet: no rate to estimate the time left from")
     return "\n".join(lines)

@@ -333,9 +333,10 @@ def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int =
     except KeyboardInterrupt:
         # the cost so far: its wall time and the dump's last complete frame (a resume
         # restarts from the newest restart file, at or before that step)
-        manifest["wall_s"] = float(manifest.get("wall_s") or 0.0) + time.perf_counter() - t0
+        wall = time.perf_counter() - t0
         monitor.finish()
         manifest["steps"] = max(start, monitor.watch.last_step or 0)
+        rundir.record_run(manifest, from_step=start, wall_s=wall)
         rundir.finish(out, manifest, completed=False,
                       failure="interrupted (continue with drumgen run --resume)")
         raise
@@ -344,7 +345,6 @@ def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int =
     if result.version:
         manifest["engine_version"] = result.version
     manifest["warnings"] = [*manifest.get("warnings", []), *result.warnings]
-    manifest["wall_s"] = float(manifest.get("wall_s") or 0.0) + wall
     manifest["loop_s"] = float(manifest.get("loop_s") or 0.0) + result.loop_s
     manifest["steps"] = start + result.loop_steps if result.loop_steps else (result.step or start)
     watched = monitor.finish()
@@ -359,6 +359,7 @@ def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int =
                    "the completion marker")
     if completed:
         manifest["steps"] = n_steps
+    rundir.record_run(manifest, from_step=start, wall_s=wall)
     manifest = rundir.finish(out, manifest, completed=completed, failure=failure)
     if result.errors and watched is None:
         raise EngineError(failure)

@@ -394,9 +394,10 @@ def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int =
         ex = execute(out, ranks=ranks, total_steps=scene.run.n_steps, progress=progress,
                      monitor=monitor)
     except KeyboardInterrupt:  # as LAMMPS's: the cost so far, then the interrupt goes on
-        manifest["wall_s"] = time.perf_counter() - t0
+        wall = time.perf_counter() - t0
         monitor.finish()
         manifest["steps"] = monitor.watch.last_step or 0
+        rundir.record_run(manifest, from_step=0, wall_s=wall)
         manifest["dumps"] = [DUMP_FILE] if (out / DUMP_FILE).exists() else []
         rundir.finish(out, manifest, completed=False,
                       failure="interrupted (LIGGGHTS runs do not resume: run the scene again)")
@@ -405,10 +406,10 @@ def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int =
     manifest["watch"] = monitor.describe("the deck's thermo_modify lost error: a lost atom is "
                                          "an ERROR")
     failure = watched or failure_message(ex, deck)
-    manifest["wall_s"] = ex.wall_s
     manifest["steps"] = ex.log.loops[-1][2] if ex.log.loops else (ex.log.step or 0)
     if watched is not None:
         manifest["steps"] = monitor.watch.last_step or manifest["steps"]
+    rundir.record_run(manifest, from_step=0, wall_s=ex.wall_s)
     manifest["loop_s"] = sum(loop[0] for loop in ex.log.loops)
     manifest["warnings"] = ex.log.warnings
     manifest["dumps"] = [DUMP_FILE] if (out / DUMP_FILE).exists() else []

@@ -363,7 +363,7 @@ def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int =
         _truncate_csv(energy_path, sim.step)
         writer = DumpWriter(dump_path, columns, append=True)
         energy_fh = open(energy_path, "a")  # noqa: SIM115 - closed below
-        wall_before = float(manifest.get("wall_s") or 0.0)
+        step_before = int(sim.step)
     else:
         sim = Simulation(system, integrator)
         manifest = rundir.base_manifest(
@@ -374,7 +374,7 @@ def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int =
         writer = DumpWriter(dump_path, columns)
         energy_fh = open(energy_path, "w")  # noqa: SIM115 - closed below
         energy_fh.write("step,time_s," + ",".join(ENERGY_COLUMNS) + "\n")
-        wall_before = 0.0
+        step_before = 0
     dump_every = scene.outputs.dump_every
     ck_every = scene.run.checkpoint_every or 0
     tick = math.gcd(dump_every, 1000 if n_total >= 1000 else max(1, n_total))
@@ -444,7 +444,7 @@ def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int =
         writer.close()
         energy_fh.close()
     manifest["steps"] = int(sim.step)
-    manifest["wall_s"] = wall_before + wall
+    rundir.record_run(manifest, from_step=step_before, wall_s=wall)
     manifest["timestep_s"] = scene.run.dt
     wall_work = "energy ledger" if system.track_energy else "sampled wall-work bound"
     manifest["watch"] = watch.describe(

@@ -176,11 +176,12 @@ def plot_theta_omega(table: pd.DataFrame, fit: dict[str, Any], path: str) -> Non
         fig.suptitle(f"power-law fit Θ_c + A |Ω|^m: {fit.get('status', 'n/a')}")
     lin = fit.get("log_linear", {})
     if lin.get("status") == "ok" and w_log is not None:
-        ax_log.plot(w_log, lin["intercept_deg"] + lin["slope_deg_per_decade"] * np.log10(w_log),
-                    "--",
-                    label=(f"a + b log₁₀|Ω|: b = {lin['slope_deg_per_decade']:.2f} ± "
-                           f"{lin['slope_deg_per_decade_err']:.2f}° per decade\n"
-                           f"χ²_red = {lin['chi2_red']:.2g} ({lin['dof']} dof)"))
+        label = (f"a + b log₁₀|Ω|: b = {lin['slope_deg_per_decade']:.2f} ± "
+                 f"{lin['slope_deg_per_decade_err']:.2f}° per decade\n"
+                 f"χ²_red = {lin['chi2_red']:.2g} ({lin['dof']} dof)")
+        line = lin["intercept_deg"] + lin["slope_deg_per_decade"] * np.log10(w_log)
+        ax_log.plot(w_log, line, "--", label=label)
+    if ax_log.get_legend_handles_labels()[0]:  # either fit's curve, or both
         ax_log.legend(**below)
     for ax in (ax_lin, ax_log):
         ax.set_xlabel("|Ω| (rad/s)")

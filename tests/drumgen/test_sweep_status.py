@@ -23,11 +23,13 @@ def plan(write_scene, small_dict: dict, tmp_path: Path) -> sweep_plan.Plan:
 
 
 def _manifest(plan: sweep_plan.Plan, k: int, steps: int, wall: float, done: bool,
-              failure: str | None = None) -> None:
+              failure: str | None = None, runs: list[dict] | None = None) -> None:
     d = plan.point_dir(plan.points[k])
     d.mkdir(parents=True, exist_ok=True)
-    (d / "manifest.json").write_text(json.dumps({"completed": done, "steps": steps,
-                                                 "wall_s": wall, "failure": failure}))
+    m = {"completed": done, "steps": steps, "wall_s": wall, "failure": failure}
+    if runs is not None:
+        m["runs"] = runs
+    (d / "manifest.json").write_text(json.dumps(m))
 
 
 def test_states_steps_and_time_left(plan: sweep_plan.Plan) -> None:
@@ -61,6 +63,29 @@ def test_states_steps_and_time_left(plan: sweep_plan.Plan) -> None:
     assert st["points"][1]["steps"] == s1 - 10
     assert st["rate_particle_steps_per_s_per_point"] == pytest.approx(rate, rel=1e-15)
     assert status(plan.dir)["points"][1]["state"] == "partial"  # lock released
+
+
+def test_time_left_at_the_latest_runs_rate(plan: sweep_plan.Plan, capsys) -> None:  # type: ignore[no-untyped-def]
+    """The rate of each point's latest run (its manifest's last ``runs`` entry) gives a second
+    time left; manifests without ``runs`` (written before they were recorded) give none."""
+    p0, p1, p2 = plan.points
+    n, s0, s1, s2 = int(p0["particles"]), int(p0["steps"]), int(p1["steps"]), int(p2["steps"])
+    h = min(s0, s1) // 4  # steps of each run recorded below (both points plan 4 * h or more)
+    _manifest(plan, 0, 4 * h, 12.0, done=False)  # no runs recorded: not in the latest rate
+    assert status(plan.dir)["rate_latest_particle_steps_per_s_per_point"] is None
+    _manifest(plan, 1, 2 * h, 9.0, done=False, runs=[
+        {"from_step": 0, "to_step": h, "wall_s": 6.0},  # a slower session, then a faster
+        {"from_step": h, "to_step": 2 * h, "wall_s": 3.0}])
+    st = status(plan.dir, jobs=1)
+    latest = n * h / 3.0
+    assert st["rate_latest_particle_steps_per_s_per_point"] == pytest.approx(latest, rel=1e-15)
+    assert st["rate_particle_steps_per_s_per_point"] == pytest.approx(n * 6 * h / 21.0,
+                                                                      rel=1e-15)
+    left = n * ((s0 - 4 * h) + (s1 - 2 * h) + s2)  # one slot: the three points one by one
+    # float64 round-off of a few divisions and a sum
+    assert st["remaining_hours_latest"] == pytest.approx(left / latest / 3600, rel=1e-14)
+    assert main(["sweep", "status", str(plan.dir)]) == 0
+    assert f"each point's latest run: {latest:.3g} particle-steps/s" in capsys.readouterr().out
 
 
 def test_cli_prints_a_table_or_json(plan: sweep_plan.Plan, capsys) -> None:  # type: ignore[no-untyped-def]

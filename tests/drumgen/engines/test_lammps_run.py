@@ -196,6 +196,10 @@ def test_resume_continues_an_interrupted_run(tmp_path: Path) -> None:
     assert resumed["completed"]
     assert resumed["steps"] == 600
     assert resumed["resumed_from"] == [400]
+    # both runs of the folder recorded, the summed wall time their sum (same additions: exact)
+    assert [(r["from_step"], r["to_step"]) for r in resumed["runs"]] == [
+        (0, cut["steps"]), (400, 600)]
+    assert resumed["wall_s"] == 0.0 + resumed["runs"][0]["wall_s"] + resumed["runs"][1]["wall_s"]
     cols = ("x", "y", "vx", "vy", "omegaz")
     with dumps.read(tmp_path / "split" / split["dumps"][0]) as a, \
             dumps.read(tmp_path / "cut" / resumed["dumps"][0]) as b:

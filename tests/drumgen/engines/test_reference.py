@@ -103,6 +103,13 @@ def test_resume_is_bitwise_equal(short_dict, write_scene, tmp_path: Path, monkey
     assert main(["run", "--resume", str(part), "--engine", "reference", "--quiet"]) == 0
     assert (part / "dump.drum").read_bytes() == (whole / "dump.drum").read_bytes()
     assert (part / "energy.csv").read_text() == (whole / "energy.csv").read_text()
+    # each run of the folder is recorded: the interrupted one to step 300, the resume from
+    # there (an interrupt writes its checkpoint); the summed wall time is their sum (the same
+    # additions, so exact)
+    runs = json.loads((part / "manifest.json").read_text())["runs"]
+    assert [(r["from_step"], r["to_step"]) for r in runs] == [(0, 300), (300, 600)]
+    assert json.loads((part / "manifest.json").read_text())["wall_s"] == (
+        0.0 + runs[0]["wall_s"] + runs[1]["wall_s"])
 
 
 def test_energy_recorded_per_output_interval(short_dict, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]

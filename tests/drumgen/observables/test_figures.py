@@ -89,6 +89,8 @@ def test_theta_omega_plot_has_a_linear_and_a_log_panel(monkeypatch, tmp_path, st
     curves = [sum(line.get_label().startswith("Θ_c") for line in ax.get_lines())
               for ax in (lin, log)]
     assert curves == ([1, 1] if status == "ok" else [0, 0])
+    # each panel with a fitted curve names it in a legend (no log-linear fit given here)
+    assert [ax.get_legend() is not None for ax in (lin, log)] == [status == "ok"] * 2
 
 
 @pytest.mark.parametrize("lin_status", ["ok", "underdetermined"])
