@@ -67,17 +67,18 @@ def _progress_step(plan: sweep_plan.Plan, p: dict[str, Any]) -> int:
         return 0
 
 
-def _latest_run(manifest: dict[str, Any]) -> dict[str, Any] | None:
-    """The manifest's last ``runs`` entry if it ran steps in measured time, else None."""
+def _latest_run(manifest: dict[str, Any]) -> tuple[int, float] | None:
+    """(steps, wall time in s) of the manifest's last ``runs`` entry if it ran steps in
+    measured time, else None."""
     runs = manifest.get("runs") or []
     if not runs:
         return None
     try:
-        last = {"from_step": int(runs[-1]["from_step"]), "to_step": int(runs[-1]["to_step"]),
-                "wall_s": float(runs[-1]["wall_s"])}
+        steps = int(runs[-1]["to_step"]) - int(runs[-1]["from_step"])
+        wall = float(runs[-1]["wall_s"])
     except (KeyError, TypeError, ValueError):
         return None
-    return last if last["wall_s"] > 0 and last["to_step"] > last["from_step"] else None
+    return (steps, wall) if wall > 0 and steps > 0 else None
 
 
 def finish_time(durations: Sequence[float], jobs: int) -> float:
@@ -106,8 +107,8 @@ def status(sweep_dir: str | Path, jobs: int | None = None) -> dict[str, Any]:
             recorded += int(p["particles"]) * run
         last = _latest_run(manifest)
         if last is not None:
-            latest_steps += int(p["particles"]) * (last["to_step"] - last["from_step"])
-            latest_wall += last["wall_s"]
+            latest_steps += int(p["particles"]) * last[0]
+            latest_wall += last[1]
         steps = planned if state == sweep_plan.DONE else run
         if state != sweep_plan.DONE and _held(plan, p):
             state = RUNNING

@@ -736,11 +736,14 @@ _ITEM_TIMESTEP = b"ITEM: TIMESTEP"
 
 class DumpTail:
     """Reads the complete frames appended to a LAMMPS text dump since the last call (a frame
-    is complete once all of its atom lines, each ending in a newline, are in the file)."""
+    is complete once all of its atom lines, each ending in a newline, are in the file).
+    ``start_offset``: the byte at which reading starts (a resumed run's first frame: the
+    frames before it are neither read nor parsed)."""
 
-    def __init__(self, path: Path) -> None:
+    def __init__(self, path: Path, start_offset: int = 0) -> None:
         self.path = Path(path)
-        self._offset = 0
+        self.start_offset = int(start_offset)
+        self._offset = self.start_offset
         self._buf = b""
 
     def new_frames(self) -> list[tuple[int, float | None, dict[str, np.ndarray]]]:
@@ -749,7 +752,7 @@ class DumpTail:
             size = os.path.getsize(self.path)
         except OSError:
             return []
-        if size < self._offset:  # truncated and rewritten (a resumed run): start over
+        if size < self._offset:  # truncated below where reading began: start over
             self._offset, self._buf = 0, b""
         if size > self._offset:
             with open(self.path, "rb") as fh:
@@ -826,12 +829,14 @@ class EngineMonitor:
     written last). Thermo rows are recognised by their ``Step ...`` header line."""
 
     def __init__(self, watch: Watch, dump_path: Path, *, poll_s: float = POLL_S,
-                 rebase_on_first_frame: bool = False) -> None:
-        """``rebase_on_first_frame``: the run resumes from a restart file and the dump holds no
-        earlier frame; the first frame (the restart's state) starts the energy budget
-        (:meth:`Watch.rebase`)."""
+                 rebase_on_first_frame: bool = False, start_offset: int = 0) -> None:
+        """``rebase_on_first_frame``: the run resumes from a restart file; the first frame it
+        writes (the restart's state) starts the energy budget (:meth:`Watch.rebase`).
+        ``start_offset``: the dump's size when the run starts (its earlier frames, checked by
+        the runs that wrote them, are skipped unread: re-reading them on every resume cost a
+        long run's monitor half a core)."""
         self.watch = watch
-        self.tail = DumpTail(dump_path)
+        self.tail = DumpTail(dump_path, start_offset)
         self._rebase = rebase_on_first_frame
         self.poll_s = poll_s
         self._last_poll = 0.0
@@ -885,7 +890,7 @@ class EngineMonitor:
     def describe(self, lost_atoms: str) -> dict[str, Any]:
         d = self.watch.describe("dump frames + thermo rows")
         d.update(frames_checked=self.frames, thermo_rows_checked=self.thermo_rows,
-                 lost_atoms=lost_atoms)
+                 dump_read_from_byte=self.tail.start_offset, lost_atoms=lost_atoms)
         return d
 
 

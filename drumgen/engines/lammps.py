@@ -241,16 +241,6 @@ def latest_restart(run_dir: Path) -> tuple[str, int]:
     return name, step
 
 
-def first_frame_step(path: Path) -> int | None:
-    """The timestep of the first frame of the dump at ``path`` (None: no dump, or no frame)."""
-    if not path.is_file():
-        return None
-    with open(path, "rb") as f:
-        head = f.read(4096)
-    m = re.search(rb"ITEM: TIMESTEP\n(\d+)\n", head)
-    return None if m is None else int(m.group(1))
-
-
 def truncate_dump(path: Path, step: int) -> None:
     """Cut a dump file before its first frame with timestep >= ``step`` (a resumed run writes
     those frames again), dropping a partial last frame too."""
@@ -318,13 +308,14 @@ def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int =
     rundir.write_manifest(out, manifest)
     from drumgen.watch import EngineMonitor, Watch
 
-    # The energy budget starts at the packing (step 0) and adds the wall's work frame by frame,
-    # so it needs the dump from step 0. A resumed run whose dump lacks the first frames (carried
-    # to another session: no dump, or the frames since the carried state's restart file; then
-    # carried again and resumed in the same folder) starts the budget at the dump's first
-    # frame instead: the earliest state at hand (the watch reads the dump from its start).
+    # A fresh run's energy budget starts at the packing (step 0) and adds the wall's work frame
+    # by frame. A resumed run's starts at its first frame, the restart's state (Watch.rebase):
+    # the frames before it were checked by the runs that wrote them, and the dump may not hold
+    # them anyway (a run carried to another session keeps only the frames since its restart
+    # file). The watch reads the dump from where it ends after the truncation above.
+    dump_size = (out / DUMP_FILE).stat().st_size if resume and (out / DUMP_FILE).is_file() else 0
     monitor = EngineMonitor(Watch(scene, packing), out / DUMP_FILE,
-                            rebase_on_first_frame=resume and first_frame_step(out / DUMP_FILE) != 0)
+                            rebase_on_first_frame=resume, start_offset=dump_size)
     t0 = time.perf_counter()
     try:
         result, rc, wall = execute(deck, entry=entry, ranks=ranks, log=log, total=n_steps,

@@ -384,6 +384,10 @@ def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int =
     tick = math.gcd(tick, run_watch.WATCH_EVERY)
     # the guard's report sets the integrator term of the watch's energy tolerance
     watch = run_watch.Watch(scene, start, guard=_report)
+    if resume and not system.track_energy:
+        # without the ledger (checkpointed, exact from step 0) the wall's work is a bound
+        # sampled by this run only: the budget starts at the checkpoint's state
+        watch.rebase(sim.step, run_watch.sim_arrays(sim, start), time_s=sim.step * sim.dt)
     box = start.box
 
     def watch_state(s: Any) -> str | None:

@@ -141,8 +141,9 @@ def test_a_carried_sweep_carried_again_resumes_in_the_same_folder(small_dict: di
                                                                   tmp_path: Path) -> None:
     """A session that runs the carried sweep in chunks (run, interrupt, carry, resume in the
     same folder): the second resume finds a dump that starts at the first resume's restart, not
-    at step 0. The watch's energy budget must start at that dump's first frame (it once started
-    at the packing, without the wall's work since: a bound below zero stopped the point)."""
+    at step 0. The watch's energy budget must start at this resume's restart state (it once
+    started at the packing, without the wall's work since: a bound below zero stopped the
+    point), and the frames before it are not read again."""
     scene = tmp_path / "tiny.toml"
     scene.write_text(dump_toml(tiny_scene(small_dict, 0.4)))  # 200 000 steps: a few s
     work = tmp_path / "session1"
@@ -170,7 +171,11 @@ def test_a_carried_sweep_carried_again_resumes_in_the_same_folder(small_dict: di
     assert m["completed"] is True, m.get("failure")
     assert len(m["resumed_from"]) == 2
     assert m["watch"]["energy_checked"] is True
-    assert m["watch"]["energy_budget_from_step"] == first_resume
+    second_resume = m["resumed_from"][1]
+    assert second_resume > first_resume
+    assert m["watch"]["energy_budget_from_step"] == second_resume
+    # only this run's frames were checked: from its restart step to the end, one per DUMP_EVERY
+    assert m["watch"]["frames_checked"] == (p0["steps"] - second_resume) // DUMP_EVERY + 1
     obs = pd.read_csv(work2 / p0["dir"] / "observables.csv")
     # every frame once: two carried segments, then this resume's new frames
     assert list(obs["step"]) == list(range(0, p0["steps"] + 1, DUMP_EVERY))

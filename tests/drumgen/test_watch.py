@@ -264,6 +264,38 @@ def test_monitor_checks_dump_frames(tmp_path: Path) -> None:
     assert mon.describe("lost")["energy_checked"] is True
 
 
+def test_monitor_of_a_resumed_run_skips_the_earlier_frames(tmp_path: Path) -> None:
+    """A resumed run's monitor starts reading at the dump's size when the run starts: frames
+    before it (checked by the runs that wrote them) are not parsed again, even a broken one,
+    and the first frame it reads, the restart's state, starts the energy budget."""
+    scene = _pair_scene(gravity=0.0)
+    pk = make_packing(scene)
+    path = tmp_path / "dump.drum"
+    cols = ["id", "type", "radius", "mass", "x", "y", "z", "vx", "vy"]
+
+    def frames(steps_vx, append):  # type: ignore[no-untyped-def]
+        with DumpWriter(path, cols, append=append) as dw:
+            for step, vx in steps_vx:
+                dw.write_frame(step, pk.box, {"id": pk.id, "type": pk.type,
+                                              "radius": pk.radius, "mass": pk.mass, "x": pk.x,
+                                              "y": pk.y, "z": pk.x * 0,
+                                              "vx": np.array([0.0, vx]), "vy": pk.vy})
+
+    frames([(0, 0.0), (100, math.nan)], append=False)  # an earlier run's frames
+    offset = path.stat().st_size
+    frames([(200, 1e-3), (300, 1e-3)], append=True)  # this run's: moving, as at its restart
+    mon = w.EngineMonitor(w.Watch(scene, pk), path, poll_s=0.0, rebase_on_first_frame=True,
+                          start_offset=offset)
+    assert mon.finish() is None  # the NaN frame before the offset is not read
+    assert mon.frames == 2
+    d = mon.describe("lost")
+    assert d["energy_budget_from_step"] == 200
+    assert d["dump_read_from_byte"] == offset
+    # read from byte 0, the same dump fails at the earlier run's NaN
+    assert w.EngineMonitor(w.Watch(scene, pk), path, poll_s=0.0).finish() == (
+        "watch: step 100: grain 2: vx = nan (not finite)")
+
+
 def test_rough_wall_pocket_is_inside_the_drum() -> None:
     """A grain resting in the pocket between two wall spheres spaced 4 r_w apart sits deeper
     than R_drum − R_i + 0.25 R_i (the smooth wall's limit), yet is inside the drum: the watch's

@@ -200,6 +200,10 @@ def test_resume_continues_an_interrupted_run(tmp_path: Path) -> None:
     assert [(r["from_step"], r["to_step"]) for r in resumed["runs"]] == [
         (0, cut["steps"]), (400, 600)]
     assert resumed["wall_s"] == 0.0 + resumed["runs"][0]["wall_s"] + resumed["runs"][1]["wall_s"]
+    # the resumed run's watch read only its own frames (400, 500, 600), its budget from 400
+    assert resumed["watch"]["frames_checked"] == 3
+    assert resumed["watch"]["energy_budget_from_step"] == 400
+    assert resumed["watch"]["energy_checked"] is True
     cols = ("x", "y", "vx", "vy", "omegaz")
     with dumps.read(tmp_path / "split" / split["dumps"][0]) as a, \
             dumps.read(tmp_path / "cut" / resumed["dumps"][0]) as b:

@@ -110,6 +110,34 @@ def test_resume_is_bitwise_equal(short_dict, write_scene, tmp_path: Path, monkey
     assert [(r["from_step"], r["to_step"]) for r in runs] == [(0, 300), (300, 600)]
     assert json.loads((part / "manifest.json").read_text())["wall_s"] == (
         0.0 + runs[0]["wall_s"] + runs[1]["wall_s"])
+    # with the energy ledger (checkpointed) the resumed watch keeps the budget from step 0
+    assert json.loads((part / "manifest.json").read_text())["watch"][
+        "energy_budget_from_step"] == 0
+
+
+def test_resume_without_ledger_rebases_the_watch(short_dict, tmp_path: Path, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    """Without the energy ledger the watch's wall work is a bound sampled by the run itself,
+    which a resumed run has only from its checkpoint on: its budget starts there."""
+    short_dict["run"]["checkpoint_every"] = 200
+    scene = scene_from_dict(short_dict)
+    from drumgen import progress
+
+    real = progress.Progress.update_to
+
+    def interrupt(self, step):  # type: ignore[no-untyped-def]
+        real(self, step)
+        if step == 300:
+            raise KeyboardInterrupt
+
+    part = tmp_path / "part"
+    monkeypatch.setattr(progress.Progress, "update_to", interrupt)
+    m = reference.run(scene, part, progress=False, track_energy=False)
+    assert m["completed"] is False
+    monkeypatch.setattr(progress.Progress, "update_to", real)
+    m = reference.run(scene, part, progress=False, track_energy=False, resume=True)
+    assert m["completed"], m.get("failure")
+    assert m["watch"]["energy_budget_from_step"] == 300
+    assert m["watch"]["energy_checked"] is True
 
 
 def test_energy_recorded_per_output_interval(short_dict, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
