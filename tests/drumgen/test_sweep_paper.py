@@ -212,3 +212,50 @@ def test_wall_slip_table_with_no_point_complete_reads_back(tmp_path: Path, earli
         table = pd.read_csv(dest / "wall_slip.csv")
         assert list(table.columns) == list(mod.COLUMNS)
         assert table.empty
+
+
+def test_wall_slip_tells_a_bed_slipping_back_from_one_turning_with_the_drum(
+        small_dict: dict, tmp_path: Path) -> None:
+    """A point whose grains turn rigidly with the drum, w = Omega, except in the two frames
+    inside its one avalanche, where the whole bed turns back at -Omega: the events' medians
+    are -1 for the shell and the bed, the frames' median +1 (float64 round-off of w = Omega
+    recomputed from positions and velocities: 1e-12 relative is far above it)."""
+    from drumgen.dumps import DumpWriter
+    from drumgen.scene import dump_toml, load_scene
+
+    mod = _load("wall_slip.py")
+    run = tmp_path / "point"
+    run.mkdir()
+    (run / "scene.toml").write_text(dump_toml(small_dict))
+    scene = load_scene(run / "scene.toml")
+    omega, big_r, dt = scene.drum.omega, scene.drum.radius, scene.run.dt
+    assert omega != 0.0
+    (run / "manifest.json").write_text(json.dumps({"wall_types": [], "dumps": ["dump.drum"]}))
+    rho = np.array([0.2, 0.5, 0.9, 0.97]) * big_r  # two grains in the outer shell, two inside
+    phi = np.array([0.3, 2.0, -1.0, 4.0])
+    x, y = rho * np.cos(phi), rho * np.sin(phi)
+    steps = [0, 100, 200, 300, 400, 500, 600, 700]
+    in_event = {500, 600}
+    (run / "avalanches.csv").write_text(f"onset_s,end_s\n{500 * dt!r},{600 * dt!r}\n")
+    cols = ["id", "type", "radius", "mass", "x", "y", "z", "vx", "vy"]
+    box = np.array([[-big_r, big_r], [-big_r, big_r], [-1e-3, 1e-3]])
+    with DumpWriter(run / "dump.drum", cols) as dw:
+        for s in steps:
+            w = -omega if s in in_event else omega
+            dw.write_frame(s, box, {"id": np.arange(1, 5), "type": np.ones(4, int),
+                                    "radius": np.full(4, 1e-3), "mass": np.ones(4), "x": x,
+                                    "y": y, "z": np.zeros(4), "vx": -w * y, "vy": w * x},
+                           time=s * dt)
+    got = mod.point_slip(run)
+    assert got["event_frames"] == 2
+    assert got["shell_turn_ratio_events_median"] == pytest.approx(-1.0, rel=1e-12)
+    assert got["bulk_turn_ratio_events_median"] == pytest.approx(-1.0, rel=1e-12)
+    # the sampled frames are the last three quarters (steps 200..700): four turn with the drum
+    assert got["frames"] == 6
+    assert got["shell_turn_ratio_median"] == pytest.approx(1.0, rel=1e-12)
+    assert got["shell_stuck_fraction_ge0.9"] == pytest.approx(4 / 6, rel=1e-12)
+    # without an avalanche table there are no event frames and the medians are empty
+    (run / "avalanches.csv").unlink()
+    bare = mod.point_slip(run)
+    assert bare["event_frames"] == 0
+    assert np.isnan(bare["shell_turn_ratio_events_median"])

@@ -12,8 +12,13 @@ the mean alone can read "half slipping" for a bed that is stuck most of the time
 fast in between: the table also has the frames' median and the fraction of frames in which
 the shell turns with the drum (ratio >= STUCK_RATIO). Also the mean ratio over all grain
 spheres (the mean flow: the bed turning with the drum and the surface layer flowing back).
-Rows written before the median and stuck fraction were added (points whose dumps are gone)
-leave those two columns empty. Needs the dumps, so
+To tell the two kinds of event apart, the same ratios are also taken over every frame of
+the dump inside an event of the point's ``avalanches.csv`` (onset_s .. end_s: the
+observables' avalanche detector, steady part only) and their medians reported (empty without
+events in the dump's span): a surface avalanche leaves the outer shell
+turning with the drum (events' shell median near 1), a bed slipping back on the wall stops
+or reverses it (near or below 0). Rows written before a column was added (points whose
+dumps are gone) leave it empty. Needs the dumps, so
 it runs where the sweep ran (run_sweeps.sh calls it before anything is deleted); the table
 is committed beside sweep.csv. A point whose dumps are gone (a sweep carried across
 sessions, drumgen sweep carry) keeps its row from DEST/wall_slip.csv; a point resumed in a new
@@ -40,7 +45,29 @@ STUCK_RATIO = 0.9
 #: sweep's first chunks), so that the next chunk reads the table back
 COLUMNS = ("point", "froude", "omega_rad_per_s", "shell_turn_ratio", "shell_turn_ratio_sd",
            "shell_turn_ratio_median", f"shell_stuck_fraction_ge{STUCK_RATIO:g}",
-           "bulk_turn_ratio", "frames", "step_first", "step_last")
+           "bulk_turn_ratio", "frames", "step_first", "step_last",
+           "shell_turn_ratio_events_median", "bulk_turn_ratio_events_median", "event_frames")
+
+
+def _ratios(frame, walls: list[int], big_r: float, r_bar: float,  # type: ignore[no-untyped-def]
+            omega: float) -> tuple[float, float]:
+    """(outer shell, all grain spheres): mean of w = (x v_y - y v_x) / r^2 over Omega."""
+    g = ~np.isin(np.asarray(frame["type"]), walls)
+    x, y = np.asarray(frame["x"])[g], np.asarray(frame["y"])[g]
+    vx, vy = np.asarray(frame["vx"])[g], np.asarray(frame["vy"])[g]
+    r2 = x * x + y * y
+    w = (x * vy - y * vx) / r2
+    outer = np.sqrt(r2) > big_r - SHELL_RADII * r_bar
+    return float(np.mean(w[outer])) / omega, float(np.mean(w)) / omega
+
+
+def _event_intervals(run_dir: Path) -> np.ndarray:
+    """(k, 2) onset and end times (s) of the point's avalanches (none without the table)."""
+    try:
+        table = pd.read_csv(run_dir / "avalanches.csv")
+    except (FileNotFoundError, pd.errors.EmptyDataError):
+        return np.zeros((0, 2))
+    return table[["onset_s", "end_s"]].to_numpy(float).reshape(-1, 2)
 
 
 def point_slip(run_dir: Path) -> dict[str, float]:
@@ -52,27 +79,32 @@ def point_slip(run_dir: Path) -> dict[str, float]:
     big_r, omega = scene.drum.radius, scene.drum.omega
     r_bar = scene.grains.mean_radius()
     walls = list(manifest["wall_types"])
-    shell, bulk, steps = [], [], []
+    events = _event_intervals(run_dir)
+    shell, bulk, steps, ev_shell, ev_bulk = [], [], [], [], []
     with dumps.read(run_dir / manifest["dumps"][0]) as traj:
         n = len(traj)
         start = n // 4
         for k in np.unique(np.linspace(start, n - 1, MAX_FRAMES).astype(int)):
             f = traj[int(k)]
             steps.append(int(f.step))
-            g = ~np.isin(np.asarray(f["type"]), walls)
-            x, y = np.asarray(f["x"])[g], np.asarray(f["y"])[g]
-            vx, vy = np.asarray(f["vx"])[g], np.asarray(f["vy"])[g]
-            r2 = x * x + y * y
-            w = (x * vy - y * vx) / r2
-            outer = np.sqrt(r2) > big_r - SHELL_RADII * r_bar
-            shell.append(float(np.mean(w[outer])) / omega)
-            bulk.append(float(np.mean(w)) / omega)
+            a, b = _ratios(f, walls, big_r, r_bar, omega)
+            shell.append(a)
+            bulk.append(b)
+        t = np.asarray(traj.steps, dtype=float) * scene.run.dt
+        inside = ((t[:, None] >= events[:, 0]) & (t[:, None] <= events[:, 1])).any(axis=1)
+        for k in np.flatnonzero(inside):  # the detector finds events in the steady part only
+            a, b = _ratios(traj[int(k)], walls, big_r, r_bar, omega)
+            ev_shell.append(a)
+            ev_bulk.append(b)
     return {"shell_turn_ratio": float(np.mean(shell)), "shell_turn_ratio_sd": float(np.std(shell)),
             "shell_turn_ratio_median": float(np.median(shell)),
             f"shell_stuck_fraction_ge{STUCK_RATIO:g}": float(np.mean(np.asarray(shell)
                                                                     >= STUCK_RATIO)),
             "bulk_turn_ratio": float(np.mean(bulk)), "frames": len(shell),
-            "step_first": min(steps), "step_last": max(steps)}
+            "step_first": min(steps), "step_last": max(steps),
+            "shell_turn_ratio_events_median": float(np.median(ev_shell)) if ev_shell else np.nan,
+            "bulk_turn_ratio_events_median": float(np.median(ev_bulk)) if ev_bulk else np.nan,
+            "event_frames": len(ev_shell)}
 
 
 def read_table(path: Path) -> pd.DataFrame:
