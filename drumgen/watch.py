@@ -47,7 +47,10 @@ quantity:
 For the deck engines (LAMMPS, LIGGGHTS) :class:`EngineMonitor` follows the run from its output:
 every screen line is offered to it; thermo rows are checked for NaN/inf in any column, and the
 dump file is tailed (complete frames only, parsed as they are flushed) and each new frame goes
-through the checks above. On a violation the engine process is stopped. LAMMPS's own lost-atom
+through the checks above (a resumed run's from the dump's size at its start: the earlier
+frames were checked by the runs that wrote them, and its energy budget starts at its first
+frame, the restart's state, :meth:`Watch.rebase`). On a violation the engine process is
+stopped. LAMMPS's own lost-atom
 check stays on (``thermo_modify lost error`` is LAMMPS's default; the LIGGGHTS deck sets it):
 an atom leaving the box is a LAMMPS ``ERROR``.
 
