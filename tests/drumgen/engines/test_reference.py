@@ -77,6 +77,22 @@ def test_only_the_active_effects_are_built(short_dict, mu, gravity, wall) -> Non
     assert (sim.state.W is None) == (mu == 0)  # a frictionless scene never allocates omega
 
 
+def _interrupt_at(monkeypatch, at: int):  # type: ignore[no-untyped-def]
+    """Make the progress bar raise KeyboardInterrupt (a Ctrl-C) once the run reaches step
+    ``at``; returns the function that undoes it (call it before the resume)."""
+    from drumgen import progress
+
+    real = progress.Progress.update_to
+
+    def interrupt(self, step):  # type: ignore[no-untyped-def]
+        real(self, step)
+        if step == at:
+            raise KeyboardInterrupt
+
+    monkeypatch.setattr(progress.Progress, "update_to", interrupt)
+    return lambda: monkeypatch.setattr(progress.Progress, "update_to", real)
+
+
 def test_resume_is_bitwise_equal(short_dict, write_scene, tmp_path: Path, monkeypatch) -> None:  # type: ignore[no-untyped-def]
     short_dict["run"]["checkpoint_every"] = 200
     path = write_scene(short_dict)
@@ -84,22 +100,13 @@ def test_resume_is_bitwise_equal(short_dict, write_scene, tmp_path: Path, monkey
     whole = tmp_path / "whole"
     reference.run(scene, whole, scene_path=path, progress=False)
 
-    from drumgen import progress
-
-    real = progress.Progress.update_to
-
-    def interrupt(self, step):  # type: ignore[no-untyped-def]
-        real(self, step)
-        if step == 300:
-            raise KeyboardInterrupt
-
+    restore = _interrupt_at(monkeypatch, 300)
     part = tmp_path / "part"
-    monkeypatch.setattr(progress.Progress, "update_to", interrupt)
     m = reference.run(scene, part, scene_path=path, progress=False)
     assert m["completed"] is False
     assert "interrupted at step 300" in m["failure"]
     assert dumps.read(part / "dump.drum").steps[-1] == 300  # complete frames kept
-    monkeypatch.setattr(progress.Progress, "update_to", real)
+    restore()
     assert main(["run", "--resume", str(part), "--engine", "reference", "--quiet"]) == 0
     assert (part / "dump.drum").read_bytes() == (whole / "dump.drum").read_bytes()
     assert (part / "energy.csv").read_text() == (whole / "energy.csv").read_text()
@@ -120,20 +127,11 @@ def test_resume_without_ledger_rebases_the_watch(short_dict, tmp_path: Path, mon
     which a resumed run has only from its checkpoint on: its budget starts there."""
     short_dict["run"]["checkpoint_every"] = 200
     scene = scene_from_dict(short_dict)
-    from drumgen import progress
-
-    real = progress.Progress.update_to
-
-    def interrupt(self, step):  # type: ignore[no-untyped-def]
-        real(self, step)
-        if step == 300:
-            raise KeyboardInterrupt
-
+    restore = _interrupt_at(monkeypatch, 300)
     part = tmp_path / "part"
-    monkeypatch.setattr(progress.Progress, "update_to", interrupt)
     m = reference.run(scene, part, progress=False, track_energy=False)
     assert m["completed"] is False
-    monkeypatch.setattr(progress.Progress, "update_to", real)
+    restore()
     m = reference.run(scene, part, progress=False, track_energy=False, resume=True)
     assert m["completed"], m.get("failure")
     assert m["watch"]["energy_budget_from_step"] == 300
