@@ -259,3 +259,71 @@ def test_wall_slip_tells_a_bed_slipping_back_from_one_turning_with_the_drum(
     bare = mod.point_slip(run)
     assert bare["event_frames"] == 0
     assert np.isnan(bare["shell_turn_ratio_events_median"])
+
+
+def test_sawtooth_measures_the_rise_between_events_and_the_fall_in_them(
+        small_dict: dict, tmp_path: Path) -> None:
+    """A Theta(t) sawtooth built exactly: between events Theta rises at 0.8 |Omega|, in each
+    event (onset..end, 0.4 s) it falls by 3 deg, and the frame at each event's end sits 1 deg
+    below the rising line (the bed's rebound: a frame of the event, which the rising phase
+    must leave out). Rates are exact up to float64 round-off of a least-squares line through
+    exact points (1e-9 relative is far above it)."""
+    from drumgen.scene import dump_toml, load_scene
+
+    mod = _load("sawtooth.py")
+    point = tmp_path / "sweep" / "points" / "p00"
+    point.mkdir(parents=True)
+    (point / "scene.toml").write_text(dump_toml(small_dict))
+    omega = abs(load_scene(point / "scene.toml").drum.omega)
+    assert omega > 0.0
+    rise = 0.8 * np.degrees(omega)  # deg/s
+    dt, period, fall_s, drop = 0.1, 4.0, 0.4, 3.0
+    t = np.round(np.arange(0.0, 40.0 + dt / 2, dt), 10)
+    onsets = np.arange(12.0, 40.0 - period / 2, period)  # all in the steady part (t > 10 s)
+    theta = 10.0 + rise * t
+    for t0 in onsets:  # each event lowers everything after it by the rise plus the drop
+        after = t >= t0
+        theta[after] -= np.minimum(t[after] - t0, fall_s) * (rise + drop / fall_s)
+        theta[np.isclose(t, t0 + fall_s)] -= 1.0
+    pd.DataFrame({"time_s": t, "theta_deg": theta}).to_csv(point / "observables.csv",
+                                                           index=False)
+    pd.DataFrame({"onset_s": onsets, "end_s": onsets + fall_s,
+                  "duration_s": np.full(onsets.size, fall_s),
+                  "size_deg": np.full(onsets.size, drop + rise * fall_s)}).to_csv(
+        point / "avalanches.csv", index=False)
+    got = mod.point_sawtooth(point)
+    assert got["events"] == onsets.size
+    assert got["rising_phases"] == onsets.size - 1
+    for q in ("median", "q25", "q75"):
+        assert got[f"rise_rate_over_omega_{q}"] == pytest.approx(0.8, rel=1e-9)
+    assert got["fall_rate_over_omega_mean"] == pytest.approx(
+        np.radians(drop + rise * fall_s) / fall_s / omega, rel=1e-9)
+    assert got["event_time_fraction"] == pytest.approx(onsets.size * fall_s / 30.0, rel=1e-9)
+    # a steadily flowing point: no events, so no phases, empty rates and no time in events
+    (point / "avalanches.csv").write_text(
+        "onset_s,end_s,duration_s,size_deg,theta_before_deg,peak_speed_m_per_s,onset_step,"
+        "complete\n")
+    flow = mod.point_sawtooth(point)
+    assert (flow["events"], flow["rising_phases"], flow["event_time_fraction"]) == (0, 0, 0.0)
+    assert np.isnan(flow["rise_rate_over_omega_median"])
+    assert mod.main(["sawtooth.py", str(tmp_path / "sweep")]) == 0
+    assert pd.read_csv(tmp_path / "sweep" / "sawtooth.csv")["point"].tolist() == ["p00"]
+
+
+SAWTOOTH = sorted(p.parent for p in PAPER.glob("*/*/sawtooth.csv"))
+
+
+@pytest.mark.skipif(not SAWTOOTH, reason="no committed sawtooth.csv under validation/paper yet")
+@pytest.mark.parametrize("model_dir", SAWTOOTH, ids=lambda p: f"{p.parent.name}/{p.name}")
+def test_sawtooth_on_committed_tables_reproduces_committed_numbers(model_dir: Path,
+                                                                   tmp_path: Path) -> None:
+    """REPORT's stick-slip rates come from sawtooth.py over the committed points' tables
+    (written with 10 digits, like sweep.csv: RTOL)."""
+    mod = _load("sawtooth.py")
+    for p in sorted((model_dir / "points").iterdir()):
+        for name in ("observables.csv", "avalanches.csv", "scene.toml"):
+            if (p / name).is_file():
+                (tmp_path / "points" / p.name).mkdir(parents=True, exist_ok=True)
+                shutil.copy2(p / name, tmp_path / "points" / p.name / name)
+    assert mod.main(["sawtooth.py", str(tmp_path)]) == 0
+    _same_table(pd.read_csv(tmp_path / "sawtooth.csv"), pd.read_csv(model_dir / "sawtooth.csv"))

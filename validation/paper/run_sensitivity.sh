@@ -54,4 +54,5 @@ for name in "${names[@]}"; do
   "$DRUMGEN" sweep collect --out "$out"
   "$PYTHON" "$HERE/commit_tables.py" "$out" "$HERE/pilot/sens-$name"
   "$PYTHON" "$HERE/wall_slip.py" "$out" "$HERE/pilot/sens-$name"
+  "$PYTHON" "$HERE/sawtooth.py" "$HERE/pilot/sens-$name"
 done

@@ -9,7 +9,8 @@
 # 1/sqrt(6) the radius), runs `drumgen sweep` over the Froude window below with LAMMPS
 # (RANKS ranks per point, JOBS points at a time), collects it (`drumgen sweep collect`) and
 # copies the small tables and plots into validation/paper/<mode>/<model>/ (commit_tables.py)
-# with the wall-slip diagnostic (wall_slip.py, from the dumps);
+# with the wall-slip diagnostic (wall_slip.py, from the dumps) and the stick-slip rates
+# (sawtooth.py, from the copied tables);
 # finally compare_models.py writes the spheres-against-clumps figures and claims.json.
 # The runs (dumps: GBs for the full run) stay in RUNS_DIR (default $DRUMGEN_PAPER_RUNS or
 # ~/drumgen-paper-runs).
@@ -50,6 +51,7 @@ for model in $MODELS; do
     "$DRUMGEN" sweep collect --out "$out"
     "$PYTHON" "$HERE/commit_tables.py" "$out" "$HERE/$MODE/$model"
     "$PYTHON" "$HERE/wall_slip.py" "$out" "$HERE/$MODE/$model"
+    "$PYTHON" "$HERE/sawtooth.py" "$HERE/$MODE/$model"
 done
 "$PYTHON" "$HERE/compare_models.py" "$HERE/$MODE"
 if [ "$MODE" = pilot ]; then
