@@ -13,7 +13,8 @@
 #    points are interrupted (SIGINT: they leave restart files).
 # 3. `drumgen sweep carry` records the unfinished points' new frames as segments and writes
 #    the small resumable state, the tables and the figures to validation/paper/full/MODEL/;
-#    wall_slip.py adds the wall-slip diagnostic of the points whose dumps are here, and
+#    wall_slip.py adds the wall-slip diagnostic of the points whose dumps are here,
+#    sawtooth.py the stick-slip rates of the complete points (from the carried tables), and
 #    compare_models.py the cross-model claims once both models have tables; full_progress.py
 #    writes full/progress.json (steps done and left, measured rate, remaining hours).
 # Commit validation/paper/full/ afterwards; the next session runs the same command.
@@ -50,6 +51,7 @@ timeout -s TERM -k 180 "$BUDGET" "$DRUMGEN" sweep --resume "$work" --jobs "$JOBS
 case "$rc" in 0|1|124|130) ;; *) exit "$rc" ;; esac
 "$DRUMGEN" sweep carry "$work" --to "$DEST"
 "$PYTHON" "$HERE/wall_slip.py" "$work" "$DEST"
+"$PYTHON" "$HERE/sawtooth.py" "$DEST"
 "$PYTHON" "$HERE/full_progress.py" "$HERE/full"
 if [ -f "$HERE/full/spheres/sweep.csv" ] && [ -f "$HERE/full/clumps/sweep.csv" ]; then
     "$PYTHON" "$HERE/compare_models.py" "$HERE/full"
