@@ -54,11 +54,13 @@ def phase_rates(time_s: np.ndarray, theta_deg: np.ndarray,
 
 
 def point_sawtooth(point_dir: Path) -> dict[str, float]:
-    """The sawtooth row of one committed point (see the module docstring)."""
+    """The sawtooth row of one committed point, all columns but its name (module docstring)."""
+    from drumgen.derived import froude
     from drumgen.observables.steady import steady_slice
     from drumgen.scene import load_scene
 
-    omega = abs(load_scene(point_dir / "scene.toml").drum.omega)
+    scene = load_scene(point_dir / "scene.toml")
+    omega = abs(scene.drum.omega)
     obs = pd.read_csv(point_dir / "observables.csv")
     try:
         events = pd.read_csv(point_dir / "avalanches.csv").sort_values("onset_s")
@@ -71,7 +73,8 @@ def point_sawtooth(point_dir: Path) -> dict[str, float]:
     fall = (np.radians(events["size_deg"].to_numpy(float))
             / events["duration_s"].to_numpy(float)) if len(events) else np.zeros(0)
     quart = np.percentile(rates, [25, 50, 75]) if len(rates) else [np.nan] * 3
-    return {"events": len(events), "rising_phases": len(rates),
+    return {"froude": froude(scene), "omega_rad_per_s": scene.drum.omega,
+            "events": len(events), "rising_phases": len(rates),
             "rise_rate_over_omega_median": float(quart[1]),
             "rise_rate_over_omega_q25": float(quart[0]),
             "rise_rate_over_omega_q75": float(quart[2]),
@@ -82,16 +85,9 @@ def point_sawtooth(point_dir: Path) -> dict[str, float]:
 
 def sweep_sawtooth(parent: Path) -> pd.DataFrame:
     """One row per point of PARENT/points/ that has observables.csv and avalanches.csv."""
-    from drumgen.derived import froude
-    from drumgen.scene import load_scene
-
-    rows = []
-    for d in sorted((parent / "points").glob("*/")):
-        if not ((d / "observables.csv").is_file() and (d / "avalanches.csv").is_file()):
-            continue
-        scene = load_scene(d / "scene.toml")
-        rows.append({"point": d.name, "froude": froude(scene),
-                     "omega_rad_per_s": scene.drum.omega, **point_sawtooth(d)})
+    rows = [{"point": d.name, **point_sawtooth(d)}
+            for d in sorted((parent / "points").glob("*/"))
+            if (d / "observables.csv").is_file() and (d / "avalanches.csv").is_file()]
     return pd.DataFrame(rows, columns=list(COLUMNS))
 
 
