@@ -246,6 +246,8 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--job", default=None, choices=("slurm",))
     sw.add_argument("--json", action="store_true",
                     help="with `status`: print the status as JSON")
+    sw.add_argument("--runs", action="store_true",
+                    help="with `status`: list every recorded run (steps, wall time, rate)")
     sw.set_defaults(func=cmd_sweep)
 
     dm = sub.add_parser("demo", help="the main job on the small preset")

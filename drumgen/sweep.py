@@ -9,6 +9,7 @@ Command line (the verb's arguments; :func:`run_sweep`)::
     drumgen sweep collect --out DIR          (or: drumgen sweep collect DIR)
     drumgen sweep carry DIR --to DEST        (the resumable state, small: drumgen.sweep_carry)
     drumgen sweep status DIR [--jobs J] [--json]   (steps done and left: drumgen.sweep_status)
+    drumgen sweep status DIR --runs [--json]       (every recorded run and its rate)
 
 A new sweep (:func:`drumgen.sweep_plan.create`) validates every point (``--vary`` grammar:
 :mod:`drumgen.sweep_spec`), settles the base scene once (:func:`drumgen.settle.start_state`)
@@ -217,11 +218,18 @@ def run_sweep(args: argparse.Namespace) -> int:
         target = getattr(args, "dir", None) or args.out or args.resume
         if not target:
             raise DrumgenError("sweep status: give the sweep folder (drumgen sweep status DIR)")
-        from drumgen.sweep_status import format_status, status
+        from drumgen.sweep_status import format_run_log, format_status, run_log, status
 
+        as_json = getattr(args, "json", False)
+        if getattr(args, "runs", False):
+            rows = run_log(target)
+            print(json.dumps(rows, indent=2) if as_json else format_run_log(rows))
+            return 0
         st = status(target, jobs=jobs)
-        print(json.dumps(st, indent=2) if getattr(args, "json", False) else format_status(st))
+        print(json.dumps(st, indent=2) if as_json else format_status(st))
         return 0
+    if getattr(args, "runs", False):
+        raise DrumgenError("--runs: only with `drumgen sweep status DIR`")
     if getattr(args, "json", False):
         raise DrumgenError("--json: only with `drumgen sweep status DIR`")
     if getattr(args, "to", None):

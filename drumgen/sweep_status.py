@@ -11,7 +11,9 @@ averaged over every session; None when no manifest lists its runs). Running poin
 steps of their progress file (``logs/NAME.progress``), their wall seconds only once they stop. A
 partial point that stopped on a failure, not an interruption (its manifest's ``failure``, e.g.
 the watch's), is listed with it under the table (``stopped`` in the JSON): resuming it starts
-again from its last restart file. Reads only: safe beside a running sweep.
+again from its last restart file. ``--runs`` lists every recorded run instead (:func:`run_log`:
+the steps and rate of each session's start or resume). Reads only: safe beside a running
+sweep.
 
 The time left is the finish time of the points left when each point's remaining
 particle-steps run at the measured rate and the points take ``jobs`` slots in the order a run
@@ -151,6 +153,44 @@ def status(sweep_dir: str | Path, jobs: int | None = None) -> dict[str, Any]:
         "remaining_hours_latest": hours_left(rate_latest),
         "stopped": {q["point"]: q["stopped"] for q in points if q["stopped"]},
     }
+
+
+def run_log(sweep_dir: str | Path) -> list[dict[str, Any]]:
+    """Every run the points' manifests record (their ``runs``: one entry per start or resume),
+    ordered by when each ended, then by point: ``point``, ``from_step``, ``to_step``,
+    ``wall_s`` (s, start-up and restart included), ``steps_per_s`` and
+    ``particle_steps_per_s`` (None where no wall time was measured) and ``ended`` (ISO 8601).
+    The log of what each session's machine ran at; runs a manifest does not list (written
+    before runs were recorded) are not in it."""
+    plan = sweep_plan.load(sweep_dir)
+    rows = []
+    for p in plan.points:
+        for r in _manifest(plan, p).get("runs") or []:
+            try:
+                start, stop, wall = int(r["from_step"]), int(r["to_step"]), float(r["wall_s"])
+            except (KeyError, TypeError, ValueError):
+                continue
+            rate = (stop - start) / wall if wall > 0 else None
+            rows.append({"point": p["name"], "from_step": start, "to_step": stop,
+                         "wall_s": wall, "steps_per_s": rate,
+                         "particle_steps_per_s": (None if rate is None
+                                                  else rate * int(p["particles"])),
+                         "ended": str(r.get("ended") or "")})
+    return sorted(rows, key=lambda q: (q["ended"], q["point"]))
+
+
+def format_run_log(rows: Sequence[dict[str, Any]]) -> str:
+    """The run log as a table (one line per run)."""
+    if not rows:
+        return "no point's manifest records its runs yet"
+    width = max(len(q["point"]) for q in rows)
+    lines = [f"{'ended':<25}  {'point':<{width}}  {'from step':>12} {'to step':>12} "
+             f"{'wall (s)':>9} {'steps/s':>8}"]
+    for q in rows:
+        rate = "-" if q["steps_per_s"] is None else f"{q['steps_per_s']:.0f}"
+        lines.append(f"{q['ended']:<25}  {q['point']:<{width}}  {q['from_step']:>12} "
+                     f"{q['to_step']:>12} {q['wall_s']:>9.0f} {rate:>8}")
+    return "\n".join(lines)
 
 
 def format_status(st: dict[str, Any]) -> str:

@@ -164,8 +164,8 @@ PROGRESS = PAPER / "full" / "progress.json"
 
 @pytest.mark.skipif(not PROGRESS.is_file(), reason="no full-size sweep carried yet")
 def test_full_progress_reproduces_committed_progress(tmp_path: Path) -> None:
-    """REPORT §5's progress figures come from the carried plans and the points' manifests
-    (drumgen sweep status, through full_progress.py)."""
+    """REPORT §5's progress figures and run logs come from the carried plans and the points'
+    manifests (drumgen sweep status, through full_progress.py)."""
     mod = _load("full_progress.py")
     for plan in (PAPER / "full").glob("*/sweep.json"):
         (tmp_path / plan.parent.name).mkdir()
@@ -177,6 +177,12 @@ def test_full_progress_reproduces_committed_progress(tmp_path: Path) -> None:
     assert mod.main(["full_progress.py", str(tmp_path)]) == 0
     _same_json(json.loads((tmp_path / "progress.json").read_text()),
                json.loads(PROGRESS.read_text()))
+    for plan in (PAPER / "full").glob("*/sweep.json"):  # the run log behind §5's rates
+        name = plan.parent.name
+        made, kept = tmp_path / name / "runs.csv", plan.parent / "runs.csv"
+        assert made.is_file() == kept.is_file(), name
+        if kept.is_file():
+            assert made.read_text() == kept.read_text(), name
 
 
 @pytest.mark.skipif(shutil.which("bash") is None, reason="needs bash to source window.sh")

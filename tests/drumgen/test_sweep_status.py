@@ -12,7 +12,7 @@ from drumgen import sweep_plan
 from drumgen.cli import main
 from drumgen.packing import make_packing
 from drumgen.sweep_point import point_lock
-from drumgen.sweep_status import finish_time, status
+from drumgen.sweep_status import finish_time, run_log, status
 
 
 @pytest.fixture
@@ -125,3 +125,39 @@ def test_a_point_stopped_on_a_failure_is_named(plan: sweep_plan.Plan, capsys) ->
     assert (f"{plan.points[1]['name']} stopped on a failure, not an interruption: "
             "watch: step 50: grain 3: outside") in out
     assert "stopped on a failure" not in out.replace(plan.points[1]["name"] + " stopped", "")
+
+
+def test_run_log_lists_every_recorded_run(plan: sweep_plan.Plan, capsys) -> None:  # type: ignore[no-untyped-def]
+    """``--runs``: one row per manifest ``runs`` entry, ordered by when it ended; a manifest
+    without ``runs`` adds none, a run of no measured wall time has no rate."""
+    n = int(plan.points[0]["particles"])
+    _manifest(plan, 0, 100, 12.0, done=False)  # no runs recorded
+    _manifest(plan, 1, 300, 9.0, done=False, runs=[
+        {"from_step": 0, "to_step": 200, "wall_s": 8.0, "ended": "2026-12-23T10:00:00+00:00"},
+        {"from_step": 200, "to_step": 300, "wall_s": 0.0, "ended": "2026-12-23T12:00:00+00:00"}])
+    _manifest(plan, 2, 50, 2.0, done=False, runs=[
+        {"from_step": 0, "to_step": 50, "wall_s": 2.0, "ended": "2026-12-23T11:00:00+00:00"}])
+    rows = run_log(plan.dir)
+    names = [p["name"] for p in plan.points]
+    assert [(q["point"], q["from_step"], q["to_step"]) for q in rows] == [
+        (names[1], 0, 200), (names[2], 0, 50), (names[1], 200, 300)]
+    assert rows[0]["steps_per_s"] == 25.0  # 200 / 8, exact in float64
+    assert rows[0]["particle_steps_per_s"] == 25.0 * n
+    assert rows[2]["steps_per_s"] is None
+    assert rows[2]["particle_steps_per_s"] is None
+    assert main(["sweep", "status", str(plan.dir), "--runs"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert len(out) == 4
+    assert out[1].startswith("2026-12-23T10:00:00+00:00")
+    assert out[1].split()[-1] == "25"
+    assert out[3].split()[-1] == "-"
+    assert main(["sweep", "status", str(plan.dir), "--runs", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out) == rows
+    assert main(["sweep", "--resume", str(plan.dir), "--runs"]) == 2
+    assert "--runs: only with" in capsys.readouterr().err
+
+
+def test_run_log_of_a_sweep_that_has_not_run(plan: sweep_plan.Plan, capsys) -> None:  # type: ignore[no-untyped-def]
+    assert run_log(plan.dir) == []
+    assert main(["sweep", "status", str(plan.dir), "--runs"]) == 0
+    assert "no point's manifest records its runs yet" in capsys.readouterr().out
