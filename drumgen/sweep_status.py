@@ -69,17 +69,22 @@ def _progress_step(plan: sweep_plan.Plan, p: dict[str, Any]) -> int:
         return 0
 
 
+def _parse_run(entry: Any) -> tuple[int, int, float] | None:
+    """(from step, to step, wall time in s) of one manifest ``runs`` entry; None if malformed."""
+    try:
+        return int(entry["from_step"]), int(entry["to_step"]), float(entry["wall_s"])
+    except (KeyError, TypeError, ValueError):
+        return None
+
+
 def _latest_run(manifest: dict[str, Any]) -> tuple[int, float] | None:
     """(steps, wall time in s) of the manifest's last ``runs`` entry if it ran steps in
     measured time, else None."""
     runs = manifest.get("runs") or []
-    if not runs:
+    run = _parse_run(runs[-1]) if runs else None
+    if run is None:
         return None
-    try:
-        steps = int(runs[-1]["to_step"]) - int(runs[-1]["from_step"])
-        wall = float(runs[-1]["wall_s"])
-    except (KeyError, TypeError, ValueError):
-        return None
+    steps, wall = run[1] - run[0], run[2]
     return (steps, wall) if wall > 0 and steps > 0 else None
 
 
@@ -166,10 +171,9 @@ def run_log(sweep_dir: str | Path) -> list[dict[str, Any]]:
     rows = []
     for p in plan.points:
         for r in _manifest(plan, p).get("runs") or []:
-            try:
-                start, stop, wall = int(r["from_step"]), int(r["to_step"]), float(r["wall_s"])
-            except (KeyError, TypeError, ValueError):
+            if (run := _parse_run(r)) is None:
                 continue
+            start, stop, wall = run
             rate = (stop - start) / wall if wall > 0 else None
             rows.append({"point": p["name"], "from_step": start, "to_step": stop,
                          "wall_s": wall, "steps_per_s": rate,
