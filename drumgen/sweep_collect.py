@@ -23,8 +23,11 @@ Writes (each to a temporary name moved into place):
   or 3 distinct |Ω|, ``failed``, or ``at_bound``), with
   :func:`drumgen.observables.steady.fit_log_linear` of Θ = a + b log₁₀|Ω| (the power law's
   m → 0 limit) under ``log_linear``, plus the points used and the steady rule;
-* ``DIR/theta_omega.png`` (Θ against |Ω| with 95 % intervals and the fit) and
-  ``DIR/sweep_summary.png`` (Θ, intermittency, cells and S-shape against the Froude number).
+* ``DIR/theta_omega.png`` (Θ against |Ω| with 95 % intervals and the fit),
+  ``DIR/sweep_summary.png`` (Θ, intermittency, cells and S-shape against the Froude number)
+  and ``DIR/theta_series.png`` (every point's Θ(t) against drum turns, with the part its
+  steady mean averages and that mean's 95 % interval: whether each point is steady, drifts
+  or switches between states, at a glance; :func:`series_panels`).
 """
 
 from __future__ import annotations
@@ -45,6 +48,9 @@ SWEEP_CSV = "sweep.csv"
 FIT_JSON = "fit.json"
 THETA_PNG = "theta_omega.png"
 SUMMARY_PNG = "sweep_summary.png"
+SERIES_PNG = "theta_series.png"
+#: theta_series.png puts the points in one column up to this many, in two beyond
+SERIES_ONE_COLUMN_MAX = 8
 
 STEADY_RULE = ("Theta per point: first quarter of the recorded time span discarded, 8 blocks, "
                "Student-t 95 % interval (drumgen.observables.steady)")
@@ -222,6 +228,8 @@ def collect(
     write_text(sweep_dir / FIT_JSON, json.dumps(json_ready(fit), indent=2, sort_keys=True) + "\n")
     if plots:
         _plots(table, fit, sweep_dir)
+        if parts:
+            plot_series(series_panels(long, table), str(sweep_dir / SERIES_PNG))
     return table, fit
 
 
@@ -262,5 +270,73 @@ def plot_summary(table: pd.DataFrame, path: str) -> None:
         ax.set_ylabel(label)
         ax.set_xscale("log")
     axes[-1, 0].set_xlabel("Froude number Ω² R / g")
+    fig.tight_layout()
+    plots.save(fig, path)
+
+
+def series_panels(long: pd.DataFrame, table: pd.DataFrame) -> list[dict[str, Any]]:
+    """The panels of ``theta_series.png``, one per point of ``long`` (columns ``run``,
+    ``omega_rad_per_s``, ``time_s`` in s, ``theta_deg``) in order of |Ω| (then name).
+
+    Each: ``point``, ``froude`` and the steady columns of its ``table`` row (``NaN`` where
+    absent), ``turns`` = (t − t₀)·|Ω|/2π (drum revolutions since the point's first frame t₀),
+    ``theta_deg``, and ``steady_from_turns`` = (steady_from_s − t₀)·|Ω|/2π, where the steady
+    mean's averaging starts."""
+    rows = table.set_index("point") if "point" in table else pd.DataFrame()
+    panels = []
+    for name, grp in long.groupby("run", sort=False):
+        g = grp.sort_values("time_s")
+        t = g["time_s"].to_numpy(float)
+        omega = abs(float(g["omega_rad_per_s"].iloc[0]))
+        row = rows.loc[name] if name in rows.index else pd.Series(dtype=float)
+
+        def col(c: str, row: pd.Series = row) -> float:
+            return _num(row.get(c))
+
+        turns = omega / (2 * math.pi)
+        panels.append({
+            "point": str(name), "omega_rad_per_s": omega, "froude": col("froude"),
+            "turns": (t - t[0]) * turns, "theta_deg": g["theta_deg"].to_numpy(float),
+            "steady_from_turns": (col("steady_from_s") - t[0]) * turns,
+            "theta_mean_deg": col("theta_mean_deg"),
+            "theta_ci_low_deg": col("theta_ci_low_deg"),
+            "theta_ci_high_deg": col("theta_ci_high_deg"),
+        })
+    panels.sort(key=lambda p: (p["omega_rad_per_s"], p["point"]))
+    return panels
+
+
+def plot_series(panels: list[dict[str, Any]], path: str) -> None:
+    """Θ(t) of every point against drum turns (:func:`series_panels`), one panel each: the
+    part before the steady start greyed, the steady mean (line) and its 95 % interval (band)
+    over the part it averages."""
+    import matplotlib.pyplot as plt
+
+    from drumgen.observables import plots
+
+    if not panels:
+        return
+    ncols = 1 if len(panels) <= SERIES_ONE_COLUMN_MAX else 2
+    nrows = -(-len(panels) // ncols)
+    fig, axes = plt.subplots(nrows, ncols, sharex=True, squeeze=False,
+                             figsize=(7.0 * ncols, 1.6 * nrows + 0.8))
+    for ax, p in zip(axes.flat, panels, strict=False):
+        ax.plot(p["turns"], p["theta_deg"], lw=0.7)
+        start, end = p["steady_from_turns"], float(p["turns"][-1])
+        if math.isfinite(start):
+            ax.axvspan(0.0, start, color="0.9", lw=0)
+            if math.isfinite(p["theta_mean_deg"]):
+                ax.hlines(p["theta_mean_deg"], start, end, color="C3", lw=1.0)
+                ax.fill_between([start, end], p["theta_ci_low_deg"], p["theta_ci_high_deg"],
+                                color="C3", alpha=0.25, lw=0)
+        fr = f"Fr {p['froude']:.2g}" if math.isfinite(p["froude"]) else p["point"]
+        mean = (f": Θ = {p['theta_mean_deg']:.2f}° [{p['theta_ci_low_deg']:.2f}, "
+                f"{p['theta_ci_high_deg']:.2f}]" if math.isfinite(p["theta_mean_deg"]) else "")
+        ax.set_title(f"{fr}{mean}", fontsize=8, loc="left")
+        ax.set_ylabel("Θ (deg)")
+    for ax in axes.flat[len(panels):]:
+        ax.set_visible(False)
+    for ax in axes[-1, :]:
+        ax.set_xlabel("drum turns since the first frame")
     fig.tight_layout()
     plots.save(fig, path)

@@ -11,7 +11,8 @@ Layout of a sweep folder ``DIR``::
     DIR/points/NAME/          each point's run directory (drumgen.rundir: manifest.json, dumps,
                               and after observe: observables.csv, summary.json, PNGs)
     DIR/logs/NAME.log         each point's output when run by ``drumgen sweep``
-    DIR/sweep.csv, fit.json, theta_omega.png, sweep_summary.png   written by collect
+    DIR/sweep.csv, fit.json, theta_omega.png, sweep_summary.png, theta_series.png
+                              written by collect
 
 ``sweep.json``: ``kind`` ("drumgen-sweep"), ``format`` (1), ``base_scene``, ``base_sha256``,
 ``scene_name``, ``engine``, ``ranks``, ``vary`` (the arguments), ``created``, and ``points``: one

@@ -142,6 +142,7 @@ def test_collect_on_committed_tables_reproduces_committed_numbers(model_dir: Pat
     _same_fit(got, ref, pd.read_csv(model_dir / "sweep.csv"))
     # the plot is regenerated where one is committed (a sweep with no point done has none)
     assert (work / "theta_omega.png").is_file() == (model_dir / "theta_omega.png").is_file()
+    assert (work / "theta_series.png").is_file() == (model_dir / "theta_series.png").is_file()
 
 
 @pytest.mark.skipif(not CLAIMED, reason="no committed claims.json under validation/paper yet")

@@ -2,7 +2,8 @@
 
     python validation/paper/commit_tables.py SWEEP_DIR DEST
 
-Copies ``sweep.csv``, ``fit.json``, ``sweep.json``, ``theta_omega.png``, ``sweep_summary.png``;
+Copies ``sweep.csv``, ``fit.json``, ``sweep.json``, ``theta_omega.png``, ``sweep_summary.png``,
+``theta_series.png``;
 for every point ``points/NAME/{observables.csv, summary.json, manifest.json, scene.toml,
 avalanches.csv}`` (what ``drumgen sweep collect`` needs, and the avalanche events); and the
 figures of the lowest- and highest-Omega points (snapshot, traces, convection, space-time,
@@ -21,7 +22,8 @@ from pathlib import Path
 from drumgen.sweep_carry import DONE_FILES as POINT_FILES
 from drumgen.sweep_carry import FIGURES
 
-TOP_FILES = ("sweep.csv", "fit.json", "sweep.json", "theta_omega.png", "sweep_summary.png")
+TOP_FILES = ("sweep.csv", "fit.json", "sweep.json", "theta_omega.png", "sweep_summary.png",
+             "theta_series.png")
 
 
 def main(argv: list[str]) -> int:
