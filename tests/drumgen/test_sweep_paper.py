@@ -88,8 +88,14 @@ def _same_fit(got: dict, ref: dict, table: pd.DataFrame) -> None:  # type: ignor
     optimum, within the sum of the parameters' moves in σ (the covariance changes by O(1)
     over 1 σ of the parameters: the power law's Jacobian ω^m ln ω changes by the factor
     ω^σ_m, ≤ 2.2 over these Ω), and χ²_red, the quantity the optimizer minimised, to the
-    noise of evaluating it."""
-    if ref["status"] != "ok":
+    noise of evaluating it.
+
+    A fit whose m ended on its bound (status at_bound) is compared alike: m sits on the bound
+    on every machine, and Θ_c, A still come from the optimizer, along a valley Θ_c + A ≈ const
+    whose length the covariance's σ measures (the full spheres fit moved A by 2.7e-8 relative,
+    6e-9 σ, on an AMD EPYC against the committed one); the marginal σ_k bounds each move on the
+    ellipsoid, the m-fixed slice of it too."""
+    if ref["status"] not in ("ok", "at_bound"):
         _same_json(got, ref)
         return
     assert set(got) == set(ref)
