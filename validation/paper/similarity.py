@@ -54,6 +54,7 @@ class LabelledRun:
     scale: str
     what: str
     set: dict[str, float] = field(default_factory=dict)
+    ref_froude: float | None = None
 
 
 def runs_root() -> Path:
@@ -94,7 +95,7 @@ def scene_gammas(scene: str) -> dict[str, float]:
 def vary_spec(run: LabelledRun, ref_froude: float) -> str:
     """The run's one ``--vary`` axis (one point: every key zipped)."""
     values: dict[str, float] = {"froude": run.froude, "revolutions": run.turns}
-    factor = math.sqrt(ref_froude / run.froude)
+    factor = math.sqrt((run.ref_froude or ref_froude) / run.froude)
     gammas = scene_gammas(run.scene)
     for key in GAMMA_KEYS[run.scale]:
         values[key] = gammas[key] * factor
