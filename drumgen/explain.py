@@ -7,6 +7,8 @@ import math
 from pathlib import Path
 
 from drumgen import derived, physics
+from drumgen.packing import Packing
+from drumgen.rate_groups import RateGroups, rate_groups
 from drumgen.scene import Scene
 
 
@@ -50,9 +52,67 @@ def explain_text(scene: Scene, packing_path: str | Path | None = None) -> str:
     lines.append(_row("bed depth", f"{reg.bed_depth_m:.4g} m"))
     lines.append(_row("hydrostatic bottom overlap / R", f"{reg.hydrostatic_overlap_over_r:.3g}",
                       "(scenes above 0.1 are rejected)"))
+    packing, source = _packing(scene, packing_path)
     lines.append("")
-    lines.append(_dt_block(scene, packing_path))
+    lines.append(_rate_block(scene, rate_groups(scene, packing)))
+    lines.append("")
+    lines.append(_dt_block(scene, packing, source))
     return "\n".join(lines)
+
+
+def _packing(scene: Scene, packing_path: str | Path | None) -> tuple[Packing | None, str]:
+    """The packing the limits are taken on: ``packing_path``, else the cached settled state,
+    else None (a model bed), with a phrase naming it."""
+    from drumgen.settle import cached_settled
+
+    if packing_path is None:
+        packing_path = cached_settled(scene)
+    if packing_path is None:
+        return None, ""
+    from drumgen.packing import wall_type
+
+    wt = wall_type(scene)
+    return Packing.read(packing_path, [wt] if wt else []), str(packing_path)
+
+
+def _speed(v: float) -> str:
+    return f"{v * 1e3:.3g} mm/s"
+
+
+def _rate_block(scene: Scene, rg: RateGroups) -> str:
+    """The rate groups (docs/rate_groups.md): Fr, Pi_N and Pi_S (or why Pi_S does not apply),
+    the Coulomb crossover speed and the smooth wall's grip bound."""
+    out = [f"rate groups at |Omega| = {abs(scene.drum.omega):.4g} rad/s "
+           "(docs/rate_groups.md):"]
+    out.append(_row("Froude number Omega^2 R/g", f"{rg.froude:.4g}", "inertia vs gravity"))
+    out.append(_row("Pi_N = gamma_N |Omega| R/g", f"{rg.pi_n:.4g}",
+                    "normal dashpot at the wall speed vs weight"))
+    if rg.pi_s is not None:
+        out.append(_row("Pi_S = gamma_S |Omega| R/g", f"{rg.pi_s:.4g}",
+                        "viscous shear at the wall speed vs weight"))
+    else:
+        why = ("the linear law has no shear force" if scene.contact.law == "linear"
+               else "no shear force (mu = 0 or gamma_S = 0)")
+        out.append(_row("Pi_S", "does not apply", why))
+    if rg.pi_spring is not None:
+        out.append(_row("Pi_Sp = gamma_Sp |Omega| R/g", f"{rg.pi_spring:.4g}",
+                        "springs' dashpot at the wall speed vs weight"))
+    out.append(_row("wall speed |Omega| R", _speed(rg.wall_speed_m_per_s)))
+    if rg.crossover is not None:
+        c = rg.crossover
+        out.append(_row("Coulomb crossover v* (top 3 rows)", _speed(c.surface_m_per_s),
+                        f"v* = mu F_N/(gamma_S m_eff); whole bed {_speed(c.bed_m_per_s)}; "
+                        f"on {c.source}"))
+    if rg.grip is not None:
+        g = rg.grip
+        bound = ("no bound (sin Theta bound >= 1)" if g.sin_theta >= 1.0
+                 else f"Theta <= {g.theta_deg:.3g} deg")
+        out.append(_row("smooth wall's grip bound", f"{g.sin_theta:.3g}",
+                        f"sin Theta <= gamma_S |Omega| R^2 m_wall/(M g r_cm): {bound}; "
+                        f"{g.wall_grains} grains on the wall, on {g.source}"))
+    elif rg.crossover is not None and scene.drum.wall == "rough":
+        out.append(_row("wall grip", "by geometry", "a rough wall: no viscous grip bound"))
+    return "\n".join(out)
 
 
 def _stiffness(scene: Scene) -> str:
@@ -75,22 +135,12 @@ def _regime_name(fr: float) -> str:
     return "(centrifuging)"
 
 
-def _dt_block(scene: Scene, packing_path: str | Path | None) -> str:
-    from drumgen.settle import cached_settled
-
-    packing = None
-    source = "a dense hexagonal model bed of the smallest grains (no settled packing yet)"
-    cached = cached_settled(scene) if packing_path is None else None
-    if cached is not None:
-        packing_path = cached
-    if packing_path is None:
+def _dt_block(scene: Scene, packing: Packing | None, packing_source: str) -> str:
+    if packing is None:
         packing = physics.reference_bed(scene)
+        source = "a dense hexagonal model bed of the smallest grains (no settled packing yet)"
     else:
-        from drumgen.packing import Packing, wall_type
-
-        wt = wall_type(scene)
-        packing = Packing.read(packing_path, [wt] if wt else [])
-        source = f"assembled matrices of {packing_path}"
+        source = f"assembled matrices of {packing_source}"
     out = [f"time-step limits ({source}); run.dt = {scene.run.dt:g} s:"]
     bound = physics.critical_time_step(scene, None)
     out.append(f"  (upper bound without any packing, pair rate x largest coordination: "
