@@ -262,7 +262,7 @@ def test_wall_slip_tells_a_bed_slipping_back_from_one_turning_with_the_drum(
     got = mod.point_slip(run)
     assert got["event_frames"] == 2
     assert got["shell_turn_ratio_events_median"] == pytest.approx(-1.0, rel=1e-12)
-    assert got["bulk_turn_ratio_events_median"] == pytest.approx(-1.0, rel=1e-12)
+    assert got["bed_turn_ratio_events_median"] == pytest.approx(-1.0, rel=1e-12)
     # the sampled frames are the last three quarters (steps 200..700): four turn with the drum
     assert got["frames"] == 6
     assert got["shell_turn_ratio_median"] == pytest.approx(1.0, rel=1e-12)
@@ -272,6 +272,64 @@ def test_wall_slip_tells_a_bed_slipping_back_from_one_turning_with_the_drum(
     bare = mod.point_slip(run)
     assert bare["event_frames"] == 0
     assert np.isnan(bare["shell_turn_ratio_events_median"])
+
+
+def _rotating_point(run: Path, small_dict: dict, rho, phi, w_of_grain, spin=None):  # type: ignore[no-untyped-def]
+    """A point folder whose one-frame-per-step dump has grains at polar (rho, phi) moving
+    at angular speed w_of_grain (rad/s) about the axis, each spinning at ``spin`` (rad/s)
+    when given (else no omegaz column)."""
+    from drumgen.dumps import DumpWriter
+    from drumgen.scene import dump_toml, load_scene
+
+    run.mkdir()
+    (run / "scene.toml").write_text(dump_toml(small_dict))
+    scene = load_scene(run / "scene.toml")
+    big_r = scene.drum.radius
+    (run / "manifest.json").write_text(json.dumps({"wall_types": [], "dumps": ["dump.drum"]}))
+    x, y = rho * np.cos(phi), rho * np.sin(phi)
+    k = rho.size
+    cols = ["id", "type", "radius", "mass", "x", "y", "z", "vx", "vy"]
+    frame = {"id": np.arange(1, k + 1), "type": np.ones(k, int), "radius": np.full(k, 1e-3),
+             "mass": np.full(k, 2e-6), "x": x, "y": y, "z": np.zeros(k),
+             "vx": -w_of_grain * y, "vy": w_of_grain * x}
+    if spin is not None:
+        cols.append("omegaz")
+        frame["omegaz"] = spin
+    box = np.array([[-big_r, big_r], [-big_r, big_r], [-1e-3, 1e-3]])
+    with DumpWriter(run / "dump.drum", cols) as dw:
+        for s in range(0, 800, 100):
+            dw.write_frame(s, box, frame, time=s * scene.run.dt)
+    return scene
+
+
+def test_bed_turn_ratio_is_angular_momentum_over_rigid_rotation(small_dict: dict,
+                                                                tmp_path: Path) -> None:
+    """The bed ratio L / (I Omega): exactly 1 for a bed turning rigidly with the drum (spins
+    included: each sphere spins at Omega too), and the mass-weighted share of the moving grains
+    when only some move. The unweighted mean of w over grains, which this replaces, reads 0.25
+    for the second bed below, where one grain next to the axis turns and the bed stands still;
+    the angular momentum reads (r_0^2 / sum r^2) = 1.6e-4. Float64 round-off of sums over
+    four grains: 1e-12 relative is far above it."""
+    mod = _load("wall_slip.py")
+    rho = np.array([0.01, 0.5, 0.9, 0.97])
+    phi = np.array([0.3, 2.0, -1.0, 4.0])
+    omega = -2.0
+    small_dict["drum"]["omega"] = omega
+    scene = _rotating_point(tmp_path / "rigid", small_dict, rho * small_dict["drum"]["radius"],
+                            phi, np.full(4, omega), spin=np.full(4, omega))
+    assert scene.drum.omega == omega
+    rigid = mod.point_slip(tmp_path / "rigid")
+    assert rigid["bed_turn_ratio"] == pytest.approx(1.0, rel=1e-12)
+    assert rigid["shell_turn_ratio"] == pytest.approx(1.0, rel=1e-12)
+    # one grain near the axis turns with the drum, the other three rest; no spins dumped
+    moving = np.array([omega, 0.0, 0.0, 0.0])
+    _rotating_point(tmp_path / "axis", small_dict, rho * small_dict["drum"]["radius"], phi,
+                    moving)
+    axis = mod.point_slip(tmp_path / "axis")
+    expected = rho[0] ** 2 / np.sum(rho**2)
+    assert axis["bed_turn_ratio"] == pytest.approx(expected, rel=1e-12)
+    assert axis["bed_turn_ratio"] < 1e-3
+    assert axis["shell_turn_ratio"] == pytest.approx(0.0, abs=1e-12)
 
 
 def test_sawtooth_measures_the_rise_between_events_and_the_fall_in_them(

@@ -10,8 +10,15 @@ drum's Omega: 1 = the shell turns with the drum (no slip at the wall), 0 = the b
 still while the wall slides past it. In stick-slip the shell alternates between the two, so
 the mean alone can read "half slipping" for a bed that is stuck most of the time and slips
 fast in between: the table also has the frames' median and the fraction of frames in which
-the shell turns with the drum (ratio >= STUCK_RATIO). Also the mean ratio over all grain
-spheres (the mean flow: the bed turning with the drum and the surface layer flowing back).
+the shell turns with the drum (ratio >= STUCK_RATIO). For the bed as a whole, the ratio of its
+angular momentum about the drum's axis to that of the bed turning rigidly with the drum,
+bed_turn_ratio = L / (I Omega), with L = sum m (x v_y - y v_x) + sum I_s omega_z and
+I = sum m r^2 + sum I_s (I_s the spheres' own moments of inertia, by the scene's mass rule;
+without an omegaz column the spins are left out of both): 1 = the bed turns with the drum,
+0 = it stands still (a flowing surface layer lowers it in proportion to the mass it carries).
+Unlike a mean of w over the grains, it weighs each grain by its share of the moment of
+inertia, so the few grains near the axis (small r, large w for a small velocity) do not
+decide it.
 To tell the two kinds of event apart, the same ratios are also taken over every frame of
 the dump inside an event of the point's ``avalanches.csv`` (onset_s .. end_s: the
 observables' avalanche detector, steady part only) and their medians reported (empty without
@@ -45,20 +52,27 @@ STUCK_RATIO = 0.9
 #: sweep's first chunks), so that the next chunk reads the table back
 COLUMNS = ("point", "froude", "omega_rad_per_s", "shell_turn_ratio", "shell_turn_ratio_sd",
            "shell_turn_ratio_median", f"shell_stuck_fraction_ge{STUCK_RATIO:g}",
-           "bulk_turn_ratio", "frames", "step_first", "step_last",
-           "shell_turn_ratio_events_median", "bulk_turn_ratio_events_median", "event_frames")
+           "bed_turn_ratio", "frames", "step_first", "step_last",
+           "shell_turn_ratio_events_median", "bed_turn_ratio_events_median", "event_frames")
 
 
 def _ratios(frame, walls: list[int], big_r: float, r_bar: float,  # type: ignore[no-untyped-def]
-            omega: float) -> tuple[float, float]:
-    """(outer shell, all grain spheres): mean of w = (x v_y - y v_x) / r^2 over Omega."""
+            omega: float, inertia_factor: float) -> tuple[float, float]:
+    """(outer shell: mean of w = (x v_y - y v_x) / r^2 over Omega; the bed: L / (I Omega))."""
     g = ~np.isin(np.asarray(frame["type"]), walls)
     x, y = np.asarray(frame["x"])[g], np.asarray(frame["y"])[g]
     vx, vy = np.asarray(frame["vx"])[g], np.asarray(frame["vy"])[g]
+    m = np.asarray(frame["mass"])[g]
     r2 = x * x + y * y
     w = (x * vy - y * vx) / r2
     outer = np.sqrt(r2) > big_r - SHELL_RADII * r_bar
-    return float(np.mean(w[outer])) / omega, float(np.mean(w)) / omega
+    momentum = float(np.sum(m * (x * vy - y * vx)))
+    inertia = float(np.sum(m * r2))
+    if "omegaz" in frame:
+        spin_inertia = inertia_factor * m * np.asarray(frame["radius"])[g] ** 2
+        momentum += float(np.sum(spin_inertia * np.asarray(frame["omegaz"])[g]))
+        inertia += float(np.sum(spin_inertia))
+    return float(np.mean(w[outer])) / omega, momentum / (inertia * omega)
 
 
 def _event_intervals(run_dir: Path) -> np.ndarray:
@@ -71,7 +85,7 @@ def _event_intervals(run_dir: Path) -> np.ndarray:
 
 
 def point_slip(run_dir: Path) -> dict[str, float]:
-    from drumgen import dumps
+    from drumgen import derived, dumps
     from drumgen.scene import load_scene
 
     scene = load_scene(run_dir / "scene.toml")
@@ -80,30 +94,31 @@ def point_slip(run_dir: Path) -> dict[str, float]:
     r_bar = scene.grains.mean_radius()
     walls = list(manifest["wall_types"])
     events = _event_intervals(run_dir)
-    shell, bulk, steps, ev_shell, ev_bulk = [], [], [], [], []
+    spin = derived.inertia_factor(scene)
+    shell, bed, steps, ev_shell, ev_bed = [], [], [], [], []
     with dumps.read(run_dir / manifest["dumps"][0]) as traj:
         n = len(traj)
         start = n // 4
         for k in np.unique(np.linspace(start, n - 1, MAX_FRAMES).astype(int)):
             f = traj[int(k)]
             steps.append(int(f.step))
-            a, b = _ratios(f, walls, big_r, r_bar, omega)
+            a, b = _ratios(f, walls, big_r, r_bar, omega, spin)
             shell.append(a)
-            bulk.append(b)
+            bed.append(b)
         t = np.asarray(traj.steps, dtype=float) * scene.run.dt
         inside = ((t[:, None] >= events[:, 0]) & (t[:, None] <= events[:, 1])).any(axis=1)
         for k in np.flatnonzero(inside):  # the detector finds events in the steady part only
-            a, b = _ratios(traj[int(k)], walls, big_r, r_bar, omega)
+            a, b = _ratios(traj[int(k)], walls, big_r, r_bar, omega, spin)
             ev_shell.append(a)
-            ev_bulk.append(b)
+            ev_bed.append(b)
     return {"shell_turn_ratio": float(np.mean(shell)), "shell_turn_ratio_sd": float(np.std(shell)),
             "shell_turn_ratio_median": float(np.median(shell)),
             f"shell_stuck_fraction_ge{STUCK_RATIO:g}": float(np.mean(np.asarray(shell)
                                                                     >= STUCK_RATIO)),
-            "bulk_turn_ratio": float(np.mean(bulk)), "frames": len(shell),
+            "bed_turn_ratio": float(np.mean(bed)), "frames": len(shell),
             "step_first": min(steps), "step_last": max(steps),
             "shell_turn_ratio_events_median": float(np.median(ev_shell)) if ev_shell else np.nan,
-            "bulk_turn_ratio_events_median": float(np.median(ev_bulk)) if ev_bulk else np.nan,
+            "bed_turn_ratio_events_median": float(np.median(ev_bed)) if ev_bed else np.nan,
             "event_frames": len(ev_shell)}
 
 
