@@ -1,7 +1,8 @@
 """The ``drumgen`` command. Thin: every verb calls the library.
 
 Exit codes: 0 success; 1 a comparison or check failed; 2 bad input (one line on stderr,
-``error: ...``, no traceback) or a verb that is not built yet.
+``error: ...``, no traceback) or a verb that is not built yet; 75 a run or sweep stopped by
+SIGINT, SIGTERM or SIGHUP (resumable: :data:`drumgen.lifecycle.INTERRUPTED_EXIT`).
 """
 
 from __future__ import annotations
@@ -108,13 +109,27 @@ def cmd_run(args: argparse.Namespace) -> int:
         if not args.scene or not args.out:
             return _fail("run: give SCENE and --out DIR (or --resume DIR)")
         scene_path, out = Path(args.scene), Path(args.out)
+    from drumgen.lifecycle import INTERRUPTED_EXIT, Interrupted
+
+    if resume is not None and args.force:
+        return _fail("run: --force empties a folder for a new run; it does not go with --resume")
     scene = load_scene(scene_path)
     engine = get_engine(args.engine)
-    manifest = engine.run(
-        scene, out, scene_path=scene_path, ranks=args.ranks, resume=resume is not None,
-        allow_unstable_dt=args.allow_unstable_dt, progress=not args.quiet,
-        templates=Path(args.templates) if args.templates else None,
-    )
+    hint = f"continue with drumgen run --resume {out} --engine {args.engine}"
+    try:
+        manifest = engine.run(
+            scene, out, scene_path=scene_path, ranks=args.ranks, resume=resume is not None,
+            allow_unstable_dt=args.allow_unstable_dt, progress=not args.quiet,
+            templates=Path(args.templates) if args.templates else None, force=args.force,
+        )
+    except Interrupted as stop:
+        sys.stderr.write(f"error: interrupted by {stop} before the first step ({hint})\n")
+        return INTERRUPTED_EXIT
+    if manifest.get("interrupted") and not manifest.get("completed"):
+        got = manifest["interrupted"]
+        sys.stderr.write(f"error: interrupted by {got.get('signal')} at step {got.get('step')} "
+                         f"({hint})\n")
+        return INTERRUPTED_EXIT
     if not manifest.get("completed"):
         return _fail(f"run incomplete: {manifest.get('failure')}")
     print(f"{out}: {manifest['steps']} steps of {manifest['particles']} particles in "
@@ -199,11 +214,20 @@ def build_parser() -> argparse.ArgumentParser:
     dk.add_argument("--ranks", type=int, default=1)
     dk.set_defaults(func=cmd_deck)
 
-    rn = sub.add_parser("run", help="run a scene with an engine")
+    rn = sub.add_parser(
+        "run", help="run a scene with an engine",
+        description="Run SCENE with an engine into the run folder DIR (--out DIR), or continue "
+        "the interrupted run in DIR (--resume DIR --engine E). The folder is locked for the "
+        "whole run and owned by it: another run into it is refused unless --force.",
+        epilog="SIGINT, SIGTERM and SIGHUP stop the run at a step boundary after a checkpoint "
+        "(manifest: completed false) with exit code 75; continue it with --resume. Exit codes: "
+        "0 complete, 1 a check failed, 2 bad input or a refused folder, 75 interrupted.")
     rn.add_argument("scene", nargs="?")
     rn.add_argument("--engine", required=True, choices=("reference", "lammps", "liggghts"))
     rn.add_argument("--out", default=None)
     rn.add_argument("--resume", default=None, help="continue an interrupted run in DIR")
+    rn.add_argument("--force", action="store_true",
+                    help="empty --out DIR first when it holds another run")
     rn.add_argument("--ranks", type=int, default=1)
     rn.add_argument("--templates", default=None)
     rn.add_argument("--allow-unstable-dt", action="store_true")

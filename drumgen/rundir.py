@@ -7,7 +7,11 @@ Every ``drumgen run ... --out DIR`` leaves
   ``particles``, ``steps``, ``wall_s``, ``particle_steps_per_s``, ``completed``, ``failure``,
   ``dumps``, ``wall_types`` and, for deck engines, ``deck`` (the entry input file);
   ``runs``: one entry per run of the folder (the first and each ``--resume``), with its
-  ``from_step``, ``to_step``, ``wall_s`` and ``ended`` (UTC); ``wall_s`` is their sum.
+  ``from_step``, ``to_step``, ``wall_s`` and ``ended`` (UTC); ``wall_s`` is their sum and
+  ``particle_steps_per_s`` is particles × Σ(to_step − from_step) / Σ wall_s over them (the
+  run's own parts: a part killed before it recorded itself counts neither its steps nor its
+  time); ``run_id``: the run that owns the folder (:mod:`drumgen.lifecycle`); ``interrupted``
+  (``signal``, ``step``) when a signal stopped the run.
 In every engine and dump the drum's centre is the origin and the box spans the drum's square in
 x and y. Later issues add keys; none is ever renamed or removed.
 """
@@ -58,6 +62,13 @@ def prepare(out: Path, scene: Scene, scene_path: Path | None, *, resume: bool = 
     return out
 
 
+def new_run_id() -> str:
+    """A new run's identity (the owner a folder's manifest names)."""
+    import uuid
+
+    return uuid.uuid4().hex
+
+
 def base_manifest(scene: Scene, engine: str, engine_version: str, **extra: Any) -> dict[str, Any]:
     """The manifest fields known before a run starts (completed = false until it ends)."""
     import numpy
@@ -65,6 +76,7 @@ def base_manifest(scene: Scene, engine: str, engine_version: str, **extra: Any) 
     from drumgen import __version__
 
     return {
+        "run_id": new_run_id(),
         "engine": engine,
         "engine_version": engine_version,
         "scene_name": scene.name,
@@ -112,12 +124,25 @@ def finish(out: Path, manifest: dict[str, Any], *, completed: bool, failure: str
     manifest["completed"] = completed
     manifest["failure"] = failure
     manifest["finished"] = _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
-    wall = float(manifest.get("wall_s") or 0.0)
-    steps = int(manifest.get("steps") or 0)
-    manifest["particle_steps_per_s"] = (
-        manifest["particles"] * steps / wall if wall > 0 else 0.0)
+    manifest["particle_steps_per_s"] = throughput(manifest)
     write_manifest(out, manifest)
     return manifest
+
+
+def throughput(manifest: dict[str, Any]) -> float:
+    """Particle-steps per second over the run's own parts (its ``runs`` entries: steps each
+    part ran over the time it took); a manifest without them: its steps over its wall time."""
+    particles = int(manifest.get("particles") or 0)
+    parts = [r for r in manifest.get("runs") or [] if isinstance(r, dict)]
+    if parts:
+        try:
+            steps = sum(max(0, int(r["to_step"]) - int(r["from_step"])) for r in parts)
+            wall = sum(float(r["wall_s"]) for r in parts)
+        except (KeyError, TypeError, ValueError):
+            steps, wall = 0, 0.0
+    else:
+        steps, wall = int(manifest.get("steps") or 0), float(manifest.get("wall_s") or 0.0)
+    return particles * steps / wall if wall > 0 else 0.0
 
 
 def read_manifest(run_dir: Path) -> dict[str, Any]:

@@ -5,9 +5,10 @@
     ck = sim.checkpoint()                                 # plain dict of numpy arrays
     sim2 = Simulation.from_checkpoint(system2, integrator2, ck)   # continues bit for bit
 
-Ctrl-C (SIGINT) during :meth:`Simulation.run` finishes the current step, then raises
-``KeyboardInterrupt``: the state is always at a complete step (``sim.state.step`` counts them),
-so the caller can write a last frame and a checkpoint.
+Ctrl-C (SIGINT), SIGTERM or SIGHUP during :meth:`Simulation.run` finishes the current step, then
+raises ``KeyboardInterrupt`` (the signal in :attr:`Simulation.stopped_by`): the state is always at
+a complete step (``sim.state.step`` counts them), so the caller can write a last frame and a
+checkpoint.
 
 Energy bookkeeping (``System(track_energy=True)``): :attr:`Simulation.ledger` accumulates, per
 step, power × dt of the wall (work done on the grains), of the normal dissipation (dashpots and the
@@ -33,6 +34,9 @@ from .system import POWER_KEYS, System
 
 CHECKPOINT_VERSION = 1
 
+#: Signals that stop :meth:`Simulation.run` after a complete step.
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+
 
 class Simulation:
     """A system, an integrator and a state, advanced in complete steps."""
@@ -50,6 +54,8 @@ class Simulation:
         self.state = state if state is not None else system.initial_state()
         self.ledger: dict[str, float] = dict.fromkeys(POWER_KEYS, 0.0)
         self._e0: float | None = None
+        #: the signal that stopped the last :meth:`run` (None: not stopped by a signal)
+        self.stopped_by: int | None = None
         if initialise:
             integrator.init(system, self.state, setup=True)
             self._e0 = self._mechanical_energy() if system.track_energy else None
@@ -78,20 +84,22 @@ class Simulation:
         """Advance ``n_steps`` steps; call ``callback(self)`` after every ``every``-th step
         (counted on the global step number, so frames fall on multiples of ``every``).
 
-        Returns the number of steps done. On SIGINT the current step completes, then
-        ``KeyboardInterrupt`` is raised.
+        Returns the number of steps done. On SIGINT, SIGTERM or SIGHUP the current step (and
+        its callback) completes, then ``KeyboardInterrupt`` is raised.
         """
         require(int(n_steps) == n_steps and n_steps >= 0, "n_steps", n_steps, "must be an int >= 0")
         require(int(every) == every and every >= 0, "every", every, "must be an int >= 0")
-        flag = {"stop": False}
-        old = None
+        flag: dict[str, int | None] = {"stop": None}
+        old: dict[int, Any] = {}
         main = threading.current_thread() is threading.main_thread()
         if main:
 
             def _handler(signum: int, frame: Any) -> None:
-                flag["stop"] = True
+                if flag["stop"] is None:
+                    flag["stop"] = signum
 
-            old = signal.signal(signal.SIGINT, _handler)
+            for sig in STOP_SIGNALS:
+                old[sig] = signal.signal(sig, _handler)
         system, integ, st = self.system, self.integrator, self.state
         track = system.track_energy
         dt = integ.dt
@@ -106,11 +114,13 @@ class Simulation:
                         self.ledger[k] += p[k] * dt
                 if callback is not None and every and st.step % every == 0:
                     callback(self)
-                if flag["stop"]:
+                if flag["stop"] is not None:
+                    self.stopped_by = flag["stop"]
                     raise KeyboardInterrupt
         finally:
-            if main and old is not None:
-                signal.signal(signal.SIGINT, old)
+            for sig, handler in old.items():
+                if handler is not None:
+                    signal.signal(sig, handler)
         return done
 
     def setup(self) -> None:

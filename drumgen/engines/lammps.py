@@ -15,6 +15,7 @@ settling phase and batch job scripts.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import math
 import os
@@ -40,6 +41,8 @@ from drumgen.engines.lammps_deck import (
     RESUME_ENTRY,
     SETTLE_ENTRY,
     SETTLED_FILE,
+    STOP_FILE,
+    STOP_RESTART,
     render_deck,
 )
 from drumgen.engines.lammps_log import LammpsOutput, OutputParser
@@ -119,10 +122,15 @@ def command(entry: str, *, ranks: int = 1, log: str = LOG_FILE) -> list[str]:
 
 def execute(deck: Deck, *, entry: str | None = None, ranks: int = 1, log: str = LOG_FILE,
             total: int = 0, initial: int = 0, progress: bool = True,
-            desc: str = "lammps", monitor: Any = None) -> tuple[LammpsOutput, int, float]:
+            desc: str = "lammps", monitor: Any = None,
+            stop_file: str | None = None) -> tuple[LammpsOutput, int, float]:
     """Run LAMMPS on ``deck`` (working directory = the deck folder) and stream its output.
     ``monitor`` (a :class:`drumgen.watch.EngineMonitor`) sees every line and stops LAMMPS at
-    its first violation. Returns (parsed output, exit code, wall seconds)."""
+    its first violation. LAMMPS runs supervised (:func:`drumgen.lifecycle.supervise.engine`:
+    its own process group, ended when drumgen dies); a stop request creates ``stop_file``
+    (the run deck's halt) or, without one, ends it. Returns (parsed output, exit code, wall
+    seconds); the output's ``stopped_by`` is the signal of a stop request, or None."""
+    from drumgen.lifecycle import supervise
     from drumgen.progress import Progress
 
     cmd = command(entry or deck.entry.name, ranks=ranks, log=log)
@@ -130,31 +138,28 @@ def execute(deck: Deck, *, entry: str | None = None, ranks: int = 1, log: str = 
     t0 = time.perf_counter()
     with Progress(total=total, desc=desc, enabled=progress, initial=initial) as bar:
         try:
-            proc = subprocess.Popen(cmd, cwd=deck.dir, stdout=subprocess.PIPE,
-                                    stderr=subprocess.STDOUT, text=True, bufsize=1, env=_env())
+            engine = supervise.engine(cmd, cwd=deck.dir, record_dir=deck.dir,
+                                      stop_file=stop_file, stdout=subprocess.PIPE,
+                                      stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                                      text=True, bufsize=1, env=_env())
+            sup = engine.__enter__()
         except OSError as exc:
             raise EngineError(f"LAMMPS: cannot start {cmd[0]} ({exc})") from None
-        try:
+        with contextlib.ExitStack() as stack:
+            stack.push(engine)
+            proc = sup.proc
             assert proc.stdout is not None
             for line in proc.stdout:
                 step = parser.feed(line)
                 if step is not None:
                     bar.update_to(step)
                 if monitor is not None and monitor.feed(line) is not None:
-                    from drumgen.watch import stop_process
-
-                    stop_process(proc)
+                    sup.terminate()
                     break
             rc = proc.wait()
-        except BaseException:
-            proc.terminate()
-            try:
-                proc.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait()
-            raise
-    return parser.out, rc, time.perf_counter() - t0
+    out = parser.out
+    out.stopped_by = sup.stop_requested
+    return out, rc, time.perf_counter() - t0
 
 
 def failure_message(out: LammpsOutput, deck: Deck, rc: int) -> str | None:
@@ -210,6 +215,24 @@ def _guard(scene: Scene, packing: Packing, allow_unstable: bool) -> None:
 # --------------------------------------------------------------------------------------
 # Restart files
 # --------------------------------------------------------------------------------------
+
+
+def restart_info(path: Path) -> tuple[int, int | None] | None:
+    """(timestep, atom count) stored in a LAMMPS restart file (``lmp -restart2info``), None if
+    unreadable. ``-log none``: without it LAMMPS writes its default ``log.lammps`` in the run
+    directory, over the run's own log."""
+    try:
+        res = subprocess.run([str(_need(lmp_path(), "LAMMPS")), "-log", "none",
+                              "-restart2info", path.name],
+                             cwd=path.parent, capture_output=True, text=True, timeout=120,
+                             env=_env(), check=False, stdin=subprocess.DEVNULL)
+    except (OSError, subprocess.TimeoutExpired):
+        return None
+    m = re.search(r"Current timestep number\s*=\s*(\d+)", res.stdout)
+    if not m or res.returncode != 0:
+        return None
+    atoms = re.search(r"^Atoms\s*=\s*(\d+)", res.stdout, re.MULTILINE)
+    return int(m.group(1)), (int(atoms.group(1)) if atoms else None)
 
 
 def restart_step(path: Path) -> int | None:
@@ -298,27 +321,71 @@ def truncate_dump(path: Path, step: int, *, block: int = TRUNCATE_BLOCK) -> None
 # --------------------------------------------------------------------------------------
 
 
+def check_restart(out: Path, manifest: dict[str, Any], scene: Scene) -> bool:
+    """Whether ``out`` has a restart file to continue from: False when the run stopped before
+    writing one (killed while settling or before its first restart: it starts again); a
+    one-line error when none is readable although the run got further, when the newest
+    readable one does not match the run (atom count, step), or when the dump lacks frames up
+    to it (:func:`drumgen.lifecycle.folder.check_dumps`). A damaged file beside a readable one
+    (killed while writing it) is passed over: the two alternate for that reason."""
+    from drumgen.lifecycle.folder import Refused, check_dumps
+
+    present = [out / n for n in RESTART_FILES if (out / n).exists()]
+    if not present and int(manifest.get("steps") or 0) == 0:
+        return False
+    name, step = latest_restart(out)
+    info = restart_info(out / name)
+    atoms = info[1] if info else None
+    want = manifest.get("particles")
+    if want is not None and atoms is not None and atoms != int(want):
+        raise Refused(f"--resume: {out / name} holds {atoms} atoms, the run {want}")
+    if step > scene.run.n_steps:
+        raise Refused(f"--resume: {out / name} is at step {step}, beyond the run's "
+                      f"{scene.run.n_steps}")
+    every = scene.outputs.dump_every
+    check_dumps(out, manifest, (step // every) * every)
+    return True
+
+
 def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int = 1,
         resume: bool = False, allow_unstable_dt: bool = False, progress: bool = True,
-        templates: Path | None = None, packing: Packing | None = None) -> dict[str, Any]:
+        templates: Path | None = None, packing: Packing | None = None,
+        force: bool = False) -> dict[str, Any]:
     """Run the scene in LAMMPS into run directory ``out``; returns the manifest.
 
     Raises :class:`EngineError` for a LAMMPS ``ERROR`` (one line, quoting the deck line) and
     :class:`DtGuardError` when dt exceeds the critical time step (unless ``allow_unstable_dt``).
-    A run that ends without the completion marker is returned with ``completed = false``."""
-    from drumgen.settle import start_state
+    A run that ends without the completion marker is returned with ``completed = false``.
+    The folder's lifecycle (:mod:`drumgen.lifecycle`): locked and owned by this run, ``force``
+    empties a folder holding another run, ``resume`` continues from the newest restart file
+    after checking it; LAMMPS runs supervised, and SIGINT, SIGTERM and SIGHUP halt it at a
+    step boundary where it writes a restart file (``completed: false``, ``interrupted``)."""
+    from drumgen.lifecycle.folder import open_run
 
     out = Path(out)
     command("in.drum", ranks=ranks)  # validates ranks and finds the binaries before any work
+    with open_run(out, scene, scene_path, engine=ENGINE, resume=resume, force=force,
+                  checkpoint=lambda o, m: check_restart(o, m, scene)) as folder:
+        if folder.manifest is not None and folder.manifest.get("completed"):
+            return folder.manifest
+        return _run(scene, folder, ranks=ranks, allow_unstable_dt=allow_unstable_dt,
+                    progress=progress, templates=templates, packing=packing)
+
+
+def _run(scene: Scene, folder: Any, *, ranks: int, allow_unstable_dt: bool, progress: bool,
+         templates: Path | None, packing: Packing | None) -> dict[str, Any]:
+    from drumgen.lifecycle.stop import signal_name
+    from drumgen.settle import start_state
+
+    out = folder.dir
+    resume = folder.resume
     if packing is None:
         packing = start_state(scene)
     _guard(scene, packing, allow_unstable_dt)
-    rundir.prepare(out, scene, scene_path, resume=resume)
     n_steps = scene.run.n_steps
     if resume:
-        manifest = rundir.read_manifest(out)
-        if manifest.get("completed"):
-            raise DrumgenError(f"--resume: {out} holds a completed run (nothing to continue)")
+        manifest = dict(folder.manifest)
+        manifest.setdefault("run_id", rundir.new_run_id())
         restart_file, start = latest_restart(out)
         truncate_dump(out / DUMP_FILE, start)
         deck = render_deck(scene, out, packing, templates=templates, resume=True,
@@ -330,6 +397,8 @@ def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int =
         manifest["logs"] = [*manifest.get("logs", [LOG_FILE]), log]
         manifest["ranks"] = ranks
     else:
+        for name in RESTART_FILES:  # a run started again (nothing to continue) starts clean
+            (out / name).unlink(missing_ok=True)
         deck = render_deck(scene, out, packing, templates=templates)
         if progress:
             print(f"fidelity of the LAMMPS deck ({scene.contact.law} law):\n"
@@ -355,7 +424,7 @@ def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int =
     try:
         result, rc, wall = execute(deck, entry=entry, ranks=ranks, log=log, total=n_steps,
                                    initial=start, progress=progress, desc=f"lammps {scene.name}",
-                                   monitor=monitor)
+                                   monitor=monitor, stop_file=STOP_FILE)
     except KeyboardInterrupt:
         # the cost so far: its wall time and the dump's last complete frame (a resume
         # restarts from the newest restart file, at or before that step)
@@ -380,6 +449,15 @@ def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int =
         manifest["steps"] = monitor.watch.last_step or manifest["steps"]
     failure = watched or failure_message(result, deck, rc)
     completed = failure is None and result.completed
+    if result.stopped_by is not None and not completed:
+        stopped = restart_step(out / STOP_RESTART) if (out / STOP_RESTART).exists() else None
+        at = stopped if stopped is not None else max(start, monitor.watch.last_step or 0)
+        manifest["steps"] = at
+        manifest["interrupted"] = {"signal": signal_name(result.stopped_by), "step": at}
+        failure = (f"interrupted at step {at} by {signal_name(result.stopped_by)} (continue "
+                   "with drumgen run --resume)")
+        rundir.record_run(manifest, from_step=start, wall_s=wall)
+        return rundir.finish(out, manifest, completed=False, failure=failure)
     if failure is None and not completed:
         failure = (f"incomplete: LAMMPS stopped at step {manifest['steps']} of {n_steps} without "
                    "the completion marker")

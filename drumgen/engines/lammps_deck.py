@@ -37,7 +37,13 @@ SETTLED_FILE = "settled.dump"
 FIDELITY_FILE = "fidelity.json"
 FORCES_ENTRY = "in.forces"
 FORCES_FILE = "forces.dump"
-RESTART_FILES = ("restart.a.drum", "restart.b.drum")
+#: The restart files a run writes (two alternating, every checkpoint; the third when a stop
+#: request halts the run, :data:`STOP_FILE`); a resume reads the newest readable one.
+RESTART_FILES = ("restart.a.drum", "restart.b.drum", "restart.stop.drum")
+STOP_RESTART = RESTART_FILES[2]
+#: The file whose appearance asks a running deck to stop (``fix halt`` on ``is_file``): drumgen
+#: creates it on SIGINT, SIGTERM or SIGHUP (:mod:`drumgen.lifecycle.supervise`).
+STOP_FILE = ".drumgen.stop"
 
 #: Columns of the settled state written by the settling deck (the packing's dump columns that
 #: LAMMPS knows; ``fixed`` is restored from the packing).
@@ -301,9 +307,15 @@ def context(scene: Scene, packing: Packing, *, phase: str = "run", resume: bool 
         "checkpoint_every": None if settle else (scene.run.checkpoint_every
                                                  or scene.outputs.dump_every),
         "n_steps": n_steps,
+        "stop_file": None if settle else STOP_FILE,
+        "stop_restart": STOP_RESTART,
+        # the stop falls on a dump frame: a resumed dump then starts at its restart's step, as
+        # the watch (its energy budget from the first frame) and carried segments expect
+        "halt_every": scene.outputs.dump_every,
     }
     if phase == "forces":
-        ctx.update(forces_file=FORCES_FILE, dump_file=None, checkpoint_every=None, n_steps=0)
+        ctx.update(forces_file=FORCES_FILE, dump_file=None, checkpoint_every=None, n_steps=0,
+                   stop_file=None)
     if settle:
         assert scene.settle is not None
         # Do not stop before the highest grain could have fallen to the bottom of the drum.

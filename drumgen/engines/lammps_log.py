@@ -51,6 +51,8 @@ class LammpsOutput:
     atoms: int | None = None
     procs: int | None = None
     halted_at: int | None = None
+    #: the signal of a stop request that ended the run (set by the runner), or None
+    stopped_by: int | None = None
     tail: deque = field(default_factory=lambda: deque(maxlen=40))
 
 

@@ -32,6 +32,7 @@ from drumgen import derived, physics, rundir
 from drumgen import watch as run_watch
 from drumgen.dumps import DumpWriter, truncate_after
 from drumgen.errors import DrumgenError
+from drumgen.lifecycle.stop import signal_name
 from drumgen.outputs import dump_columns
 from drumgen.packing import CLUMP_BONDS, Packing, make_packing
 from drumgen.progress import Progress
@@ -324,18 +325,77 @@ def frame_arrays(sim: Any, packing: Packing) -> dict[str, np.ndarray]:
 def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int = 1,
         resume: bool = False, allow_unstable_dt: bool = False, progress: bool = True,
         templates: Path | None = None, start: Packing | None = None,
-        extra_columns: tuple[str, ...] = (), track_energy: bool = True) -> dict[str, Any]:
+        extra_columns: tuple[str, ...] = (), track_energy: bool = True,
+        force: bool = False) -> dict[str, Any]:
     """Run ``scene`` with the reference DEM into the run directory ``out``; returns the
-    manifest. ``start``: the initial state (default: the shared settled state).
+    manifest. ``start``: the initial state (default: the shared settled state). The folder's
+    lifecycle (:mod:`drumgen.lifecycle`): locked and owned by this run, ``force`` empties a
+    folder holding another run, ``resume`` continues from the checkpoint after checking it;
+    SIGINT, SIGTERM and SIGHUP stop after a complete step and a checkpoint
+    (``completed: false``, ``interrupted``).
     ``ranks`` must be 1 (the reference is serial; scale out with LAMMPS on MPI ranks).
     ``track_energy``: keep the energy ledger (``energy.csv``; off in throughput benchmarks)."""
-    from reference_impl.simulation import Simulation
+    from drumgen.lifecycle.folder import open_run
 
     if ranks != 1:
         raise DrumgenError(f"--ranks: {ranks} (the reference engine is serial; allowed: 1; "
                            "use --engine lammps for MPI runs)")
     del templates
-    out = rundir.prepare(Path(out), scene, scene_path, resume=resume)
+    with open_run(Path(out), scene, scene_path, engine=ENGINE, resume=resume, force=force,
+                  checkpoint=lambda o, m: check_checkpoint(o, m, scene)) as folder:
+        if folder.manifest is not None and folder.manifest.get("completed"):
+            return folder.manifest
+        return _run(scene, folder, allow_unstable_dt=allow_unstable_dt, progress=progress,
+                    start=start, extra_columns=extra_columns, track_energy=track_energy)
+
+
+def check_checkpoint(out: Path, manifest: dict[str, Any], scene: Scene) -> bool:
+    """Whether ``out`` has a checkpoint to continue from: False when the run stopped before
+    writing one (killed while settling or before its first checkpoint: it starts again);
+    a one-line :class:`DrumgenError` when the checkpoint is damaged or is not this run's, or
+    the dump lacks frames up to it (:func:`drumgen.lifecycle.folder.check_dumps`)."""
+    import zipfile
+
+    from drumgen.lifecycle.folder import Refused, check_dumps
+
+    path = out / CHECKPOINT_FILE
+    if not path.is_file():
+        if int(manifest.get("steps") or 0) == 0:
+            return False
+        raise Refused(f"--resume: {out} has no {CHECKPOINT_FILE} to continue from")
+    try:
+        with np.load(path) as data:
+            keys = set(data.files)
+            n, dt = int(data["n"]), float(data["dt"])
+            step = int(data["state.step"])
+            run_id = str(data["run_id"]) if "run_id" in keys else None
+    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as exc:
+        raise Refused(f"--resume: {path} is damaged ({type(exc).__name__}: "
+                      f"{str(exc).splitlines()[0] if str(exc) else 'unreadable'})") from None
+    want_n = int(manifest.get("particles") or n)
+    problems = []
+    if n != want_n:
+        problems.append(f"{n} particles, the run's {want_n}")
+    if dt != scene.run.dt:
+        problems.append(f"dt {dt!r}, the run's {scene.run.dt!r}")
+    if not 0 <= step <= scene.run.n_steps:
+        problems.append(f"step {step}, outside the run's 0..{scene.run.n_steps}")
+    if run_id is not None and manifest.get("run_id") not in (None, run_id):
+        problems.append(f"run {run_id[:12]}, the folder's {str(manifest['run_id'])[:12]}")
+    if problems:
+        raise Refused(f"--resume: {path} does not match the run ({'; '.join(problems)})")
+    every = scene.outputs.dump_every
+    check_dumps(out, manifest, (step // every) * every)
+    return True
+
+
+def _run(scene: Scene, folder: Any, *, allow_unstable_dt: bool, progress: bool,
+         start: Packing | None, extra_columns: tuple[str, ...], track_energy: bool
+         ) -> dict[str, Any]:
+    from reference_impl.simulation import Simulation
+
+    out = folder.dir
+    resume = folder.resume
     if start is None:
         from drumgen.settle import start_state
 
@@ -351,11 +411,8 @@ def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int =
     energy_path = out / ENERGY_FILE
     n_total = scene.run.n_steps
     if resume:
-        manifest = rundir.read_manifest(out)
-        if manifest.get("completed"):
-            return manifest
-        if not ck_path.exists():
-            raise DrumgenError(f"--resume: {out} has no {CHECKPOINT_FILE} to continue from")
+        manifest = dict(folder.manifest)
+        manifest.setdefault("run_id", rundir.new_run_id())
         with np.load(ck_path) as data:
             ck = {k: data[k] for k in data.files}
         sim = Simulation.from_checkpoint(system, integrator, ck)
@@ -405,7 +462,7 @@ def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int =
 
     def save_checkpoint(s: Any) -> None:
         tmp = ck_path.with_name(".checkpoint.tmp.npz")
-        np.savez(tmp, **s.checkpoint())
+        np.savez(tmp, **s.checkpoint(), run_id=np.array(manifest["run_id"]))
         tmp.replace(ck_path)
 
     bar = Progress(n_total, f"reference {scene.name}", enabled=progress, initial=sim.step)
@@ -428,9 +485,12 @@ def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int =
         if watch_state(sim) is not None:  # the start state itself
             raise run_watch.WatchStop(watch.failure)
         sim.run(n_total - sim.step, every=tick, callback=callback)
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:
+        signum = sim.stopped_by or getattr(exc, "signum", None) or folder.stop.signum
         failure = f"interrupted at step {sim.step}"
-        save_checkpoint(sim)
+        manifest["interrupted"] = {"signal": signal_name(signum), "step": int(sim.step)}
+        with folder.stop.deferred(_ignore):  # the checkpoint is written whole
+            save_checkpoint(sim)
     except run_watch.WatchStop as stop:
         failure = str(stop)
     except (ArithmeticError, ValueError, IndexError, MemoryError):
@@ -447,6 +507,18 @@ def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int =
         bar.close()
         writer.close()
         energy_fh.close()
+    with folder.stop.deferred(_ignore):  # after the last step the run is written whole
+        return _finish(out, manifest, sim, system, watch, step_before, wall, failure,
+                       n_total, ck_every, ck_path, scene)
+
+
+def _ignore(_signum: int, _again: bool) -> None:
+    """A stop request while the run writes its final state: it is written whole first."""
+
+
+def _finish(out: Path, manifest: dict[str, Any], sim: Any, system: Any, watch: Any,
+            step_before: int, wall: float, failure: str | None, n_total: int, ck_every: int,
+            ck_path: Path, scene: Scene) -> dict[str, Any]:
     manifest["steps"] = int(sim.step)
     rundir.record_run(manifest, from_step=step_before, wall_s=wall)
     manifest["timestep_s"] = scene.run.dt

@@ -86,9 +86,8 @@ def test_a_carried_sweep_continues_elsewhere(small_dict: dict, tmp_path: Path) -
     assert len(rep["segments_recorded"]) == 1
     d0, d1 = dest / p0["dir"], dest / p1["dir"]
     kept = sorted(f.name for f in d0.iterdir() if f.is_file())
-    assert kept[:2] == ["manifest.json", "restart.a.drum"] or kept[:2] == ["manifest.json",
-                                                                           "restart.b.drum"]
-    assert kept[2:] == ["scene.toml"]  # the newest restart file only
+    # the newest restart file only: the one the interrupt's clean stop wrote
+    assert kept == ["manifest.json", "restart.stop.drum", "scene.toml"]
     (seg,) = segment_dirs(d0)
     for f in DONE_FILES:
         assert (d1 / f).is_file(), f
