@@ -161,9 +161,14 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
+    from drumgen.lifecycle import INTERRUPTED_EXIT
     from drumgen.sweep import run_sweep
 
-    return run_sweep(args)
+    try:
+        return run_sweep(args)
+    except KeyboardInterrupt:
+        sys.stderr.write("error: sweep interrupted (continue with drumgen sweep --resume)\n")
+        return INTERRUPTED_EXIT
 
 
 def cmd_demo(args: argparse.Namespace) -> int:

@@ -26,13 +26,16 @@ def _raise(_signum: int, _frame: Any) -> None:
     stop runs ends the process at once, without a traceback."""
     _HITS[0] += 1
     if _HITS[0] > 1:
-        os._exit(130)
+        os._exit(75)  # drumgen.lifecycle.INTERRUPTED_EXIT
     raise KeyboardInterrupt
 
 
 def interruptible() -> None:
-    """SIGINT and SIGTERM raise KeyboardInterrupt (main thread only; elsewhere a no-op)."""
+    """SIGINT, SIGTERM and SIGHUP raise KeyboardInterrupt (main thread only; elsewhere a
+    no-op). While a run goes on, its lifecycle (:mod:`drumgen.lifecycle.stop`) handles them
+    instead: a clean stop at a step boundary after a checkpoint."""
     if threading.current_thread() is not threading.main_thread():
         return
     signal.signal(signal.SIGINT, _raise)
     signal.signal(signal.SIGTERM, _raise)
+    signal.signal(signal.SIGHUP, _raise)

@@ -25,7 +25,9 @@ which leave resumable run directories. ``--job slurm`` writes the plan and
 ``DIR/sweep_array.slurm`` (:mod:`drumgen.sweep_slurm`) and runs nothing.
 
 Exit codes: 0 every point complete (or the job script / collect written), 1 some point
-failed or is incomplete, 2 bad input (one line ``error: ...``).
+failed or is incomplete, 2 bad input (one line ``error: ...``: also a sweep folder in use by
+another ``drumgen sweep``, or a plan whose point folders resolve outside it), 75 stopped by
+SIGINT, SIGTERM or SIGHUP (the points leave resumable run folders).
 """
 
 from __future__ import annotations
@@ -66,14 +68,15 @@ def _sigterm_as_interrupt() -> Iterator[None]:
         raise KeyboardInterrupt
 
     try:
-        old = signal.signal(signal.SIGTERM, handler)
+        old = {s: signal.signal(s, handler) for s in (signal.SIGTERM, signal.SIGHUP)}
     except ValueError:  # not the main thread
         yield
         return
     try:
         yield
     finally:
-        signal.signal(signal.SIGTERM, old)
+        for s, h in old.items():
+            signal.signal(s, h)
 
 
 def point_command(plan: Plan, index: int) -> list[str]:
@@ -266,7 +269,10 @@ def run_sweep(args: argparse.Namespace) -> int:
     if isinstance(jobs, int) and jobs * plan.ranks > cores:
         sys.stderr.write(f"warning: --jobs {jobs} x {plan.ranks} rank(s) = {jobs * plan.ranks} "
                          f"processes on {cores} cores (the points will share cores)\n")
-    states = execute(plan, jobs)
+    from drumgen.lifecycle.lock import hold
+
+    with hold(plan.dir, "the sweep folder"):  # one drumgen sweep at a time runs its points
+        states = execute(plan, jobs)
     rc = _report(plan, states)
     if rc == 0:
         _collect(plan.dir)

@@ -23,11 +23,13 @@ object per point with ``index``, ``name``, ``values`` (the varied keys), ``scene
 
 from __future__ import annotations
 
+import contextlib
 import datetime as _dt
 import json
+import re
 import shutil
 import tomllib
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -108,7 +110,36 @@ def load(sweep_dir: str | Path) -> Plan:
         raise DrumgenError(f"{path}: not a drumgen sweep plan (kind {KIND!r} missing)")
     if data.get("format") != FORMAT:
         raise DrumgenError(f"{path}: format {data.get('format')!r} (allowed: {FORMAT})")
+    _check_paths(d, data)
     return Plan(d, data)
+
+
+_SAFE_NAME = re.compile(r"^[A-Za-z0-9_.-]+$")
+
+
+def _check_paths(d: Path, data: dict[str, Any]) -> None:
+    """Every point's folders and files resolve inside the sweep folder (its run folder under
+    ``points/``), and its name is a plain file name: a plan edited to point elsewhere
+    (``"dir": "../X"``) is refused before anything is touched."""
+    root = d.resolve()
+    points = data.get("points")
+    if not isinstance(points, list):
+        raise DrumgenError(f"{d / PLAN}: points: not a list")
+    for k, p in enumerate(points):
+        if not isinstance(p, dict):
+            raise DrumgenError(f"{d / PLAN}: points[{k}]: not an object")
+        name = p.get("name")
+        if not isinstance(name, str) or not _SAFE_NAME.match(name) or name in (".", ".."):
+            raise DrumgenError(f"{d / PLAN}: points[{k}].name: {name!r} (allowed: letters, "
+                               "digits, '_', '.', '-')")
+        for key, under in (("dir", root / POINTS), ("scene", root), ("start", root)):
+            rel = p.get(key)
+            if not isinstance(rel, str) or not rel:
+                raise DrumgenError(f"{d / PLAN}: points[{k}].{key}: missing")
+            target = (root / rel).resolve()
+            if target == under or under not in target.parents:
+                raise DrumgenError(f"{d / PLAN}: points[{k}].{key}: {rel!r} resolves outside "
+                                   f"{under} (refused; nothing was touched)")
 
 
 def point_state(plan: Plan, p: dict[str, Any]) -> str:
@@ -166,28 +197,28 @@ def create(
     :func:`drumgen.settle.start_state`), write the scenes, starts and plan in a temporary folder
     and move it into place."""
     from drumgen import sweep_spec
-    from drumgen.atomic import atomic_dir, write_json, write_text
+    from drumgen.atomic import write_json, write_text
     from drumgen.derived import froude
+    from drumgen.lifecycle import lock
     from drumgen.scene import dump_toml, load_scene
 
     scene_path, out = Path(scene_path), Path(out)
-    if (out / PLAN).exists():
-        raise DrumgenError(f"--out: {out} already holds a sweep (continue it with "
-                           f"--resume {out}, or choose a new folder)")
-    if out.exists() and (not out.is_dir() or any(out.iterdir())):
-        raise DrumgenError(f"--out: {out} exists and is not an empty folder (choose a new one)")
+    _check_out(out)
     base_scene = load_scene(scene_path)
     base = tomllib.loads(scene_path.read_text())
     _check_engine(engine, ranks)
     axes = sweep_spec.parse_vary(vary)
     pts = sweep_spec.points(axes)
     scenes = [sweep_spec.point_scene(base, p, label=f"{SCENES}/{p.name}.toml") for p in pts]
+    sweep_spec.check_changes(base_scene, axes, pts, [sc for _d, sc in scenes])
     if start_state is None:
         from drumgen.settle import start_state as _start_state
 
         start_state = _start_state
     entries = []
-    with atomic_dir(out) as tmp:
+    out.mkdir(parents=True, exist_ok=True)
+    with lock.hold(out, "the sweep folder"), _building(out) as tmp:
+        _check_out(out)  # again, under the lock: another creation may have won
         shutil.copyfile(scene_path, tmp / BASE)
         (tmp / SCENES).mkdir()
         (tmp / POINTS).mkdir()
@@ -229,15 +260,36 @@ def create(
             "points": entries,
         }
         write_json(tmp / PLAN, plan)
-    _umask_mode(out)
     return load(out)
 
 
-def _umask_mode(path: Path) -> None:
-    """Give ``path`` (made by :func:`tempfile.mkdtemp`, mode 0700) the usual mode for a new
-    folder under the process's umask."""
-    import os
+def _check_out(out: Path) -> None:
+    from drumgen.lifecycle.lock import LOCK_FILE
 
-    mask = os.umask(0)
-    os.umask(mask)
-    path.chmod(0o777 & ~mask)
+    if (out / PLAN).exists():
+        raise DrumgenError(f"--out: {out} already holds a sweep (continue it with "
+                           f"--resume {out}, or choose a new folder)")
+    if out.exists() and (not out.is_dir() or any(
+            p.name not in (LOCK_FILE, _BUILDING) for p in out.iterdir())):
+        raise DrumgenError(f"--out: {out} exists and is not an empty folder (choose a new one)")
+
+
+_BUILDING = ".building"
+
+
+@contextlib.contextmanager
+def _building(out: Path) -> Iterator[Path]:
+    """A folder ``out/.building`` to write the sweep into; on success its entries move into
+    ``out`` with the plan last (a folder with ``sweep.json`` is complete), on error it goes."""
+    tmp = out / _BUILDING
+    if tmp.exists():
+        shutil.rmtree(tmp)  # left by a creation that was killed (we hold the lock)
+    tmp.mkdir()
+    try:
+        yield tmp
+        for entry in sorted(tmp.iterdir(), key=lambda e: e.name == PLAN):
+            entry.replace(out / entry.name)
+        tmp.rmdir()
+    finally:
+        if tmp.exists():
+            shutil.rmtree(tmp)

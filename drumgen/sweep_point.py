@@ -20,7 +20,8 @@ Progress: while the engine runs, its step count is written to ``DIR/logs/NAME.pr
 (``step total``, at most once a second) so that ``drumgen sweep`` can show one progress bar for
 the whole sweep.
 
-Exit codes: 0 the point is complete, 1 it ended incomplete, 2 bad input or an engine error.
+Exit codes: 0 the point is complete, 1 it ended incomplete, 2 bad input or an engine error,
+75 stopped by SIGINT, SIGTERM or SIGHUP (resumable).
 """
 
 from __future__ import annotations
@@ -98,23 +99,21 @@ def progress_to_file(path: Path | None, modules: tuple[ModuleType, ...]) -> Iter
 
 @contextlib.contextmanager
 def point_lock(plan: sweep_plan.Plan, p: dict[str, Any]) -> Iterator[None]:
-    """Hold the point's lock (``DIR/logs/NAME.lock``, an exclusive ``flock``) while running it:
+    """Hold the point's lock (``DIR/logs/NAME.lock``, an exclusive ``flock`` through
+    :mod:`drumgen.lifecycle.lock`, released by the OS if the holder dies) while running it:
     a second runner of the same point (a ``--resume`` started beside a running sweep) is
-    refused with one line instead of writing into the same run directory."""
-    import fcntl
+    refused with one line instead of writing into the same run directory. (The run folder
+    has its own lock too; this one also covers removing a folder that cannot resume.)"""
+    from drumgen.lifecycle.lock import Busy, hold
 
     path = plan.lock_path(p)
     path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path, "a") as f:
-        try:
-            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            raise DrumgenError(f"point {p['name']}: being run by another process (lock "
-                               f"{path}); wait for it or stop it first") from None
-        try:
+    try:
+        with hold(plan.dir, f"point {p['name']}", path=path):
             yield
-        finally:
-            fcntl.flock(f, fcntl.LOCK_UN)
+    except Busy:
+        raise DrumgenError(f"point {p['name']}: being run by another process (lock "
+                           f"{path}); wait for it or stop it first") from None
 
 
 def run_point(
@@ -201,9 +200,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--ranks", type=int, default=None, help="override the plan's ranks")
     ap.add_argument("--no-observe", action="store_true")
     args = ap.parse_args(argv)
+    from drumgen.lifecycle import INTERRUPTED_EXIT
     from drumgen.signals import interruptible
 
-    interruptible()  # stop cleanly on SIGINT/SIGTERM even when started in the background
+    interruptible()  # stop cleanly on SIGINT/SIGTERM/SIGHUP even when started in the background
     try:
         manifest = run_point(args.dir, args.index, observe=not args.no_observe,
                              ranks=args.ranks)
@@ -212,7 +212,12 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     except KeyboardInterrupt:
         sys.stderr.write("error: interrupted\n")
-        return 130
+        return INTERRUPTED_EXIT
+    if manifest.get("interrupted") and not manifest.get("completed"):
+        sys.stderr.write(f"error: point {args.index}: interrupted by "
+                         f"{manifest['interrupted'].get('signal')} at step "
+                         f"{manifest['interrupted'].get('step')}\n")
+        return INTERRUPTED_EXIT
     done = bool(manifest.get("completed"))
     print(f"point {args.index}: {'complete' if done else 'incomplete'}: "
           f"{manifest.get('steps')} steps in {float(manifest.get('wall_s') or 0):.1f} s"

@@ -43,8 +43,13 @@ from drumgen.scene import Scene, scene_from_dict
 #: Derived keys, in the order they are applied (after every scene field).
 DERIVED_KEYS: tuple[str, ...] = ("froude", "revolutions")
 
-#: Key prefixes that change the packing itself (a point varying them settles its own start).
-GEOMETRY_KEYS: tuple[str, ...] = ("seed", "grains.", "drum.radius", "drum.wall")
+#: Key prefixes that change the packing itself (a point varying them settles its own start;
+#: ``settle.*`` changes how the start state settles, so it too).
+GEOMETRY_KEYS: tuple[str, ...] = ("seed", "grains.", "drum.radius", "drum.wall", "settle.")
+
+#: Tables of a scene that are optional: varying a key in one the base scene lacks would add
+#: the table with that one key set (a settling stage the scene never asked for).
+OPTIONAL_TABLES: tuple[str, ...] = ("settle", "bonds")
 
 _NAME_SAFE = re.compile(r"[^A-Za-z0-9.-]")
 
@@ -299,6 +304,26 @@ def point_scene(base: dict[str, Any], point: Point, label: str) -> tuple[dict[st
         raise VaryError(f"--vary: point {point.name} ({shown}): {exc.field}: "
                         f"{exc.problem}") from None
     return data, scene
+
+
+def check_changes(base: Scene, axes: Sequence[Axis], pts: Sequence[Point],
+                  scenes: Sequence[Scene]) -> None:
+    """Refuse a ``--vary`` key that changes nothing for this scene: one in an optional table
+    the base scene lacks (``settle.duration`` without ``[settle]``), or values that give two
+    points the same scene."""
+    for ax in axes:
+        for key in ax.keys:
+            table = key.split(".", 1)[0]
+            if table in OPTIONAL_TABLES and "." in key and getattr(base, table, None) is None:
+                raise VaryError(f"--vary {ax.spec}: {key!r} changes nothing for this scene (it "
+                                f"has no [{table}] table; add one to the scene to vary it)")
+    seen: dict[str, Point] = {}
+    for p, sc in zip(pts, scenes, strict=True):
+        sha = sc.sha256()
+        if sha in seen:
+            raise VaryError(f"--vary: points {seen[sha].name} and {p.name} are the same scene "
+                            "(the values varied change nothing for it)")
+        seen[sha] = p
 
 
 def needs_own_start(point: Point) -> bool:

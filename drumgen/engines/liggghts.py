@@ -104,8 +104,12 @@ def launcher(ranks: int) -> list[str]:
 @functools.cache
 def version() -> str:
     """LIGGGHTS's version from its banner, e.g. ``LIGGGHTS-PUBLIC 3.8.0``."""
-    out = subprocess.run([binary(), "-h"], capture_output=True, text=True,
-                         stdin=subprocess.DEVNULL, timeout=60, check=False)
+    import tempfile
+
+    # in a scratch folder: LIGGGHTS writes log.liggghts into its working directory even for -h
+    with tempfile.TemporaryDirectory(prefix="drumgen-liggghts-") as scratch:
+        out = subprocess.run([binary(), "-h", "-log", "none"], capture_output=True, text=True,
+                             stdin=subprocess.DEVNULL, timeout=60, check=False, cwd=scratch)
     return parse_version(out.stdout + out.stderr)
 
 
@@ -295,6 +299,8 @@ class Execution:
     returncode: int
     wall_s: float
     log: LogState
+    #: the signal of a stop request that ended it (LIGGGHTS cannot resume: it is ended), or None
+    stopped_by: int | None = None
 
 
 def execute(deck_dir: Path, *, ranks: int = 1, total_steps: int | None = None,
@@ -311,13 +317,16 @@ def execute(deck_dir: Path, *, ranks: int = 1, total_steps: int | None = None,
     deck_dir = Path(deck_dir)
     state = LogState()
     start = time.perf_counter()
+    from drumgen.lifecycle import supervise
+
     with (
         open(deck_dir / STDOUT_FILE, "w") as keep,
         Progress(total_steps or 0, desc, enabled=progress and bool(total_steps)) as bar,
-        subprocess.Popen(cmd, cwd=deck_dir, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                         stdin=subprocess.DEVNULL, text=True, errors="replace",
-                         bufsize=1) as proc,
+        supervise.engine(cmd, cwd=deck_dir, record_dir=deck_dir, stdout=subprocess.PIPE,
+                         stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL, text=True,
+                         errors="replace", bufsize=1) as sup,
     ):
+        proc = sup.proc
         assert proc.stdout is not None
         deadline = None if timeout is None else start + timeout
         for line in proc.stdout:
@@ -329,12 +338,12 @@ def execute(deck_dir: Path, *, ranks: int = 1, total_steps: int | None = None,
                 proc.kill()
                 break
             if monitor is not None and monitor.feed(line) is not None:
-                from drumgen.watch import stop_process
-
-                stop_process(proc)
+                sup.terminate()
                 break
         rc = proc.wait()
-    return Execution(returncode=rc, wall_s=time.perf_counter() - start, log=state)
+        proc.stdout.close()
+    return Execution(returncode=rc, wall_s=time.perf_counter() - start, log=state,
+                     stopped_by=sup.stop_requested)
 
 
 def failure_message(ex: Execution, deck: Deck | None = None) -> str | None:
@@ -358,17 +367,35 @@ def failure_message(ex: Execution, deck: Deck | None = None) -> str | None:
 
 def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int = 1,
         resume: bool = False, allow_unstable_dt: bool = False, progress: bool = True,
-        templates: Path | None = None, packing: Packing | None = None) -> dict[str, Any]:
+        templates: Path | None = None, packing: Packing | None = None,
+        force: bool = False) -> dict[str, Any]:
     """Render and run the deck in the run directory ``out``; return the manifest. Raises
     :class:`EngineError` on a LIGGGHTS ERROR (after writing the manifest); a run without the
-    completion marker returns a manifest with ``completed = false``."""
-    from drumgen.physics import check_time_step
+    completion marker returns a manifest with ``completed = false``. The folder's lifecycle
+    (:mod:`drumgen.lifecycle`): locked and owned by this run, ``force`` empties a folder
+    holding another run; LIGGGHTS runs supervised, and SIGINT, SIGTERM and SIGHUP end it
+    (``completed: false``, ``interrupted``: LIGGGHTS writes no restart files, so the run
+    cannot be continued)."""
+    from drumgen.lifecycle.folder import open_run
 
     if resume:
         raise EngineError("--resume: the liggghts engine does not write restart files; start "
                           "a new run")
     binary()
     launcher(ranks)
+    with open_run(Path(out), scene, scene_path, engine=ENGINE, resume=False,
+                  force=force) as folder:
+        return _run(scene, folder.dir, scene_path=scene_path, ranks=ranks,
+                    allow_unstable_dt=allow_unstable_dt, progress=progress,
+                    templates=templates, packing=packing)
+
+
+def _run(scene: Scene, out: Path, *, scene_path: Path | None, ranks: int,
+         allow_unstable_dt: bool, progress: bool, templates: Path | None,
+         packing: Packing | None) -> dict[str, Any]:
+    from drumgen.lifecycle.stop import signal_name
+    from drumgen.physics import check_time_step
+
     if packing is None:
         from drumgen.settle import start_state
 
@@ -376,7 +403,6 @@ def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int =
     report, warning = check_time_step(scene, packing, allow_unstable=allow_unstable_dt)
     if warning:
         print(f"warning: {warning}", file=sys.stderr)
-    out = rundir.prepare(Path(out), scene, scene_path)
     deck = render(scene, out, scene_path=scene_path, templates=templates, packing=packing,
                   print_fidelity=progress)
     wall_types = [catalogue.wall_type(scene)] if scene.drum.wall == "rough" else []
@@ -406,6 +432,15 @@ def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int =
     manifest["watch"] = monitor.describe("the deck's thermo_modify lost error: a lost atom is "
                                          "an ERROR")
     failure = watched or failure_message(ex, deck)
+    if ex.stopped_by is not None and not ex.log.completed:
+        manifest["steps"] = monitor.watch.last_step or 0
+        manifest["interrupted"] = {"signal": signal_name(ex.stopped_by),
+                                   "step": manifest["steps"]}
+        rundir.record_run(manifest, from_step=0, wall_s=ex.wall_s)
+        manifest["dumps"] = [DUMP_FILE] if (out / DUMP_FILE).exists() else []
+        return rundir.finish(out, manifest, completed=False,
+                             failure=f"interrupted by {signal_name(ex.stopped_by)} (LIGGGHTS "
+                                     "runs do not resume: run the scene again with --force)")
     manifest["steps"] = ex.log.loops[-1][2] if ex.log.loops else (ex.log.step or 0)
     if watched is not None:
         manifest["steps"] = monitor.watch.last_step or manifest["steps"]
