@@ -1,0 +1,98 @@
+"""Builders for the run-lifecycle tests: a tiny scene, ``drumgen`` as a subprocess, and a
+fault injector that signals it at a chosen point of its run."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from drumgen.scene import dump_toml
+
+#: Seconds a fault test waits for a run to reach its fault point.
+WAIT_S = 300.0
+
+
+def tiny_scene(steps: int = 4000, *, count: int = 20, dump_every: int = 250,
+               checkpoint_every: int = 500, settle: bool = False, seed: int = 3) -> dict:
+    """20 spheres in a small turning drum with the paper's law: fast enough for the default
+    suite with the reference engine (~0.5 ms a step here)."""
+    contact = {"youngs": 316227.76601683796, "gamma_n": 15000.0, "gamma_s": 30000.0,
+               "mu": 0.5}
+    data: dict[str, Any] = {
+        "name": "tiny", "seed": seed, "gravity": 9.81,
+        "drum": {"radius": 0.008, "omega": -2.0, "wall": "smooth", "wall_contact": contact},
+        "grains": {"model": "spheres", "count": count, "radius_mean": 0.001,
+                   "radius_sd": 0.0001, "radius_truncate_sd": 2.0, "density": 2500.0,
+                   "shape_2d": "sphere"},
+        "contact": {"law": "paper", **contact, "normal_force_floor": "none"},
+        "run": {"dt": 2e-6, "steps": steps, "checkpoint_every": checkpoint_every,
+                "integrator": "verlet"},
+        "outputs": {"dump_every": dump_every, "observables": ["theta"]},
+    }
+    if settle:
+        data["settle"] = {"duration": 0.05, "ke_per_grain": 1e-30}
+    return data
+
+
+def write_scene(path: Path, data: dict) -> Path:
+    path.write_text(dump_toml(data))
+    return path
+
+
+def drumgen_cmd(*args: str) -> list[str]:
+    return [sys.executable, "-m", "drumgen.cli", *args]
+
+
+def run_cli(*args: str, timeout: float = WAIT_S) -> subprocess.CompletedProcess[str]:
+    """``drumgen ARGS`` in a subprocess (its own process: signals and locks are real)."""
+    return subprocess.run(drumgen_cmd(*args), capture_output=True, text=True, timeout=timeout,
+                          check=False, env=dict(os.environ))
+
+
+def start_cli(*args: str, ignore_sigint: bool = False) -> subprocess.Popen[str]:
+    """Start ``drumgen ARGS`` in its own session (as a batch job or ``cmd &`` would be);
+    ``ignore_sigint``: with SIGINT ignored, as a background job of a script starts."""
+    pre = (lambda: signal.signal(signal.SIGINT, signal.SIG_IGN)) if ignore_sigint else None
+    return subprocess.Popen(drumgen_cmd(*args), stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True,
+                            preexec_fn=pre)
+
+
+def wait_for(cond: Callable[[], bool], proc: subprocess.Popen[str], what: str,
+             timeout: float = WAIT_S, poll: float = 0.02) -> None:
+    """Wait until ``cond()``; fail if ``proc`` ends first."""
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if cond():
+            return
+        if proc.poll() is not None:
+            out, err = proc.communicate()
+            raise AssertionError(f"drumgen ended before {what} (rc {proc.returncode}): {err}")
+        time.sleep(poll)
+    raise AssertionError(f"timed out waiting for {what}")
+
+
+def last_step(dump: Path) -> int:
+    """The step of the last frame header of a dump (-1: none yet)."""
+    from drumgen.lifecycle.folder import last_frame_step
+
+    if not dump.is_file():
+        return -1
+    got = last_frame_step(dump)
+    return -1 if got is None else got
+
+
+def manifest(out: Path) -> dict:
+    return json.loads((out / "manifest.json").read_text())
+
+
+def signal_to(proc: subprocess.Popen[str], sig: int) -> None:
+    """Signal drumgen only (not its engine's group): the lifecycle must pass it on."""
+    os.kill(proc.pid, sig)
