@@ -73,7 +73,7 @@ def wait_for(cond: Callable[[], bool], proc: subprocess.Popen[str], what: str,
         if cond():
             return
         if proc.poll() is not None:
-            out, err = proc.communicate()
+            _out, err = proc.communicate()
             raise AssertionError(f"drumgen ended before {what} (rc {proc.returncode}): {err}")
         time.sleep(poll)
     raise AssertionError(f"timed out waiting for {what}")

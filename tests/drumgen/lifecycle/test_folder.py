@@ -30,7 +30,8 @@ def _refused(capsys: pytest.CaptureFixture[str], argv: list[str], folder: Path,
     assert main(argv) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1, err
-    assert err[0].startswith("error:") and needle in err[0], err
+    assert err[0].startswith("error:"), err
+    assert needle in err[0], err
     assert (_snapshot(folder) if folder.exists() else None) == before
 
 
