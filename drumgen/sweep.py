@@ -190,8 +190,13 @@ def _collect(sweep_dir: Path) -> int:
     if lin.get("status") == "ok":
         msg += (f"; log-linear: {lin['slope_deg_per_decade']:.3g} +- "
                 f"{lin['slope_deg_per_decade_err']:.2g} deg per decade of |Omega|")
-    print(f"{sweep_dir}: {SWEEP_CSV} ({len(table)} points, {n_ok} with a steady Theta), "
-          f"{FIT_JSON}: {msg}")
+    left = fit.get("left_out_not_stationary", [])
+    out = (f"{sweep_dir}: {SWEEP_CSV} ({len(table)} points, {n_ok} stationary ones fitted), "
+           f"{FIT_JSON}: {msg}")
+    if left:
+        out += "; not stationary, left out: " + "; ".join(
+            f"{p['point']} ({p['reason']})" for p in left)
+    print(out)
     return 0
 
 

@@ -14,15 +14,19 @@ Writes (each to a temporary name moved into place):
   ``omega_rad_per_s``, the varied values (``vary_<key>``), the steady Θ of
   :func:`drumgen.observables.steady.theta_vs_omega` (``theta_mean_deg``, ``theta_se_deg``,
   ``theta_ci_low_deg``, ``theta_ci_high_deg``, ``n_samples``, ``n_blocks``,
-  ``block_lag1_corr``, ``steady_from_s``), the simulated time and drum turns, the steady means
+  ``block_lag1_corr``, ``steady_from_s``, and the stationarity decision of
+  :mod:`drumgen.observables.stationarity`: ``stationary``, ``stationarity_reason``,
+  ``equilibrated_from_s``, ``statistical_inefficiency``, ``n_effective``, ``turns_kept``,
+  ``block_lag1_bound``), the simulated time and drum turns, the steady means
   of the surface speed and the S-shape measure, the mean number of convection cells, the
   intermittency (CV of v̄) and avalanche statistics (from each point's ``summary.json``), and
   the run cost (``particles``, ``steps``, ``wall_s``, ``particle_steps_per_s``);
 * ``DIR/fit.json``: :func:`drumgen.observables.steady.fit_power_law` of Θ − Θ_c = A |Ω|^m over
-  the points with a steady Θ (``status`` ``ok``, ``underdetermined`` with fewer than 4 points
-  or 3 distinct |Ω|, ``failed``, or ``at_bound``), with
+  the points with a stationary steady Θ (``status`` ``ok``, ``underdetermined`` with fewer
+  than 4 points or 3 distinct |Ω|, ``failed``, or ``at_bound``), with
   :func:`drumgen.observables.steady.fit_log_linear` of Θ = a + b log₁₀|Ω| (the power law's
-  m → 0 limit) under ``log_linear``, plus the points used and the steady rule;
+  m → 0 limit) under ``log_linear``, plus the points used, those left out as not stationary
+  (``left_out_not_stationary``, each with its reason) and the steady rule;
 * ``DIR/theta_omega.png`` (Θ against |Ω| with 95 % intervals and the fit),
   ``DIR/sweep_summary.png`` (Θ, intermittency, cells and S-shape against the Froude number)
   and ``DIR/theta_series.png`` (every point's Θ(t) against drum turns, with the part its
@@ -43,6 +47,7 @@ import pandas as pd
 from drumgen import sweep_plan
 from drumgen.errors import DrumgenError
 from drumgen.json_ready import json_ready
+from drumgen.observables.steady import STATIONARITY_COLS
 
 SWEEP_CSV = "sweep.csv"
 FIT_JSON = "fit.json"
@@ -176,7 +181,7 @@ def _point_row(pt: dict[str, Any], observe: bool) -> tuple[dict[str, Any], pd.Da
 
 
 THETA_COLS = ["theta_mean_deg", "theta_se_deg", "theta_ci_low_deg", "theta_ci_high_deg",
-              "n_samples", "n_blocks", "block_lag1_corr", "steady_from_s"]
+              "n_samples", "n_blocks", "block_lag1_corr", "steady_from_s", *STATIONARITY_COLS]
 
 
 def collect(
@@ -219,8 +224,12 @@ def collect(
         table = table[head].merge(theta, on="point", how="left")
         table = pd.concat([table, pd.DataFrame(rows)[rest]], axis=1)
     fit = dict(fit)
-    used = table.loc[np.isfinite(pd.to_numeric(table["theta_mean_deg"], errors="coerce")),
-                     "point"].tolist()
+    finite = np.isfinite(pd.to_numeric(table["theta_mean_deg"], errors="coerce"))
+    stationary = table["stationary"].astype("boolean").fillna(False).to_numpy(bool)
+    used = table.loc[finite & stationary, "point"].tolist()
+    fit["left_out_not_stationary"] = [
+        {"point": r["point"], "reason": r["stationarity_reason"]}
+        for r in table[finite & ~stationary].to_dict("records")]
     fit.update(points_used=used, n_points_total=len(table), model="Theta = Theta_c + A |Omega|^m",
                omega_unit="rad/s", theta_unit="deg", steady_rule=STEADY_RULE)
     with atomic_path(sweep_dir / SWEEP_CSV) as tmp:
@@ -301,6 +310,9 @@ def series_panels(long: pd.DataFrame, table: pd.DataFrame) -> list[dict[str, Any
             "theta_mean_deg": col("theta_mean_deg"),
             "theta_ci_low_deg": col("theta_ci_low_deg"),
             "theta_ci_high_deg": col("theta_ci_high_deg"),
+            "stationarity_reason": (str(row["stationarity_reason"])
+                                    if "stationarity_reason" in row
+                                    and isinstance(row["stationarity_reason"], str) else ""),
         })
     panels.sort(key=lambda p: (p["omega_rad_per_s"], p["point"]))
     return panels
@@ -332,7 +344,9 @@ def plot_series(panels: list[dict[str, Any]], path: str) -> None:
         fr = f"Fr {p['froude']:.2g}" if math.isfinite(p["froude"]) else p["point"]
         mean = (f": Θ = {p['theta_mean_deg']:.2f}° [{p['theta_ci_low_deg']:.2f}, "
                 f"{p['theta_ci_high_deg']:.2f}]" if math.isfinite(p["theta_mean_deg"]) else "")
-        ax.set_title(f"{fr}{mean}", fontsize=8, loc="left")
+        flag = p.get("stationarity_reason", "")
+        flag = "" if flag in ("", "stationary") else f" (not stationary: {flag})"
+        ax.set_title(f"{fr}{mean}{flag}", fontsize=8, loc="left")
         ax.set_ylabel("Θ (deg)")
     for ax in axes.flat[len(panels):]:
         ax.set_visible(False)

@@ -161,8 +161,15 @@ def plot_theta_omega(table: pd.DataFrame, fit: dict[str, Any], path: str) -> Non
     # the curves' |Ω| on the log panel: the points' range and a margin
     w_log = (np.geomspace(positive.min() / 1.2, positive.max() * 1.2, 200) if positive.size
              else None)
+    steady = (table["stationary"].astype("boolean").fillna(False).to_numpy(bool)
+              if "stationary" in table else np.ones(w.size, bool))
     for ax in (ax_lin, ax_log):
-        ax.errorbar(w, th, yerr=[np.nan_to_num(lo), np.nan_to_num(hi)], fmt="o", capsize=3)
+        for sel, style in ((steady, {"fmt": "o", "color": "C0"}),
+                           (~steady, {"fmt": "o", "mfc": "white", "color": "C0",
+                                      "label": "not stationary (left out of the fits)"})):
+            if sel.any():
+                ax.errorbar(w[sel], th[sel], yerr=[np.nan_to_num(lo[sel]), np.nan_to_num(hi[sel])],
+                            capsize=3, **style)
     if fit.get("status") == "ok" and finite:
         label = (f"Θ_c = {fit['theta_c_deg']:.3g} ± {fit['theta_c_deg_err']:.2g}°, "
                  f"m = {fit['m']:.3g} ± {fit['m_err']:.2g}")

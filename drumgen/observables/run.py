@@ -38,7 +38,8 @@ import pandas as pd
 from drumgen.json_ready import json_ready
 from drumgen.observables import NAMES, REQUIRED_COLUMNS, compute
 from drumgen.observables.base import Context, DrumgenError, check_columns
-from drumgen.observables.steady import steady_mean
+from drumgen.observables.stationarity import METHOD as STATIONARITY_METHOD
+from drumgen.observables.steady import STATIONARITY_COLS, steady_mean
 
 OBSERVABLES_CSV = "observables.csv"
 SUMMARY_JSON = "summary.json"
@@ -276,9 +277,10 @@ def observe_run(
     for c in table.columns:
         if c in ("step", "time_s") or not pd.api.types.is_numeric_dtype(table[c]):
             continue
-        st = steady_mean(t, table[c].to_numpy(float))
+        st = steady_mean(t, table[c].to_numpy(float), omega_rad_per_s=scene.drum.omega)
         steady[c] = {k: st[k] for k in ("mean", "se", "ci_low", "ci_high", "n_samples",
-                                         "n_blocks", "block_lag1_corr", "steady_from_s")}
+                                         "n_blocks", "block_lag1_corr", "steady_from_s",
+                                         *STATIONARITY_COLS)}
     summary = {
         "run_dir": str(run_dir),
         "engine": manifest.get("engine"),
@@ -299,6 +301,7 @@ def observe_run(
         "steady": steady,
         "steady_rule": "first quarter of the recorded time span discarded; 8 blocks, "
                        "Student-t 95 % interval",
+        "stationarity_rule": STATIONARITY_METHOD,
         "results": summaries,
         "files": [*files, SUMMARY_JSON],
     }

@@ -10,8 +10,9 @@ Block averaging (:func:`block_average`): the steady samples are cut into ``n_blo
 the mean of all kept samples, its standard error s_b/√n_b from the block means' standard
 deviation s_b, and the confidence interval mean ± t_{(1+c)/2, n_b−1} · SE (Student t,
 default c = 0.95). Blocks must be longer than the correlation time: the lag-1
-autocorrelation of the block means is reported (``block_lag1_corr``; above ≈ 0.3 the interval
-is too narrow and the run too short).
+autocorrelation of the block means is reported (``block_lag1_corr``), and every steady mean
+carries the stationarity decision of :mod:`drumgen.observables.stationarity` (equilibration
+detection, effective samples, the block means' correlation against its 95 % bound).
 
 Fit (:func:`fit_power_law`): scipy.optimize.curve_fit of Θ = Θ_c + A |Ω|^m, weighted by the
 standard errors when all are finite and positive (``absolute_sigma=True``: parameter errors
@@ -42,6 +43,7 @@ from scipy import stats
 from scipy.optimize import curve_fit
 
 from drumgen.observables.base import DrumgenError
+from drumgen.observables.stationarity import assess
 
 #: Default spin-up: the first quarter of the recorded time span is discarded.
 SPINUP_FRACTION = 0.25
@@ -109,12 +111,21 @@ def steady_mean(
     spinup_s: float | None = None,
     n_blocks: int = N_BLOCKS,
     confidence: float = 0.95,
-) -> dict[str, float]:
-    """:func:`block_average` of ``values`` after :func:`steady_slice`; adds ``steady_from_s``."""
+    omega_rad_per_s: float = 0.0,
+) -> dict[str, Any]:
+    """:func:`block_average` of ``values`` after :func:`steady_slice`; adds ``steady_from_s``
+    and the stationarity decision (:func:`drumgen.observables.stationarity.assess`:
+    ``stationary``, ``stationarity_reason``, ``equilibrated_from_s``,
+    ``statistical_inefficiency``, ``n_effective``, ``turns_kept`` with the drum's
+    ``omega_rad_per_s``, ``block_lag1_bound``)."""
     t = np.asarray(time_s, dtype=float)
+    x = np.asarray(values, dtype=float)
     sl = steady_slice(t, spinup_fraction=spinup_fraction, spinup_s=spinup_s)
-    out = block_average(np.asarray(values, dtype=float)[sl], n_blocks, confidence)
+    out: dict[str, Any] = dict(block_average(x[sl], n_blocks, confidence))
     out["steady_from_s"] = float(t[sl][0]) if t[sl].size else math.nan
+    out.update(assess(t, x, steady_from_s=out["steady_from_s"],
+                      block_lag1_corr=out["block_lag1_corr"], n_blocks=out["n_blocks"],
+                      omega_rad_per_s=omega_rad_per_s).as_dict())
     return out
 
 
@@ -285,6 +296,11 @@ def _on_bound(popt: np.ndarray) -> list[tuple[str, float]]:
             if np.isfinite(bound) and abs(value - bound) <= 1e-9 * max(abs(bound), 1.0)]
 
 
+#: The stationarity columns of :func:`theta_vs_omega`'s table (and so of ``sweep.csv``).
+STATIONARITY_COLS = ("stationary", "stationarity_reason", "equilibrated_from_s",
+                     "statistical_inefficiency", "n_effective", "turns_kept",
+                     "block_lag1_bound")
+
 RunSeries = tuple[float, Sequence[float] | np.ndarray, Sequence[float] | np.ndarray]
 
 
@@ -302,8 +318,9 @@ def theta_vs_omega(
     ``(omega, time_s, theta_deg)`` or mappings with those keys (and optional ``run``).
     Returns (table, fit): one row per run with ``run``, ``omega_rad_per_s``,
     ``theta_mean_deg``, ``theta_se_deg``, ``theta_ci_low_deg``, ``theta_ci_high_deg``,
-    ``n_samples``, ``n_blocks``, ``block_lag1_corr``, ``steady_from_s``, sorted by |Ω|; and
-    :func:`fit_theta_omega`'s dict."""
+    ``n_samples``, ``n_blocks``, ``block_lag1_corr``, ``steady_from_s`` and the
+    :data:`STATIONARITY_COLS`, sorted by |Ω|; and :func:`fit_theta_omega`'s dict over the
+    stationary runs only, with ``left_out_not_stationary`` (each other run and its reason)."""
     series: list[tuple[str, float, np.ndarray, np.ndarray]] = []
     if isinstance(runs, pd.DataFrame):
         need = {"omega_rad_per_s", "time_s", "theta_deg"}
@@ -327,22 +344,29 @@ def theta_vs_omega(
     rows = []
     for name, om, t, th in series:
         st = steady_mean(t, th, spinup_fraction=spinup_fraction, spinup_s=spinup_s,
-                         n_blocks=n_blocks)
+                         n_blocks=n_blocks, omega_rad_per_s=om)
         rows.append({
             "run": name, "omega_rad_per_s": om, "theta_mean_deg": st["mean"],
             "theta_se_deg": st["se"], "theta_ci_low_deg": st["ci_low"],
             "theta_ci_high_deg": st["ci_high"], "n_samples": st["n_samples"],
             "n_blocks": st["n_blocks"], "block_lag1_corr": st["block_lag1_corr"],
             "steady_from_s": st["steady_from_s"],
+            **{k: st[k] for k in STATIONARITY_COLS},
         })
     cols = ["run", "omega_rad_per_s", "theta_mean_deg", "theta_se_deg", "theta_ci_low_deg",
-            "theta_ci_high_deg", "n_samples", "n_blocks", "block_lag1_corr", "steady_from_s"]
+            "theta_ci_high_deg", "n_samples", "n_blocks", "block_lag1_corr", "steady_from_s",
+            *STATIONARITY_COLS]
     table = pd.DataFrame(rows, columns=cols)
     if len(table):
         table = table.iloc[np.argsort(np.abs(table["omega_rad_per_s"].to_numpy()),
                                       kind="stable")].reset_index(drop=True)
-    return table, fit_theta_omega(table["omega_rad_per_s"], table["theta_mean_deg"],
-                                  table["theta_se_deg"])
+    fit_rows = table[table["stationary"].astype(bool)] if len(table) else table
+    fit = dict(fit_theta_omega(fit_rows["omega_rad_per_s"], fit_rows["theta_mean_deg"],
+                               fit_rows["theta_se_deg"]))
+    fit["left_out_not_stationary"] = [
+        {"run": r["run"], "reason": r["stationarity_reason"]}
+        for r in table.to_dict("records") if not r["stationary"]]
+    return table, fit
 
 
 def runs_from_dirs(run_dirs: Iterable[str | Path]) -> pd.DataFrame:

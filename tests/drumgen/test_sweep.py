@@ -100,9 +100,13 @@ def test_reduced_sweep_end_to_end(swept) -> None:  # type: ignore[no-untyped-def
     np.testing.assert_allclose(table["froude"], FROUDE, rtol=1e-14)  # float64 round-off
     np.testing.assert_allclose(table["vary_froude"], FROUDE, rtol=0)
     fit = json.loads((out / "fit.json").read_text())
-    # 3 points cannot fix 3 parameters with an error: the table is written, the fit is marked
+    # points of 0.05 s are too short to call steady: each is flagged and left out of the fit,
+    # which is then underdetermined (the table is still written)
+    assert not table["stationary"].any()
+    assert all(r.startswith("too short to decide") for r in table["stationarity_reason"])
+    assert [p["point"] for p in fit["left_out_not_stationary"]] == table["point"].tolist()
     assert fit["status"] == "underdetermined"
-    assert fit["n_points"] == 3
+    assert fit["n_points"] == 0
     assert fit["m"] is None
     assert (out / "theta_omega.png").stat().st_size > 1000
     print(f"reduced sweep: {wall:.1f} s wall")
@@ -135,7 +139,9 @@ def test_collect_cli_forms(swept, capsys) -> None:  # type: ignore[no-untyped-de
     before = (out / "sweep.csv").read_text()
     capsys.readouterr()
     assert main(["sweep", "collect", "--out", str(out)]) == 0
-    assert "sweep.csv (3 points, 3 with a steady Theta)" in capsys.readouterr().out
+    printed = capsys.readouterr().out
+    assert "sweep.csv (3 points, 0 stationary ones fitted)" in printed
+    assert "not stationary, left out: p00" in printed
     assert (out / "sweep.csv").read_text() == before
     # `drumgen sweep collect DIR`: the folder as a second positional (args.dir) once the CLI
     # has it (until then the parser accepts --out DIR only)

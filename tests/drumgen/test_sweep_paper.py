@@ -70,7 +70,7 @@ def _fit_resolution(ref: dict, table: pd.DataFrame) -> tuple[float, float]:  # t
     by less than the noise δχ² of evaluating it, so each |Δp_k| ≤ σ_k √δχ² (unweighted:
     σ_k √(δχ²/s²)), and two machines' optima differ by at most twice that. δχ² from the residuals:
     δ(r_i²) = 2 |r_i| δr_i with δr_i = RESIDUAL_ULPS u |θ_i| / se_i (se_i = 1 unweighted)."""
-    done = table[table["status"] == "done"]
+    done = table[(table["status"] == "done") & table["stationary"].astype(bool)]
     w = np.abs(done["omega_rad_per_s"].to_numpy(float))
     th = done["theta_mean_deg"].to_numpy(float)
     se = done["theta_se_deg"].to_numpy(float) if ref["weighted"] else np.ones_like(th)
