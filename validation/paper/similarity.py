@@ -4,6 +4,8 @@
     python validation/paper/similarity.py plan  [NAME ... | --experiment E]   # the --vary lines
     python validation/paper/similarity.py run   [NAME ... | --experiment E] [--jobs J]
     python validation/paper/similarity.py status
+    python validation/paper/similarity.py commit                  # finished runs' small files
+    python validation/paper/similarity.py table                   # similarity/runs.csv
 
 Each labelled run is a one-point ``drumgen sweep`` (LAMMPS, one rank) in
 ``$DRUMGEN_PAPER_RUNS/similarity/<name>`` (default ``~/drumgen-paper-runs``): created on the
@@ -12,6 +14,12 @@ first ``run``, resumed by every later one (``drumgen sweep --resume``), then col
 study file. A run's folder, once created, holds its own plan (``sweep.json``): the study file
 only decides which folders exist, so editing a run's entry after it started changes nothing
 for it (remove its folder to start it again).
+
+``commit`` copies each finished run's small files (no dumps: the sweep's table and plan, the
+point's observables, summary, manifest, scene, avalanches and figures, and the wall-slip table
+of ``wall_slip.py``) into ``validation/paper/similarity/runs/<name>/``; ``table`` builds
+``validation/paper/similarity/runs.csv`` from those committed files alone, one row per
+committed run (:data:`TABLE_COLUMNS`).
 
 Damping scaled with Omega (``scale = "all"``): gamma_N and gamma_S of the grains and of the
 wall are multiplied by Omega_ref / |Omega| = sqrt(ref_froude / froude) (the same drum), which
@@ -22,8 +30,10 @@ the reference Froude number with the scene's gammas. ``scale = "shear"`` scales 
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import os
+import shutil
 import subprocess
 import sys
 import tomllib
@@ -35,6 +45,22 @@ from typing import Any
 HERE = Path(__file__).resolve().parent
 STUDY = HERE / "similarity" / "study.toml"
 SCENES = HERE / "similarity" / "scenes"
+COMMITTED = HERE / "similarity" / "runs"
+TABLE = HERE / "similarity" / "runs.csv"
+#: A committed run's top-level files and its point's files (what `drumgen sweep collect`
+#: needs to rebuild sweep.csv, the events, and the figures drawn from the dumps).
+RUN_FILES = ("sweep.csv", "fit.json", "sweep.json", "theta_series.png", "wall_slip.csv")
+POINT_FILES = ("observables.csv", "summary.json", "manifest.json", "scene.toml",
+               "avalanches.csv", "snapshot.png", "traces.png", "spacetime.png",
+               "theta_speed.png", "series.png")
+#: The columns of runs.csv: the run, what it simulates (Froude number, signed Omega, the rate
+#: groups from |Omega|, the grain-grain gammas and R_drum), the steady angle with its 95 %
+#: interval and stationarity, the steady sliding fraction, the wall-slip ratios, and the
+#: committed file the figures come from.
+TABLE_COLUMNS = ("name", "experiment", "fr", "omega", "pi_s", "pi_n", "gamma_s", "gamma_n",
+                 "mu", "normal_force_floor", "wall", "turns", "theta_deg", "ci_low",
+                 "ci_high", "stationary", "stationarity_reason", "sliding_fraction",
+                 "shell_turn_ratio", "bed_turn_ratio", "source", "what")
 SCALES = ("none", "all", "shear")
 GAMMA_KEYS = {"all": ("contact.gamma_n", "contact.gamma_s",
                       "drum.wall_contact.gamma_n", "drum.wall_contact.gamma_s"),
@@ -128,6 +154,97 @@ def run_one(run: LabelledRun, ref_froude: float) -> int:
     return rc
 
 
+def commit_run(run: LabelledRun) -> bool:
+    """Copy a finished run's small files into ``COMMITTED/<name>`` (after its wall-slip table
+    is written there); False if the run has no finished point."""
+    src = runs_root() / run.name
+    plan_file = src / "sweep.json"
+    if not plan_file.is_file():
+        return False
+    plan = json.loads(plan_file.read_text())
+    (point,) = plan["points"]
+    pdir = src / point["dir"]
+    if not (pdir / "summary.json").is_file():
+        return False
+    dest = COMMITTED / run.name
+    keep = dest / "wall_slip.csv"
+    kept = keep.read_bytes() if keep.is_file() else None
+    if dest.exists():
+        shutil.rmtree(dest)
+    (dest / "points" / point["name"]).mkdir(parents=True)
+    if kept is not None:  # a row wall_slip.py keeps where the dumps are gone
+        keep.write_bytes(kept)
+    subprocess.check_call([sys.executable, str(HERE / "wall_slip.py"), str(src), str(dest)],
+                          stdout=subprocess.DEVNULL)
+    for name in RUN_FILES:
+        if (src / name).is_file():
+            shutil.copy2(src / name, dest / name)
+    for name in POINT_FILES:
+        if (pdir / name).is_file():
+            shutil.copy2(pdir / name, dest / "points" / point["name"] / name)
+    return True
+
+
+def _steady(summary: dict[str, Any], column: str, key: str = "mean") -> float:
+    value = summary.get("steady", {}).get(column, {}).get(key)
+    return math.nan if value is None else float(value)
+
+
+def table_rows(runs: list[LabelledRun]) -> list[dict[str, Any]]:
+    """One row per committed run (:data:`TABLE_COLUMNS`), from ``COMMITTED`` alone."""
+    import pandas as pd
+
+    from drumgen.rate_groups import pi_group
+    from drumgen.scene import load_scene
+
+    rows = []
+    for run in runs:
+        dest = COMMITTED / run.name
+        if not (dest / "sweep.csv").is_file():
+            continue
+        sweep = pd.read_csv(dest / "sweep.csv").iloc[0]
+        (pdir,) = sorted((dest / "points").iterdir())
+        scene = load_scene(pdir / "scene.toml")
+        summary = json.loads((pdir / "summary.json").read_text())
+        slip = pd.read_csv(dest / "wall_slip.csv") if (dest / "wall_slip.csv").is_file() \
+            else pd.DataFrame()
+        slip_row = slip.iloc[0] if len(slip) else {}
+        c, d = scene.contact, scene.drum
+        wall = d.wall if d.wall != "rough" else (
+            f"rough (spheres r {d.wall_sphere_radius * 1e3:g} mm, {d.ring_spacing * 1e3:g} mm "
+            "apart)")
+        rows.append({
+            "name": run.name, "experiment": run.experiment,
+            "fr": float(sweep["froude"]), "omega": d.omega,
+            "pi_s": pi_group(c.gamma_s, d.omega, d.radius, scene.gravity),
+            "pi_n": pi_group(c.gamma_n, d.omega, d.radius, scene.gravity),
+            "gamma_s": c.gamma_s, "gamma_n": c.gamma_n, "mu": c.mu,
+            "normal_force_floor": c.normal_force_floor, "wall": wall,
+            "turns": float(sweep["revolutions"]),
+            "theta_deg": float(sweep["theta_mean_deg"]),
+            "ci_low": float(sweep["theta_ci_low_deg"]),
+            "ci_high": float(sweep["theta_ci_high_deg"]),
+            "stationary": bool(sweep["stationary"]),
+            "stationarity_reason": str(sweep["stationarity_reason"]),
+            "sliding_fraction": _steady(summary, "sliding_fraction"),
+            "shell_turn_ratio": float(slip_row.get("shell_turn_ratio", math.nan)),
+            "bed_turn_ratio": float(slip_row.get("bed_turn_ratio", math.nan)),
+            "source": str((dest / "sweep.csv").relative_to(HERE)),
+            "what": run.what,
+        })
+    return rows
+
+
+def write_table(runs: list[LabelledRun], path: Path = TABLE) -> int:
+    """Write :func:`table_rows` to ``path`` (CSV, 10 significant digits); the row count."""
+    import pandas as pd
+
+    rows = table_rows(runs)
+    pd.DataFrame(rows, columns=list(TABLE_COLUMNS)).to_csv(path, index=False,
+                                                            float_format="%.10g")
+    return len(rows)
+
+
 def select(runs: list[LabelledRun], names: list[str], experiment: str | None) -> list[LabelledRun]:
     known = {r.name for r in runs}
     bad = [n for n in names if n not in known]
@@ -139,7 +256,7 @@ def select(runs: list[LabelledRun], names: list[str], experiment: str | None) ->
 
 def main(argv: list[str]) -> int:
     ap = argparse.ArgumentParser(prog="similarity.py", description=__doc__.splitlines()[0])
-    ap.add_argument("verb", choices=("plan", "run", "status"))
+    ap.add_argument("verb", choices=("plan", "run", "status", "commit", "table"))
     ap.add_argument("names", nargs="*")
     ap.add_argument("--experiment", default=None)
     ap.add_argument("--jobs", type=int, default=2)
@@ -149,6 +266,13 @@ def main(argv: list[str]) -> int:
     if args.verb == "plan":
         for r in chosen:
             print(f"{r.name}: --vary {vary_spec(r, ref)}")
+        return 0
+    if args.verb == "commit":
+        done = [r.name for r in chosen if commit_run(r)]
+        print(f"{COMMITTED}: {len(done)} runs committed ({', '.join(done) or 'none'})")
+        return 0
+    if args.verb == "table":
+        print(f"{TABLE}: {write_table(runs)} runs")
         return 0
     if args.verb == "status":
         for r in chosen:
