@@ -7,4 +7,6 @@ Library first: every CLI verb is a call here.
 >>> scene = load_scene("s.toml")                     # doctest: +SKIP
 """
 
-__version__ = "0.1.0"
+from drumgen.core.version import __version__
+
+__all__ = ["__version__"]

@@ -11,7 +11,7 @@ import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
-from drumgen.errors import DrumgenError
+from drumgen.core.errors import DrumgenError
 
 PRESETS = ("small", "poeschel1995-spheres", "poeschel1995-clumps")
 
@@ -35,10 +35,10 @@ def _fail(message: str) -> int:
 
 
 def cmd_scene_new(args: argparse.Namespace) -> int:
-    from drumgen.presets import preset_text
+    from drumgen.scene.presets import preset_text
 
     text = preset_text(args.preset)
-    from drumgen.atomic import write_text
+    from drumgen.core.atomic import write_text
 
     write_text(Path(args.out), text)
     print(f"wrote {args.out} (preset {args.preset})")
@@ -69,8 +69,8 @@ def cmd_scene_explain(args: argparse.Namespace) -> int:
 
 
 def cmd_settle(args: argparse.Namespace) -> int:
+    from drumgen.engines.settle import settle
     from drumgen.scene import load_scene
-    from drumgen.settle import settle
 
     scene = load_scene(args.scene)
     path = settle(scene, scene_path=Path(args.scene), out=Path(args.out) if args.out else None,
@@ -132,7 +132,7 @@ def cmd_observe(args: argparse.Namespace) -> int:
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
-    from drumgen.compare import run_compare
+    from drumgen.crossval.compare import run_compare
 
     ok = run_compare(Path(args.scene), [e.strip() for e in args.engines.split(",") if e.strip()],
                      Path(args.out), tiers=args.tiers)
@@ -164,7 +164,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="drumgen", description=__doc__.splitlines()[0])
-    from drumgen import __version__
+    from drumgen.core.version import __version__
 
     p.add_argument("--version", action="version", version=f"drumgen {__version__}")
     sub = p.add_subparsers(dest="verb", required=True, parser_class=_Parser)

@@ -9,15 +9,15 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from drumgen.atomic import write_text
+from drumgen.core.atomic import write_text
 from drumgen.explain import explain_text
-from drumgen.presets import preset_text
 from drumgen.scene import load_scene
+from drumgen.scene.presets import preset_text
 
 
 def run_demo(out: Path, *, engines: str = "reference,lammps,liggghts") -> int:
     """Run the demo into ``out``; returns the exit code of the comparison (0 = all passed)."""
-    from drumgen.compare import run_compare
+    from drumgen.crossval.compare import run_compare
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)

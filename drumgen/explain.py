@@ -6,8 +6,8 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from drumgen import derived, physics
-from drumgen.scene import Scene
+from drumgen.model import effects as physics
+from drumgen.scene import Scene, derived
 
 
 def _row(label: str, value: str, note: str = "") -> str:
@@ -76,7 +76,7 @@ def _regime_name(fr: float) -> str:
 
 
 def _dt_block(scene: Scene, packing_path: str | Path | None) -> str:
-    from drumgen.settle import cached_settled
+    from drumgen.engines.settle import cached_settled
 
     packing = None
     source = "a dense hexagonal model bed of the smallest grains (no settled packing yet)"
@@ -86,7 +86,7 @@ def _dt_block(scene: Scene, packing_path: str | Path | None) -> str:
     if packing_path is None:
         packing = physics.reference_bed(scene)
     else:
-        from drumgen.packing import Packing, wall_type
+        from drumgen.model.packing import Packing, wall_type
 
         wt = wall_type(scene)
         packing = Packing.read(packing_path, [wt] if wt else [])

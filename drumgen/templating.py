@@ -20,7 +20,7 @@ from pathlib import Path
 
 import jinja2
 
-from drumgen.errors import DrumgenError
+from drumgen.core.errors import DrumgenError
 
 _WORD = re.compile(r"^[A-Za-z0-9_.-]{1,128}$")
 

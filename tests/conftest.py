@@ -8,8 +8,8 @@ from pathlib import Path
 
 import pytest
 
-from drumgen.presets import preset_text
 from drumgen.scene import dump_toml
+from drumgen.scene.presets import preset_text
 
 
 @pytest.fixture

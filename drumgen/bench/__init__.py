@@ -11,7 +11,7 @@ import importlib
 import json
 from pathlib import Path
 
-from drumgen.errors import NotBuiltError
+from drumgen.core.errors import NotBuiltError
 
 BENCHES = {
     "throughput": "drumgen.bench.throughput",

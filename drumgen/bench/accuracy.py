@@ -34,13 +34,13 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from drumgen.atomic import write_json
 from drumgen.bench import accuracy_cases as cases
 from drumgen.bench import accuracy_drum as drum
 from drumgen.bench.accuracy_cost import measure_costs
 from drumgen.bench.accuracy_findings import fit_all, run_checks, summary_info
 from drumgen.bench.accuracy_report import UNITS, plot, summary_markdown, write_table
-from drumgen.errors import DrumgenError
+from drumgen.core.atomic import write_json
+from drumgen.core.errors import DrumgenError
 
 MEASURES = ("impact_position", "impact_extrema", "restitution", "drum_window", "energy_balance")
 METHODS = cases.METHODS
@@ -144,7 +144,7 @@ def _estimate(steps: int, particles: int, lammps: bool) -> float:
 
 
 def _run_jobs(jobs: list[dict[str, Any]], workers: int, progress: bool) -> dict[int, Any]:
-    from drumgen.progress import Progress
+    from drumgen.core.progress import Progress
 
     total = sum(j["est"] for j in jobs)
     scale = 1000.0 / total if total > 0 else 1.0
@@ -196,7 +196,7 @@ def _row(*, method: str, measure: str, case: str, dt: float, dt_crit: float, t_c
     return row
 
 
-#: Status of a LAMMPS run that drumgen's runtime watch (:mod:`drumgen.watch`) stopped: the
+#: Status of a LAMMPS run that drumgen's runtime watch (:mod:`drumgen.engines.watch`) stopped: the
 #: product refuses that step (e.g. an energy gain at the stability limit), an outcome of the
 #: study rather than a failure of it.
 WATCH_STOPPED = "stopped by watch"
@@ -223,7 +223,7 @@ def _impact_jobs(cfg: StudyConfig, case: cases.ImpactCase, dense: bool, work: Pa
 
 def run_study(out: Path, cfg: StudyConfig, *, progress: bool = True) -> dict[str, Any]:
     """Run the study of ``cfg`` and write its outputs into ``out``; returns the result dict."""
-    from drumgen import __version__
+    from drumgen.core.version import __version__
 
     t_start = time.perf_counter()
     out = Path(out)
@@ -394,7 +394,7 @@ def _study(out: Path, work: Path, cfg: StudyConfig, progress: bool, t_start: flo
     plot(table, [m for m in MEASURES if m in meas and (m in set(table["measure"]))], figure,
          fits)
     summary = out / SUMMARY_FILE
-    from drumgen.atomic import write_text
+    from drumgen.core.atomic import write_text
 
     info["runtime_s"] = time.perf_counter() - t_start
     write_text(summary, summary_markdown(info, table, fits, [m for m in MEASURES if m in meas

@@ -4,7 +4,7 @@ Parameter set (declared, the test set of ``tests/reference_impl/test_collisions.
 ρ = 2500 kg/m³, sphere mass m = 4/3 π R³ ρ, m_eff = m/2, the paper's law with Y = 1e4 N/m^{3/2}
 (the literal SI reading), impact speed v = 0.1 m/s (relative). Without damping
 (``impact``): δ_max = (5 m_eff v²/(4Y))^{2/5} = 3.36e-5 m and t_c = c δ_max / v = 0.989 ms with
-c = 2√π Γ(7/5)/Γ(9/10) (:data:`drumgen.derived.HERTZ_TC_CONSTANT`). With damping
+c = 2√π Γ(7/5)/Γ(9/10) (:data:`drumgen.scene.derived.HERTZ_TC_CONSTANT`). With damping
 (``restitution``): γ_N = 1.5e3 1/s and the normal force floored at zero, which gives
 e = 0.494 at 0.1 m/s (0.2 < e < 0.9), against ``solve_ivp`` (DOP853, rtol 1e-12) of
 m_eff ξ'' = −max(Y ξ^{3/2} + γ_N m_eff ξ', 0).
@@ -14,7 +14,7 @@ contact starts; every run therefore holds ``phases`` independent pairs (far apar
 contacts start at fractions k/phases of a step after ``free_steps`` steps of free flight, and the
 errors are RMS over the pairs (min and max are kept too).
 
-Rates for dt_crit (:func:`drumgen.physics.stability_interval` over the case's own rates): the
+Rates for dt_crit (:func:`drumgen.model.effects.stability_interval` over the case's own rates): the
 contact's largest angular frequency ω = √(k(δ_max)/m_eff) with the tangent stiffness
 k = 3/2 Y δ_max^{1/2}, and the damping rate λ = γ_N.
 """
@@ -31,8 +31,8 @@ from typing import Any
 
 import numpy as np
 
-from drumgen import derived
-from drumgen.physics import stability_interval
+from drumgen.model.effects import stability_interval
+from drumgen.scene import derived
 
 #: Methods of the study: the reference's integrators and LAMMPS's velocity Verlet.
 METHODS = ("verlet", "gear4", "gear5", "gear6", "lammps-verlet")
@@ -40,7 +40,7 @@ REFERENCE_METHODS = METHODS[:4]
 
 
 def integrator_of(method: str) -> str:
-    """The :data:`drumgen.physics.INTEGRATORS` key whose stability interval ``method`` has."""
+    """The :data:`drumgen.model.effects.INTEGRATORS` key whose stability interval ``method`` has."""
     return "verlet" if method == "lammps-verlet" else method
 
 
@@ -263,7 +263,7 @@ def run_lammps(task: ImpactTask, work: Path) -> dict[str, Any]:
     LAMMPS's own loop time (``Loop time of ...``)."""
     from drumgen import dumps
     from drumgen.engines import lammps
-    from drumgen.packing import make_packing
+    from drumgen.model.packing import make_packing
 
     scene = lammps_scene(task)
     packing = make_packing(scene)

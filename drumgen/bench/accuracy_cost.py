@@ -24,8 +24,8 @@ from typing import Any
 
 import numpy as np
 
-from drumgen import derived
 from drumgen.bench.accuracy_cases import integrator_of
+from drumgen.scene import derived
 
 #: Grains of the cost bed (the paper's N).
 N_COST = 2400
@@ -45,8 +45,8 @@ def cost_scene(steps: int) -> Any:
 
 
 def dense_bed(scene: Any) -> Any:
-    """The lattice bed of the module docstring as a :class:`drumgen.packing.Packing`."""
-    from drumgen.packing import Packing, box_for
+    """The lattice bed of the module docstring as a :class:`drumgen.model.packing.Packing`."""
+    from drumgen.model.packing import Packing, box_for
 
     r = scene.grains.mean_radius()
     pitch = 2.0 * r * (1.0 - 0.5 * OVERLAP)

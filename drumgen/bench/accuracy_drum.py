@@ -4,7 +4,8 @@ Scene: the ``small`` preset with ``grains`` spheres (default 40) in a drum scale
 filling (R_drum = 23.1 mm × √(grains/200)) and its Froude number 0.01 (Ω = −√(Fr g / R_drum),
 clockwise as the paper's), the paper's law and parameters (Y = 3.16e5 N/m^{3/2}, γ_N = 1.5e4 1/s,
 γ_S = 3e4 1/s, μ = 0.5, the wall's the same). Start: the shared settled state
-(:func:`drumgen.settle.start_state`), the drum turning from t = 0. Window: ``window`` seconds
+(:func:`drumgen.engines.settle.start_state`), the drum turning from t = 0. Window: ``window``
+seconds
 (default 1 ms), shorter than tier 3's 1000 steps of 2e-6 s over which the reference and LAMMPS
 agree to 1e-12 R̄ (so inside the divergence horizon: the error is the integrator's, not chaos).
 
@@ -38,9 +39,8 @@ from typing import Any
 
 import numpy as np
 
-from drumgen import derived
 from drumgen.bench.accuracy_cases import integrator_of
-from drumgen.scene import Scene
+from drumgen.scene import Scene, derived
 
 #: Froude number of the drum (the ``small`` preset's regime).
 FROUDE = 0.01
@@ -59,8 +59,8 @@ class DrumCase:
 
 def drum_scene(grains: int) -> Scene:
     """The drum-window scene (see the module docstring)."""
-    from drumgen.presets import preset_text
     from drumgen.scene import scene_from_dict
+    from drumgen.scene.presets import preset_text
 
     data = copy.deepcopy(tomllib.loads(preset_text("small")))
     data["name"] = f"accuracy-drum-{grains}"
@@ -99,8 +99,8 @@ class DrumSetup:
 def prepare(case: DrumCase, methods: tuple[str, ...]) -> DrumSetup:
     """Scene, settled state (computed once by the default settler, then cached) and the
     critical steps of every method from the packing's assembled matrices."""
-    from drumgen.physics import critical_time_step
-    from drumgen.settle import start_state
+    from drumgen.engines.settle import start_state
+    from drumgen.model.effects import critical_time_step
 
     scene = drum_scene(case.grains)
     packing = start_state(scene)

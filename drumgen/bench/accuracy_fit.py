@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from drumgen.errors import DrumgenError
+from drumgen.core.errors import DrumgenError
 
 
 @dataclass(frozen=True)

@@ -15,8 +15,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from drumgen.atomic import atomic_path
 from drumgen.bench.accuracy_fit import OrderFit, cheapest, decade_levels
+from drumgen.core.atomic import atomic_path
 
 #: Columns of work_precision.csv, in order (units in the names where they have one; ``error``
 #: has the unit in ``error_unit``).

@@ -20,7 +20,7 @@ import numpy as np
 import pandas as pd
 
 from drumgen import dumps
-from drumgen.atomic import write_text
+from drumgen.core.atomic import write_text
 
 #: Columns of the synthetic dump: the run-directory contract (id type radius mass x y z) and
 #: what the observables and the cross-validation ask for (velocities, forces, spin, torque).

@@ -18,8 +18,8 @@ import tomllib
 from pathlib import Path
 from typing import Any
 
-from drumgen.presets import preset_text
 from drumgen.scene import Scene, scene_from_dict
+from drumgen.scene.presets import preset_text
 
 #: Steps per measurement: ~10 s on one core at 6e6 particle-steps/s for 2400 grains.
 DEFAULT_STEPS = 25_000
@@ -48,7 +48,7 @@ def run(out_dir: Path, n: int = 2400, ranks: tuple[int, ...] = (1, 2), *,
     import shutil
 
     from drumgen.engines import lammps
-    from drumgen.settle import start_state
+    from drumgen.engines.settle import start_state
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)

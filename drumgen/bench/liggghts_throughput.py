@@ -3,7 +3,7 @@
 
 The scene is the ``poeschel1995-spheres`` preset with ``n`` grains (the drum radius scaled to
 keep the paper's filling) and a short settling phase, so the measured run is a rotating settled
-bed, started from the shared settled state (:func:`drumgen.settle.start_state`; the LAMMPS
+bed, started from the shared settled state (:func:`drumgen.engines.settle.start_state`; the LAMMPS
 settler, cached). Each measurement runs ``steps`` steps with one dump frame and sparse thermo;
 the rate is n × steps / LIGGGHTS's own loop time (setup and start-up excluded), and also given
 per wall time of the whole process. ``run`` returns the rows and writes them to
@@ -19,7 +19,7 @@ import tomllib
 from pathlib import Path
 from typing import Any
 
-from drumgen.atomic import write_json
+from drumgen.core.atomic import write_json
 
 #: Settling before the measurement (s): the bed falls a few centimetres and comes to rest.
 SETTLE_S = 0.3
@@ -27,8 +27,8 @@ SETTLE_S = 0.3
 
 def bench_scene(n: int = 2400, steps: int = 20000, wall_style: str = "primitive"):  # type: ignore[no-untyped-def]
     """The benchmark scene: the paper's spheres preset with ``n`` grains."""
-    from drumgen.presets import preset_text
     from drumgen.scene import scene_from_dict
+    from drumgen.scene.presets import preset_text
 
     data = tomllib.loads(preset_text("poeschel1995-spheres"))
     data["name"] = f"bench-liggghts-{n}"
@@ -47,7 +47,7 @@ def run(out_dir: Path, n: int = 2400, ranks: tuple[int, ...] = (1, 2), *, steps:
     """Measure particle-steps/s of the LIGGGHTS deck at ``n`` grains on each of ``ranks``
     (and each wall style). ``full`` runs 5× more steps."""
     from drumgen.engines import liggghts
-    from drumgen.settle import start_state
+    from drumgen.engines.settle import start_state
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)

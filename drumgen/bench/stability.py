@@ -3,7 +3,8 @@
 Every case of ``validation/hard_cases/`` (:mod:`drumgen.bench.stability_cases`) runs on the
 reference DEM with Gear and velocity Verlet and on LAMMPS and LIGGGHTS (velocity Verlet; their
 Gear rows are ``not_applicable``), each through the engine's own ``run``, so the runtime watch
-(:mod:`drumgen.watch`: finite, inside the drum, overlaps, energy within the work bound) guards
+(:mod:`drumgen.engines.watch`: finite, inside the drum, overlaps, energy within the work bound)
+guards
 every row, and the named figure of the case is computed from the run's dump
 (:mod:`drumgen.bench.stability_figures`).
 
@@ -37,7 +38,6 @@ from typing import Any
 
 import pandas as pd
 
-from drumgen.atomic import write_json, write_text
 from drumgen.bench import stability_figures as fig
 from drumgen.bench.stability_cases import (
     ENGINES,
@@ -49,6 +49,7 @@ from drumgen.bench.stability_cases import (
     hard_cases_dir,
     tangential_start,
 )
+from drumgen.core.atomic import write_json, write_text
 
 TABLE_CSV = "stability.csv"
 TABLE_MD = "stability.md"
@@ -94,7 +95,8 @@ def _row(job: Job, **kw: Any) -> dict[str, Any]:
 
 def _variant(scene: Any, job: Job, packing: Any) -> tuple[Any, dict[str, Any]]:
     """The scene as this row runs it, and what the evaluators need to know."""
-    from drumgen import derived, physics
+    from drumgen.model import effects as physics
+    from drumgen.scene import derived
 
     case = job.case
     run = scene.run
@@ -132,14 +134,14 @@ def _k_eff(scene: Any, packing: Any, engine: str) -> tuple[float, float]:
     own coefficients), kn sqrt(R*) (LIGGGHTS)."""
     r = float(packing.radius[0])
     if engine == "lammps":
-        from drumgen.contact import lammps as cl
+        from drumgen.engines.lammps import contact as cl
 
         co = cl.coefficients(scene, packing)
         k = co["pairs"][0].K * math.sqrt(cl.effective_radius(r, r))
         kw = co["walls"][0].K * math.sqrt(cl.wall_effective_radius(r, scene.drum.radius))
         return k, kw
     if engine == "liggghts":
-        from drumgen.contact import liggghts as cg
+        from drumgen.engines.liggghts import contact as cg
 
         props = cg.pair_coefficients(scene, packing)
         kn = props["kn"]
@@ -152,7 +154,7 @@ def _k_eff(scene: Any, packing: Any, engine: str) -> tuple[float, float]:
 
 def run_job(job: Job, scene_dir: str, work: str) -> dict[str, Any]:
     """Run one row and judge it (in a worker process)."""
-    from drumgen.errors import SceneError
+    from drumgen.core.errors import SceneError
     from drumgen.scene import load_scene
 
     case = job.case
@@ -178,11 +180,11 @@ def run_job(job: Job, scene_dir: str, work: str) -> dict[str, Any]:
 
 
 def _run_and_judge(job: Job, scene: Any, work: Path, t0: float) -> dict[str, Any]:
-    from drumgen.contact.lammps import LawNotExpressible
+    from drumgen.core.errors import DtGuardError, EngineError
     from drumgen.engines import get_engine
-    from drumgen.errors import DtGuardError, EngineError
-    from drumgen.packing import Packing, make_packing
-    from drumgen.settle import wall_types_of
+    from drumgen.engines.lammps.contact import LawNotExpressible
+    from drumgen.engines.settle import wall_types_of
+    from drumgen.model.packing import Packing, make_packing
 
     case = job.case
     packing = (Packing.read(job.start, wall_types_of(scene)) if job.start
@@ -261,9 +263,9 @@ def _jobs(selected: list[Case], starts: dict[str, str | None], full: bool) -> li
 
 def _starts(selected: list[Case], scene_dir: Path, work: Path) -> dict[str, str | None]:
     """Settle the scenes that have a [settle] block once (shared by all their rows)."""
-    from drumgen.errors import SceneError
+    from drumgen.core.errors import SceneError
+    from drumgen.engines.settle import start_state
     from drumgen.scene import load_scene
-    from drumgen.settle import start_state
 
     out: dict[str, str | None] = {}
     done: dict[str, str] = {}

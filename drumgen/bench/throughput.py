@@ -24,10 +24,10 @@ from typing import Any
 
 import pandas as pd
 
-from drumgen import physics
-from drumgen.atomic import atomic_path, write_text
-from drumgen.presets import preset_text
+from drumgen.core.atomic import atomic_path, write_text
+from drumgen.model import effects as physics
 from drumgen.scene import Scene, scene_from_dict
+from drumgen.scene.presets import preset_text
 
 #: Settling time of the benchmark beds (s): enough for the lattice to fall and compact into a
 #: bed with ~2 contacts per grain (the reference's bench measured this at 0.16 s for 2400).
@@ -64,7 +64,7 @@ def bench_scene(n: int, steps: int, *, friction: bool = True, integrator: str = 
 
 
 def _settled(n: int, steps: int) -> Any:
-    from drumgen.settle import start_state
+    from drumgen.engines.settle import start_state
 
     return start_state(bench_scene(n, steps))
 
@@ -88,7 +88,7 @@ def _lammps(scene: Scene, packing: Any, out: Path, ranks: int = 1) -> dict[str, 
 def run(out: Path, *, full: bool = False, sizes: tuple[int, ...] = SIZES,
         work: float = WORK, parallel: bool = True) -> dict[str, Any]:
     """Run the throughput benchmark into ``out``; returns a summary dict."""
-    from drumgen.progress import Progress
+    from drumgen.core.progress import Progress
 
     out = Path(out)
     load_start = os.getloadavg()[0]

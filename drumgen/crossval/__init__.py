@@ -1,5 +1,5 @@
 """Cross-validation of the engines against the reference (DESIGN.md, four tiers), composed by
-``drumgen compare`` (:mod:`drumgen.compare`):
+``drumgen compare`` (:mod:`drumgen.crossval.compare`):
 
 - :mod:`~drumgen.crossval.checks`: one check (tier, name, engines, metric, value, tolerance,
   tolerance_source, status passed/failed/underpowered) and ``comparison.json``;

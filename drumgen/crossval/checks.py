@@ -22,7 +22,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-from drumgen.json_ready import json_ready
+from drumgen.core.json_ready import json_ready
 
 PASSED, FAILED, UNDERPOWERED = "passed", "failed", "underpowered"
 STATUSES = (PASSED, FAILED, UNDERPOWERED)
@@ -113,7 +113,7 @@ def to_json(checks: Iterable[Check], **extra: Any) -> dict[str, Any]:
 
 def write(path: Path, checks: Iterable[Check], **extra: Any) -> None:
     """Write ``comparison.json`` (atomically)."""
-    from drumgen.atomic import write_text
+    from drumgen.core.atomic import write_text
 
     write_text(Path(path), json.dumps(to_json(checks, **extra), indent=2) + "\n")
 

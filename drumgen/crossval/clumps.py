@@ -8,7 +8,7 @@
   rigid grains in LAMMPS: per-sphere forces of ``fix rigid/small`` against
   :class:`reference_impl.rigid.RigidClumpSystem` with LAMMPS's own law (m_eff of the bodies and
   the deck's per-type-pair dashpots); LIGGGHTS's harmonic bonds: the harness's random state and
-  :func:`drumgen.engines.liggghts_crossval.liggghts_reference_forces`; LIGGGHTS's rigid grains
+  :func:`drumgen.crossval.liggghts_forces.liggghts_reference_forces`; LIGGGHTS's rigid grains
   (``fix rigid molecule``): per-sphere forces of ``run 0`` against the reference's rigid bodies
   with the LIGGGHTS deck's very coefficients and body masses in m_eff
   (:func:`liggghts_rigid_reference_forces`). Bound: per grain |ΔF| ≤ 8 ε Σ|F_term|.
@@ -34,6 +34,7 @@ from typing import Any
 
 import numpy as np
 
+from drumgen.core.errors import DrumgenError
 from drumgen.crossval.forces import (
     BOUND_FACTOR,
     EPS,
@@ -43,8 +44,7 @@ from drumgen.crossval.forces import (
     compare,
     lammps_forces,
 )
-from drumgen.errors import DrumgenError
-from drumgen.packing import Packing
+from drumgen.model.packing import Packing
 from drumgen.scene import Scene
 
 #: Tier 3: the largest allowed |Δx| between the reference and LAMMPS over the run, in mean
@@ -130,7 +130,7 @@ def _tiers(scene: Scene, engine: str) -> dict[int, tuple[bool, str]]:
                 "counts as one grain"),
         }
     if engine == "liggghts":
-        from drumgen.engines.liggghts_clumps import clump_model
+        from drumgen.model.clumps import clump_model
 
         variant = clump_model(scene)
         if variant == "rigid":
@@ -156,7 +156,7 @@ def _tiers(scene: Scene, engine: str) -> dict[int, tuple[bool, str]]:
                       "fix rigid, which LIGGGHTS's is) with the bodies' masses in m_eff")
         else:
             t1 = (True, "LIGGGHTS's own law (harmonic bonds K = alpha/2, no bond damping, "
-                  "hooke/stiffness contacts): drumgen.engines.liggghts_crossval")
+                  "hooke/stiffness contacts): drumgen.crossval.liggghts_forces")
             if scene.run.integrator != "verlet":
                 t3 = (False, f"run.integrator = {scene.run.integrator!r}: LIGGGHTS runs "
                       "velocity Verlet only, the reference would run another integrator")
@@ -210,8 +210,8 @@ def rigid_reference_forces(scene: Scene, packing: Packing) -> ReferenceForces:
     """One setup force evaluation of the reference's rigid grains with LAMMPS's law (m_eff of
     the bodies, the deck's dashpots per type pair), per sphere, and the scales of the bound:
     Σ|F_n| over the sphere's contacts (spheres of other grains and the ring) plus m g."""
-    from drumgen.contact.lammps import coefficients, lammps_params
-    from drumgen.engines.lammps_deck import rigid_coefficients
+    from drumgen.engines.lammps.contact import coefficients, lammps_params
+    from drumgen.engines.lammps.deck import rigid_coefficients
     from drumgen.engines.reference import build_system
     from reference_impl import laws as L
     from reference_impl.neighbours import cell_list_pairs
@@ -255,16 +255,16 @@ def rigid_reference_forces(scene: Scene, packing: Packing) -> ReferenceForces:
 
 def liggghts_rigid_reference_forces(scene: Scene, packing: Packing) -> ReferenceForces:
     """One setup force evaluation of the reference's rigid grains with the LIGGGHTS deck's law
-    and very coefficients (:func:`drumgen.engines.liggghts_crossval.reference_tables`:
+    and very coefficients (:func:`drumgen.crossval.liggghts_forces.reference_tables`:
     ``hooke/stiffness`` kn = Y and gamman per type pair, the dashpots already corrected by
-    :func:`drumgen.engines.liggghts_clumps.rigid_damping_factors`), body masses in m_eff (what
+    :func:`drumgen.model.clumps.rigid_damping_factors`), body masses in m_eff (what
     ``fix rigid molecule`` hands the pair style), no contacts inside a body (``neigh_modify
     exclude molecule all``), the rough wall's spheres prescribed; per sphere, with the scales of
     the bound: the elastic and damping parts of every contact
-    (:func:`drumgen.engines.liggghts_crossval._scales`) plus m g."""
-    from drumgen.engines.liggghts_clumps import clump_model
-    from drumgen.engines.liggghts_crossval import _scales, reference_particles, reference_tables
-    from drumgen.physics import active_effects
+    (:func:`drumgen.crossval.liggghts_forces._scales`) plus m g."""
+    from drumgen.crossval.liggghts_forces import _scales, reference_particles, reference_tables
+    from drumgen.model.clumps import clump_model
+    from drumgen.model.effects import active_effects
     from reference_impl import laws as L
     from reference_impl.rigid import RigidClumpSystem
     from reference_impl.system import System
@@ -272,7 +272,7 @@ def liggghts_rigid_reference_forces(scene: Scene, packing: Packing) -> Reference
     _require_clumps(scene)
     if clump_model(scene) != "rigid":
         raise DrumgenError("tier 1 (liggghts, rigid): grains.clump_body = 'springs' (the bonds "
-                           "variant is drumgen.engines.liggghts_crossval.liggghts_tier1)")
+                           "variant is drumgen.crossval.liggghts_forces.liggghts_tier1)")
     if scene.drum.wall == "smooth":
         raise DrumgenError("tier 1 (liggghts, rigid): drum.wall = 'smooth' (allowed: rough, "
                            "none; fix wall/gran's body-mass m_eff has no reference counterpart)")
@@ -314,9 +314,9 @@ class ForceData:
 
 def variant_of(scene: Scene, engine: str) -> str:
     """The clump variant ``engine`` runs: ``springs`` or ``rigid`` (LAMMPS: the scene's own),
-    ``bonds`` or ``rigid`` (LIGGGHTS: :func:`drumgen.engines.liggghts_clumps.clump_model`)."""
+    ``bonds`` or ``rigid`` (LIGGGHTS: :func:`drumgen.model.clumps.clump_model`)."""
     if engine == "liggghts":
-        from drumgen.engines.liggghts_clumps import clump_model
+        from drumgen.model.clumps import clump_model
 
         return clump_model(scene)
     return "rigid" if _rigid(scene) else "springs"
@@ -329,7 +329,7 @@ def force_comparison(scene: Scene, packing: Packing, work: Path, *, engine: str 
     (module docstring). ``engine_scene``: a scene for the engine only (a deliberately wrong
     coefficient, for the harness's own tests); the reference keeps ``scene``."""
     from drumgen.crossval.forces import random_state, transition_speed
-    from drumgen.physics import active_effects
+    from drumgen.model.effects import active_effects
 
     _require_clumps(scene)
     eng_scene = scene if engine_scene is None else engine_scene
@@ -350,7 +350,7 @@ def force_comparison(scene: Scene, packing: Packing, work: Path, *, engine: str 
         return ForceData(engine, variant, state, lammps_reference_forces(scene, state), forces,
                          rotation)
     if engine == "liggghts":
-        from drumgen.engines import liggghts_crossval as LC
+        from drumgen.crossval import liggghts_forces as LC
 
         if variant == "rigid":
             state = rigid_random_state(packing, seed)
@@ -465,16 +465,16 @@ def short_scene(scene: Scene, steps: int, dump_every: int) -> Scene:
 def liggghts_bonds_system(scene: Scene, packing: Packing) -> Any:
     """The reference's :class:`reference_impl.system.System` of a clump scene with LIGGGHTS's
     bonds variant and LIGGGHTS's own law: the deck's contact coefficients per type pair
-    (:func:`drumgen.engines.liggghts_crossval.reference_tables`), ``bond_style harmonic``
+    (:func:`drumgen.crossval.liggghts_forces.reference_tables`), ``bond_style harmonic``
     F = 2K (r0 − r) = α (r0 − r) with the deck's rest lengths
-    (:func:`drumgen.engines.liggghts_clumps.bond_table`: the start state's distances) and no bond
+    (:func:`drumgen.model.clumps.bond_table`: the start state's distances) and no bond
     damping, the rough ring prescribed (``fix move rotate``), gravity; summed in the deck's order
     (pair, bonds, wall, gravity). The same system as the LIGGGHTS tier 1
-    (:func:`drumgen.engines.liggghts_crossval.liggghts_reference_forces`)."""
-    from drumgen import derived
-    from drumgen.engines.liggghts_clumps import bond_table, clump_model
-    from drumgen.engines.liggghts_crossval import reference_tables
-    from drumgen.physics import active_effects
+    (:func:`drumgen.crossval.liggghts_forces.liggghts_reference_forces`)."""
+    from drumgen.crossval.liggghts_forces import reference_tables
+    from drumgen.model.clumps import bond_table, clump_model
+    from drumgen.model.effects import active_effects
+    from drumgen.scene import derived
     from reference_impl.bonds import Bonds
     from reference_impl.system import FREE, PRESCRIBED, Particles, System
     from reference_impl.walls import RigidRotation, SmoothDrum

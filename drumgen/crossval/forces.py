@@ -2,7 +2,8 @@
 reference against an engine, on the same packing with seeded random velocities.
 
 The reference runs the engine's own law with the deck's very coefficients (for LAMMPS:
-:func:`drumgen.contact.lammps.coefficients`, K per atom-type pair, the wall's own K, m_eff = m_grain
+:func:`drumgen.engines.lammps.contact.coefficients`, K per atom-type pair, the wall's own K, m_eff
+= m_grain
 for frozen wall spheres, the region's zero wall velocity at setup), through
 :class:`reference_impl.system.System`; the engine runs its deck with ``run 0``.
 
@@ -27,8 +28,8 @@ from typing import Any
 
 import numpy as np
 
-from drumgen.errors import DrumgenError
-from drumgen.packing import Packing
+from drumgen.core.errors import DrumgenError
+from drumgen.model.packing import Packing
 from drumgen.scene import Scene
 
 EPS = float(np.finfo(float).eps)
@@ -102,8 +103,8 @@ def transition_speed(scene: Scene, packing: Packing) -> float | None:
     """The median over the packing's touching grain pairs of μ F_el / (γ_S m_eff) (m/s): the
     tangential speed at which a contact of the resting bed leaves the viscous branch for the
     Coulomb cap. None without friction or without contacts."""
-    from drumgen.contact.lammps import coefficients, lammps_params
-    from drumgen.physics import active_effects
+    from drumgen.engines.lammps.contact import coefficients, lammps_params
+    from drumgen.model.effects import active_effects
     from reference_impl.laws import effective_mass, effective_radius
     from reference_impl.neighbours import cell_list_pairs
 
@@ -213,10 +214,10 @@ def lammps_reference_forces(scene: Scene, packing: Packing) -> ReferenceForces:
     """One setup force evaluation of the reference with exactly the LAMMPS deck's law and
     coefficients (step 0, region wall velocity 0 as LAMMPS has it at setup), plus the per-atom
     scales of the bound."""
-    from drumgen import derived
-    from drumgen.contact.lammps import coefficients, lammps_params, reference_tables
-    from drumgen.engines.lammps_data import bond_table, rest_shape
-    from drumgen.physics import active_effects
+    from drumgen.engines.lammps.contact import coefficients, lammps_params, reference_tables
+    from drumgen.engines.lammps.data import bond_table, rest_shape
+    from drumgen.model.effects import active_effects
+    from drumgen.scene import derived
     from reference_impl import laws as L
     from reference_impl.bonds import Bonds
     from reference_impl.neighbours import cell_list_pairs
@@ -327,13 +328,13 @@ def lammps_forces(scene: Scene, packing: Packing, work: Path, *,
     columns ``id type x y vx vy omegaz fx fy fz tqz`` of the force dump."""
     from drumgen import dumps
     from drumgen.engines.lammps import execute, failure_message
-    from drumgen.engines.lammps_deck import FORCES_ENTRY, FORCES_FILE, render_deck
+    from drumgen.engines.lammps.deck import FORCES_ENTRY, FORCES_FILE, render_deck
 
     deck = render_deck(scene, Path(work), packing, phase="forces", templates=templates)
     out, rc, _ = execute(deck, entry=FORCES_ENTRY, progress=False)
     failure = failure_message(out, deck, rc)
     if failure or not out.completed:
-        from drumgen.errors import EngineError
+        from drumgen.core.errors import EngineError
 
         raise EngineError(failure or f"LAMMPS force evaluation incomplete (deck {work})")
     with dumps.read(Path(work) / FORCES_FILE) as traj:
@@ -399,7 +400,7 @@ def lammps_tier1(scene: Scene, packing: Packing, work: Path, *, seed: int = 0,
     """Tier 1 for LAMMPS: the packing with seeded random v and ω (:func:`random_state`), LAMMPS
     ``run 0`` of the scene's deck against the reference running LAMMPS's own law with the deck's
     coefficients (a ``paper`` scene is compared as ``lammps``: :func:`engine_law_scene`)."""
-    from drumgen.physics import active_effects
+    from drumgen.model.effects import active_effects
 
     scene = engine_law_scene(scene)
 

@@ -1,6 +1,7 @@
 """The paper's law against each engine's law, term by term, measured on a real configuration.
 
-Beside each deck's fidelity verdict (:mod:`drumgen.contact`), ``drumgen compare`` reports how
+Beside each deck's fidelity verdict (:mod:`drumgen.engines.contact`), ``drumgen compare`` reports
+how
 far the engine's law (with the deck's very coefficients: :mod:`drumgen.engines.reference`'s
 translation) is from the scene's own law on the contacts of the start state with the tier-1
 random velocities. Every contact is evaluated by both law functions of
@@ -19,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from drumgen.packing import Packing
+from drumgen.model.packing import Packing
 from drumgen.scene import Scene
 
 TERMS = ("normal_elastic", "normal_damping", "tangential", "torque")

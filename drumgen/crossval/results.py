@@ -37,7 +37,7 @@ class Results:
     accuracy_note: str = ""
     timings_s: dict[str, float] = field(default_factory=dict)
     cpu_s: dict[str, float] = field(default_factory=dict)
-    #: clump scenes (drumgen.compare_clumps): rows (tier, engine, applies, why)
+    #: clump scenes (drumgen.crossval.compare_clumps): rows (tier, engine, applies, why)
     applicability: list[list[str]] = field(default_factory=list)
     versions: dict[str, str] = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)

@@ -10,7 +10,7 @@ on a given start state, and reading the dumps back as arrays by atom id.
 - :func:`run`: ``get_engine(name).run(scene, out, ...)`` from ``packing``; returns the manifest.
 - :func:`positions`: the dumped frames as (steps, x, y, ...) arrays.
 - :func:`preflight`: find every engine's binary before any work (a one-line
-  :class:`~drumgen.errors.EngineError` when one is missing).
+  :class:`~drumgen.core.errors.EngineError` when one is missing).
 """
 
 from __future__ import annotations
@@ -23,8 +23,8 @@ from typing import Any
 
 import numpy as np
 
-from drumgen.errors import DrumgenError, EngineError
-from drumgen.packing import Packing
+from drumgen.core.errors import DrumgenError, EngineError
+from drumgen.model.packing import Packing
 from drumgen.scene import Scene
 
 ENGINES = ("reference", "lammps", "liggghts")
@@ -90,7 +90,7 @@ def run(engine: str, scene: Scene, out: Path, packing: Packing, *,
         track_energy: bool = False) -> dict[str, Any]:
     """Run ``scene`` on ``engine`` from ``packing`` into the run directory ``out`` (the
     engines' own ``run``; progress bars and fidelity tables off). Raises
-    :class:`~drumgen.errors.EngineError` when the engine fails or stops early."""
+    :class:`~drumgen.core.errors.EngineError` when the engine fails or stops early."""
     from drumgen.engines import get_engine
 
     mod = get_engine(engine)
@@ -124,7 +124,7 @@ def frames(run_dir: Path, manifest: dict[str, Any] | None = None,
            columns: tuple[str, ...] = ("x", "y", "vx", "vy", "omegaz")) -> Frames:
     """Read every frame of a run directory's dumps (the manifest's ``dumps``)."""
     from drumgen import dumps
-    from drumgen.rundir import read_manifest
+    from drumgen.engines.rundir import read_manifest
 
     run_dir = Path(run_dir)
     manifest = manifest or read_manifest(run_dir)

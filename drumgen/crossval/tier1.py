@@ -25,7 +25,7 @@ import numpy as np
 from drumgen.crossval.checks import Check, bound_check
 from drumgen.crossval.forces import BOUND_FACTOR, EPS, ForceCheck, ReferenceForces, compare
 from drumgen.crossval.runs import baseline_scene, engine_scene
-from drumgen.packing import Packing, make_packing
+from drumgen.model.packing import Packing, make_packing
 from drumgen.scene import Scene
 
 TOL_SOURCE = ("issue 6 bound: per grain 8 eps sum|F_term| (a few roundings per term in both "
@@ -74,7 +74,7 @@ def _evaluate(engine: str, scene: Scene, state: Packing, work: Path
         from drumgen.crossval.forces import lammps_forces, lammps_reference_forces
 
         return lammps_reference_forces(scene, state), lammps_forces(scene, state, work)
-    from drumgen.engines.liggghts_crossval import liggghts_forces, liggghts_reference_forces
+    from drumgen.crossval.liggghts_forces import liggghts_forces, liggghts_reference_forces
 
     return liggghts_reference_forces(scene, state), liggghts_forces(scene, state, work)
 
@@ -85,7 +85,7 @@ def force_comparison(engine: str, scene: Scene, state: Packing, work: Path, *,
     """Reference and ``engine`` forces on ``state`` (velocities as given). ``scene``: the
     baseline scene (the engine's law). ``wrong``: a scene for the engine only (a deliberately
     wrong coefficient, for the harness's own tests); the reference keeps ``scene``."""
-    from drumgen.physics import active_effects
+    from drumgen.model.effects import active_effects
 
     rotation = "rotation" in active_effects(scene)
     if wrong is not None:
@@ -103,7 +103,7 @@ def _reference(engine: str, scene: Scene, state: Packing) -> ReferenceForces:
         from drumgen.crossval.forces import lammps_reference_forces
 
         return lammps_reference_forces(scene, state)
-    from drumgen.engines.liggghts_crossval import liggghts_reference_forces
+    from drumgen.crossval.liggghts_forces import liggghts_reference_forces
 
     return liggghts_reference_forces(scene, state)
 
@@ -111,12 +111,12 @@ def _reference(engine: str, scene: Scene, state: Packing) -> ReferenceForces:
 def random_state_for(engine: str, scene: Scene, packing: Packing, seed: int) -> Packing:
     """The harness's seeded random state with the transition speed of ``engine``'s law."""
     from drumgen.crossval.forces import random_state
-    from drumgen.physics import active_effects
+    from drumgen.model.effects import active_effects
 
     if engine == "lammps":
         from drumgen.crossval.forces import transition_speed
     else:
-        from drumgen.engines.liggghts_crossval import transition_speed
+        from drumgen.crossval.liggghts_forces import transition_speed
     return random_state(packing, seed, contact_speed=transition_speed(scene, packing),
                         rotation="rotation" in active_effects(scene))
 
@@ -138,7 +138,7 @@ def handmade_scene(scene: Scene, engine: str) -> tuple[Scene, dict[str, int]]:
     against the wall's velocity at setup in ``engine`` (0 in LAMMPS's region at setup; Ω × the
     grain centre in LIGGGHTS's primitive wall). Returns (scene, expected counts:
     ``pairs``, ``wall``, ``sliding``, ``viscous``)."""
-    from drumgen.physics import active_effects
+    from drumgen.model.effects import active_effects
 
     eff = active_effects(scene)
     r_bar = scene.grains.mean_radius()
@@ -149,7 +149,7 @@ def handmade_scene(scene: Scene, engine: str) -> tuple[Scene, dict[str, int]]:
     friction = eff.has("tangential_force")
 
     def mass(r: float) -> float:
-        from drumgen import derived
+        from drumgen.scene import derived
 
         return derived.mass(scene, r)
 
@@ -280,8 +280,8 @@ def run_tier1(scene: Scene, packing: Packing, engines: list[str], work: Path, *,
               seed: int = 0) -> tuple[list[Check], list[ForceResult]]:
     """Tier 1 for every deck engine in ``engines``: random state on ``packing`` and the
     hand-made contacts. Returns the checks and the comparisons (for the histograms)."""
+    from drumgen.core.errors import DrumgenError
     from drumgen.crossval.checks import failed_check
-    from drumgen.errors import DrumgenError
 
     checks: list[Check] = []
     results: list[ForceResult] = []

@@ -23,7 +23,7 @@ import numpy as np
 
 from drumgen.crossval.checks import Check, bound_check, failed_check
 from drumgen.crossval.runs import baseline_scene, engine_scene, frames, run, with_updates
-from drumgen.packing import Packing
+from drumgen.model.packing import Packing
 from drumgen.scene import Scene
 
 STEPS = 1000
@@ -70,7 +70,7 @@ def run_tier3(scene: Scene, packing: Packing, engines: list[str], work: Path, *,
     caller reads it from longer runs from the same start, e.g. tier 4's)."""
     if horizon_steps is None:
         horizon_steps = HORIZON_STEPS
-    from drumgen.errors import DrumgenError
+    from drumgen.core.errors import DrumgenError
 
     r_bar = scene.grains.mean_radius()
     data = Tier3Data()

@@ -66,7 +66,7 @@ def mu_halved(scene: Scene) -> Scene:
 
 def jobs(scene: Scene, engines: list[str]) -> list[tuple[str, str, Scene]]:
     """(run name, engine, scene) of every tier-4 run, longest first (the reference)."""
-    from drumgen.errors import DrumgenError
+    from drumgen.core.errors import DrumgenError
 
     if scene.run.integrator != "verlet":
         raise DrumgenError(f"tier 4: run.integrator = {scene.run.integrator!r} (allowed: "

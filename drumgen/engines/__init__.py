@@ -7,7 +7,7 @@ Each engine module provides
 - ``settle(scene, packing, out_path) -> Path`` (engines that can settle),
 - ``write_job(scene, scene_path, out, scheduler, ranks, templates) -> Path`` (deck engines),
 - ``version() -> str``.
-Every run fills the run directory of :mod:`drumgen.rundir`.
+Every run fills the run directory of :mod:`drumgen.engines.rundir`.
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ from __future__ import annotations
 import importlib
 from types import ModuleType
 
-from drumgen.errors import DrumgenError
+from drumgen.core.errors import DrumgenError
 
 ENGINES = ("reference", "lammps", "liggghts")
 
@@ -28,7 +28,7 @@ def get_engine(name: str) -> ModuleType:
         return importlib.import_module(f"drumgen.engines.{name}")
     except ModuleNotFoundError as exc:
         if exc.name == f"drumgen.engines.{name}":
-            from drumgen.errors import NotBuiltError
+            from drumgen.core.errors import NotBuiltError
 
             raise NotBuiltError(f"engine {name!r}: not built yet") from None
         raise

@@ -7,7 +7,7 @@ from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from drumgen.contact import Fidelity
+from drumgen.engines.contact import Fidelity
 
 
 @dataclass(frozen=True)

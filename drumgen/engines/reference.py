@@ -1,18 +1,19 @@
 """The reference engine: a scene translated into :mod:`reference_impl` objects, run in-process,
-with dumps in the shared format and the run directory of :mod:`drumgen.rundir`.
+with dumps in the shared format and the run directory of :mod:`drumgen.engines.rundir`.
 
-Only the scene's active effects (:func:`drumgen.physics.active_effects`) become terms of the
+Only the scene's active effects (:func:`drumgen.model.effects.active_effects`) become terms of the
 force loop: a frictionless scene never allocates or integrates ω, a scene without gravity has no
 gravity term, a scene without a wall no wall code.
 
 Law mapping (``contact.law``):
 - ``paper``: :class:`reference_impl.laws.PaperParams` with the scene's Y, γ_N, γ_S, μ; the wall
   with its own parameters and the exact wall velocity Ω × contact point;
-- ``lammps``: the LAMMPS deck's own coefficients (:func:`drumgen.contact.lammps.coefficients`,
+- ``lammps``: the LAMMPS deck's own coefficients
+(:func:`drumgen.engines.lammps.contact.coefficients`,
   one K per type pair, the wall's own K) and LAMMPS's finite-difference wall velocity, so that
   the reference runs exactly what the deck runs;
 - ``liggghts``: the LIGGGHTS deck's per-type-pair properties
-  (:func:`drumgen.contact.liggghts.pair_coefficients`) and the primitive wall's convention
+  (:func:`drumgen.engines.liggghts.contact.pair_coefficients`) and the primitive wall's convention
   (Ω × grain centre) or the exact one for a mesh wall;
 - ``linear``: :class:`reference_impl.laws.LinearParams` (the clumps' law).
 """
@@ -28,14 +29,15 @@ from typing import Any
 
 import numpy as np
 
-from drumgen import derived, physics, rundir
-from drumgen import watch as run_watch
+from drumgen.core.errors import DrumgenError
+from drumgen.core.progress import Progress
 from drumgen.dumps import DumpWriter, truncate_after
-from drumgen.errors import DrumgenError
-from drumgen.outputs import dump_columns
-from drumgen.packing import CLUMP_BONDS, Packing, make_packing
-from drumgen.progress import Progress
-from drumgen.scene import Scene
+from drumgen.engines import rundir
+from drumgen.engines import watch as run_watch
+from drumgen.model import effects as physics
+from drumgen.model.outputs import dump_columns
+from drumgen.model.packing import CLUMP_BONDS, Packing, make_packing
+from drumgen.scene import Scene, derived
 
 DUMP_FILE = "dump.drum"
 ENERGY_FILE = "energy.csv"
@@ -50,7 +52,7 @@ ENERGY_COLUMNS = ("kinetic_J", "rotational_J", "elastic_J", "gravity_J", "wall_w
 
 def version() -> str:
     """reference_impl version (the drumgen version; it ships in the same distribution)."""
-    from drumgen import __version__
+    from drumgen.core.version import __version__
 
     return f"reference_impl {__version__} (numpy {np.__version__})"
 
@@ -87,7 +89,7 @@ def _law_params(scene: Scene, packing: Packing) -> tuple[Any, Any, str]:
             Y=wc.youngs, gamma_n=wc.gamma_n if damping else 0.0, floor=floor)
         return grain, wall, "exact"
     if law == "lammps":
-        from drumgen.contact import lammps as cl
+        from drumgen.engines.lammps import contact as cl
 
         coeffs = cl.coefficients(scene, packing)
         fl = "zero" if coeffs["limit_damping"] else "none"
@@ -105,7 +107,7 @@ def _law_params(scene: Scene, packing: Packing) -> tuple[Any, Any, str]:
             wall_t = {t: lp(by_type.get(t, by_type.get(None)), wall_friction) for t in types}
         return grain_t, wall_t, "lammps"
     if law == "liggghts":
-        from drumgen.contact import liggghts as cg
+        from drumgen.engines.liggghts import contact as cg
 
         props = cg.pair_coefficients(scene, packing)
         nt = props["kn"].shape[0]
@@ -210,7 +212,7 @@ def _rough_wall_table(scene: Scene, grain: Any, wall_params: Any) -> dict[tuple[
     """Per-type-pair params for spheres with a rough wall: grain types with each other by the
     grains' law, with the wall spheres' type by the wall's own (``drum.wall_contact``), as the
     decks have it."""
-    from drumgen.packing import n_grain_types, wall_type
+    from drumgen.model.packing import n_grain_types, wall_type
 
     nt = n_grain_types(scene)
     wt = wall_type(scene)
@@ -228,10 +230,10 @@ def _clump_contact_table(scene: Scene, packing: Packing, grain: Any, wall_params
     (``drum.wall_contact``, as the decks have it). ``body_masses``: rigid grains whose m_eff is
     taken from the bodies (what LAMMPS's and LIGGGHTS's granular styles do with rigid bodies),
     with each pair's dashpot scaled by m_eff(spheres)/m_eff(bodies) of the mean clump, as the
-    decks correct it (:func:`drumgen.engines.lammps_deck.rigid_coefficients`)."""
+    decks correct it (:func:`drumgen.engines.lammps.deck.rigid_coefficients`)."""
     from dataclasses import replace
 
-    from drumgen.packing import wall_type
+    from drumgen.model.packing import wall_type
 
     if isinstance(grain, dict):
         table = dict(grain)
@@ -241,7 +243,7 @@ def _clump_contact_table(scene: Scene, packing: Packing, grain: Any, wall_params
         if wt is not None and wall_params is not None and not isinstance(wall_params, dict):
             table.update({(1, wt): wall_params, (2, wt): wall_params, (wt, wt): wall_params})
     if body_masses:
-        from drumgen.engines.liggghts_clumps import rigid_damping_factors
+        from drumgen.model.clumps import rigid_damping_factors
 
         types = max(max(k) for k in table)
         f = rigid_damping_factors(scene, types)
@@ -256,11 +258,11 @@ def _clump_contact_table(scene: Scene, packing: Packing, grain: Any, wall_params
 def _bonds(scene: Scene, packing: Packing, eff: physics.Effects) -> Any:
     """The clumps' springs: α (C − r) + γ_b v_rel along each bond, γ_b = γ_Sp m/2 with m the
     corner's mass (edges) or the scene's choice (spokes). Rest lengths C from each grain's rest
-    shape (:func:`drumgen.engines.lammps_data.rest_shape`: a settled start state is deformed),
+    shape (:func:`drumgen.engines.lammps.data.rest_shape`: a settled start state is deformed),
     computed as √(dx dx + dy dy) from the rest-shape positions, as LAMMPS's bpm/spring takes r0
     and as :class:`reference_impl.bonds.Bonds` measures r, so a grain at rest shape feels no
     spring force at all."""
-    from drumgen.engines.lammps_data import rest_shape
+    from drumgen.engines.lammps.data import rest_shape
     from reference_impl.bonds import Bonds
 
     assert scene.bonds is not None
@@ -337,7 +339,7 @@ def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int =
     del templates
     out = rundir.prepare(Path(out), scene, scene_path, resume=resume)
     if start is None:
-        from drumgen.settle import start_state
+        from drumgen.engines.settle import start_state
 
         start = start_state(scene)
     _report, warning = physics.check_time_step(scene, start, allow_unstable=allow_unstable_dt)
@@ -380,7 +382,7 @@ def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int =
     tick = math.gcd(dump_every, 1000 if n_total >= 1000 else max(1, n_total))
     if ck_every:
         tick = math.gcd(tick, ck_every)
-    # the runtime watch (drumgen.watch) checks the state at least every WATCH_EVERY steps
+    # the runtime watch (drumgen.engines.watch) checks the state at least every WATCH_EVERY steps
     tick = math.gcd(tick, run_watch.WATCH_EVERY)
     # the guard's report sets the integrator term of the watch's energy tolerance
     watch = run_watch.Watch(scene, start, guard=_report)

@@ -59,7 +59,7 @@ REQUIRED_COLUMNS: dict[str, frozenset[str]] = {n: REGISTRY[n].required_columns f
 
 
 def make(name: str, **params: Any) -> Observable:
-    """A new observable by name; unknown names raise :class:`drumgen.errors.DrumgenError`."""
+    """A new observable by name; unknown names raise :class:`drumgen.core.errors.DrumgenError`."""
     from drumgen.observables.base import DrumgenError
 
     if name not in REGISTRY:

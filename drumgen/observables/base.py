@@ -24,8 +24,8 @@ import numpy as np
 import pandas as pd
 
 try:  # the lead's error type; a local stand-in keeps this package importable alone
-    from drumgen.errors import DrumgenError
-except ImportError:  # pragma: no cover - drumgen/errors.py exists in the repo
+    from drumgen.core.errors import DrumgenError
+except ImportError:  # pragma: no cover - drumgen/core/errors.py exists in the repo
 
     class DrumgenError(ValueError):  # type: ignore[no-redef]
         """A user-facing error with a one-line message."""
@@ -102,7 +102,7 @@ class Context:
     def from_scene(cls, scene: Scene, wall_types: Iterable[int] = ()) -> Context:
         """The context of a validated :class:`drumgen.scene.Scene` and a manifest's
         ``wall_types``."""
-        from drumgen.derived import inertia_factor
+        from drumgen.scene.derived import inertia_factor
 
         c = scene.contact
         return cls(

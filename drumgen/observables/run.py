@@ -35,7 +35,7 @@ from typing import Any
 
 import pandas as pd
 
-from drumgen.json_ready import json_ready
+from drumgen.core.json_ready import json_ready
 from drumgen.observables import NAMES, REQUIRED_COLUMNS, compute
 from drumgen.observables.base import Context, DrumgenError, check_columns
 from drumgen.observables.steady import steady_mean
@@ -107,7 +107,7 @@ def _choose(names: Iterable[str] | None, all_: bool, scene_names: Sequence[str])
 
 
 def _write_csv(df: pd.DataFrame, path: Path) -> None:
-    from drumgen.atomic import atomic_path
+    from drumgen.core.atomic import atomic_path
 
     with atomic_path(path) as tmp:
         df.to_csv(tmp, index=False, float_format="%.10g")
@@ -214,8 +214,8 @@ def observe_run(
     (the ``observables.csv`` table, the summary dict). A run with recorded segments
     (:func:`record_segment`) is observed over the segments' frames, then the dumps' later
     ones."""
-    from drumgen.derived import froude
     from drumgen.observables import segments
+    from drumgen.scene.derived import froude
 
     run_dir = Path(run_dir)
     scene, manifest, ctx, run_names, skipped, dump_paths = _prepare(run_dir, names, all_)
@@ -303,7 +303,7 @@ def observe_run(
         "files": [*files, SUMMARY_JSON],
     }
     summary = json_ready(summary)
-    from drumgen.atomic import write_text
+    from drumgen.core.atomic import write_text
 
     write_text(run_dir / SUMMARY_JSON, json.dumps(summary, indent=2) + "\n")
     return table, summary

@@ -1,6 +1,6 @@
 """Segments: observing a run whose dumps do not all exist at once.
 
-A long run (a sweep point of hours, :mod:`drumgen.sweep_carry`) may be continued in another
+A long run (a sweep point of hours, :mod:`drumgen.sweep.carry`) may be continued in another
 session on another machine, from its restart file alone: the dumps of the earlier sessions are
 gone (they are too large to keep), the new session's dump holds only the frames after the
 restart. Before the dumps are dropped, :func:`record` observes the frames they hold and keeps
@@ -107,8 +107,8 @@ def record(run_dir: str | Path, observables: Mapping[str, Observable], steps: tu
     """Write one segment of ``run_dir`` from ``observables`` after their pass over the
     segment's frames (unconcluded; ``"windows"`` observables are concluded here). Written to a
     temporary folder moved into place."""
-    from drumgen import __version__
-    from drumgen.atomic import atomic_dir, write_json
+    from drumgen.core.atomic import atomic_dir, write_json
+    from drumgen.core.version import __version__
 
     first, last = int(steps[0]), int(steps[1])
     prev = last_step(run_dir)

@@ -7,7 +7,7 @@ model, with matplotlib (Agg) figures.
 - :mod:`drumgen.report.figures`: the cross-validation plots (Θ(t) of every engine, surface
   space-time plots side by side, force-difference histograms, e(v) curves, trajectory
   divergence, oblique impacts);
-- :mod:`drumgen.report.compare`: the ``drumgen compare`` report (summary table, fidelity tables,
+- :mod:`drumgen.crossval.report`: the ``drumgen compare`` report (summary table, fidelity tables,
   plots, every check).
 """
 

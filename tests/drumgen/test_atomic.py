@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from drumgen.atomic import atomic_dir, atomic_path, write_text
+from drumgen.core.atomic import atomic_dir, atomic_path, write_text
 
 
 def _write_then_fail(target: Path, text: str, *, folder: bool = False) -> None:

@@ -69,14 +69,14 @@ def _own_cache(tmp_path_factory: pytest.TempPathFactory, monkeypatch: pytest.Mon
                ) -> None:
     """Settle into a cache of the test session, not the user's; leave the small accuracy study
     (30 s, tested with drumgen.bench) out of these runs."""
-    import drumgen.compare
+    import drumgen.crossval.compare
 
     monkeypatch.setenv("DRUMGEN_CACHE", str(tmp_path_factory.getbasetemp() / "cache"))
 
     def no_study(res):  # type: ignore[no-untyped-def]
         res.accuracy_note = "left out in this test"
 
-    monkeypatch.setattr(drumgen.compare, "_accuracy", no_study)
+    monkeypatch.setattr(drumgen.crossval.compare, "_accuracy", no_study)
 
 
 def _run(args: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, str, str]:
@@ -131,7 +131,8 @@ def test_a_wrong_coefficient_in_the_deck_fails_with_exit_1(
     reference keeps the right K; tier 1 (forces 1e-6 relative, ~1e9 eps) and tier 3 (grains
     displaced by ~1e-6 of their overlaps, far above 1e-12 R) fail, and the CLI exits 1
     printing them."""
-    from drumgen.engines import lammps, lammps_deck
+    from drumgen.engines import lammps
+    from drumgen.engines.lammps import deck as lammps_deck
 
     original = lammps_deck.render_deck
 

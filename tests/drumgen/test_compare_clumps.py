@@ -1,4 +1,5 @@
-"""``drumgen compare`` on clump scenes (:mod:`drumgen.compare_clumps`), end to end with the real
+"""``drumgen compare`` on clump scenes (:mod:`drumgen.crossval.compare_clumps`), end to end with
+the real
 engines: a tiny drum of 30 five-sphere grains (the ``poeschel1995-clumps`` preset's grains and
 laws, settled for 0.2 s in LAMMPS) runs the tiers that apply (1 and 3), lists the others with
 their reasons in comparison.json and the report, and exits 0; the paper's deformable grains and
@@ -89,14 +90,14 @@ def _own_cache(tmp_path_factory: pytest.TempPathFactory, monkeypatch: pytest.Mon
                ) -> None:
     """Settle into a cache of the test session; leave the small accuracy study (a sphere study,
     tested with drumgen.bench) out of these runs."""
-    import drumgen.compare
+    import drumgen.crossval.compare
 
     monkeypatch.setenv("DRUMGEN_CACHE", str(tmp_path_factory.getbasetemp() / "cache"))
 
     def no_study(res):  # type: ignore[no-untyped-def]
         res.accuracy_note = "left out in this test"
 
-    monkeypatch.setattr(drumgen.compare, "_accuracy", no_study)
+    monkeypatch.setattr(drumgen.crossval.compare, "_accuracy", no_study)
 
 
 def _run(args: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, str, str]:
@@ -215,7 +216,8 @@ def test_a_wrong_coefficient_in_the_clump_deck_fails_with_exit_1(
     and tier 3 (1000 steps with spheres displaced by ~1e-6 of their overlaps, decades above
     1e-12 R) fail, and the CLI exits 1 printing them. (The settled start state comes from the
     cache of the passing test, or is settled with the same wrong deck: it is only the start.)"""
-    from drumgen.engines import lammps, lammps_deck
+    from drumgen.engines import lammps
+    from drumgen.engines.lammps import deck as lammps_deck
 
     original = lammps_deck.render_deck
 
@@ -265,7 +267,7 @@ def test_applicability_rows() -> None:
     sys.path.insert(0, str(Path(__file__).resolve().parent / "clumps"))
     import clump_support as cs
 
-    from drumgen.compare_clumps import TIER4_NOT_RUN, applicability
+    from drumgen.crossval.compare_clumps import TIER4_NOT_RUN, applicability
 
     rows = applicability(cs.small_drum(30), ["reference", "lammps", "liggghts"], [1, 2, 3, 4])
     assert [(r.tier, r.engine, r.applies) for r in rows] == [

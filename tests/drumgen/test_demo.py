@@ -9,7 +9,8 @@ from pathlib import Path
 
 import pytest
 
-from drumgen import compare, demo
+from drumgen import demo
+from drumgen.crossval import compare
 from drumgen.scene import load_scene
 
 

@@ -6,7 +6,7 @@ from pathlib import Path
 
 from pydantic import BaseModel
 
-from drumgen import scene as scene_mod
+from drumgen.scene import schema as scene_mod
 
 DOC = Path(__file__).resolve().parents[2] / "docs" / "scene.md"
 

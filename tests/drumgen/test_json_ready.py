@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 
-from drumgen.json_ready import json_ready
+from drumgen.core.json_ready import json_ready
 
 
 def test_values_become_strict_json() -> None:

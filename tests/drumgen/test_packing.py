@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from drumgen.packing import (
+from drumgen.model.packing import (
     CLUMP_BONDS,
     check_packing,
     clump_bonds,
@@ -16,8 +16,8 @@ from drumgen.packing import (
     make_packing,
     radius_levels,
 )
-from drumgen.presets import NAMES, preset_path
 from drumgen.scene import load_scene, scene_from_dict
+from drumgen.scene.presets import NAMES, preset_path
 
 
 @pytest.fixture(params=NAMES)
@@ -51,7 +51,7 @@ def test_same_seed_identical_file_other_seed_other_file(small_dict, tmp_path: Pa
 
 
 def test_written_file_round_trips_at_full_precision(small_dict, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
-    from drumgen.packing import Packing
+    from drumgen.model.packing import Packing
 
     pk = make_packing(scene_from_dict(small_dict))
     pk.write(tmp_path / "p.dump")

@@ -7,10 +7,10 @@ import math
 
 import pytest
 
-from drumgen import physics
 from drumgen.cli import main
-from drumgen.errors import DtGuardError
-from drumgen.packing import make_packing
+from drumgen.core.errors import DtGuardError
+from drumgen.model import effects as physics
+from drumgen.model.packing import make_packing
 from drumgen.scene import scene_from_dict
 
 OPTIONS = {
@@ -39,7 +39,7 @@ def _scene(base: dict, mu, gamma_n, gravity, omega, wall, floor):  # type: ignor
 def test_nothing_inactive_appears(small_dict, combo) -> None:  # type: ignore[no-untyped-def]
     mu, gamma_n, gravity, omega, wall, floor = combo
     if gravity > 0 and wall == "none":
-        from drumgen.errors import SceneError
+        from drumgen.core.errors import SceneError
 
         with pytest.raises(SceneError, match="fall out"):  # refused by validation
             _scene(small_dict, *combo)
@@ -69,8 +69,8 @@ def test_switches_turn_effects_off(small_dict) -> None:  # type: ignore[no-untyp
 
 
 def test_clumps_effects() -> None:
-    from drumgen.presets import preset_path
     from drumgen.scene import load_scene
+    from drumgen.scene.presets import preset_path
 
     scene = load_scene(str(preset_path("poeschel1995-clumps")))
     names = physics.active_effects(scene).names()
@@ -137,8 +137,8 @@ def test_guard_refuses_warns_accepts(small_dict, write_scene, capsys) -> None:  
 
 
 def test_presets_pass_without_warning() -> None:
-    from drumgen.presets import NAMES, preset_path
     from drumgen.scene import load_scene
+    from drumgen.scene.presets import NAMES, preset_path
 
     for name in NAMES:
         scene = load_scene(str(preset_path(name)))

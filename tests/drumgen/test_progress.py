@@ -1,8 +1,8 @@
-"""drumgen.progress: the counter behind every long run's bar."""
+"""drumgen.core.progress: the counter behind every long run's bar."""
 
 from __future__ import annotations
 
-from drumgen.progress import Progress
+from drumgen.core.progress import Progress
 
 
 def test_update_to_only_moves_forward() -> None:

@@ -1,4 +1,4 @@
-"""The rough wall's pocket geometry (drumgen.rough_wall) against the packing's own ring: a
+"""The rough wall's pocket geometry (drumgen.model.rough_wall) against the packing's own ring: a
 sphere placed at the pocket radius on a pocket's axis touches both neighbouring wall spheres."""
 
 from __future__ import annotations
@@ -9,10 +9,10 @@ import tomllib
 import numpy as np
 import pytest
 
-from drumgen import rough_wall
-from drumgen.packing import make_packing
-from drumgen.presets import preset_text
+from drumgen.model import rough_wall
+from drumgen.model.packing import make_packing
 from drumgen.scene import scene_from_dict
+from drumgen.scene.presets import preset_text
 
 
 def _clumps(spacing: float, count: int = 20):  # type: ignore[no-untyped-def]

@@ -10,9 +10,9 @@ from pathlib import Path
 import pytest
 
 from drumgen.cli import main
-from drumgen.errors import SceneError
-from drumgen.presets import NAMES, preset_path
+from drumgen.core.errors import SceneError
 from drumgen.scene import Scene, load_scene
+from drumgen.scene.presets import NAMES, preset_path
 
 
 @pytest.mark.parametrize("name", NAMES)

@@ -18,10 +18,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from drumgen import dumps, sweep_plan
+from drumgen import dumps
 from drumgen.cli import main
-from drumgen.packing import Packing
+from drumgen.model.packing import Packing
 from drumgen.scene import dump_toml, load_scene
+from drumgen.sweep import plan as sweep_plan
 
 pytestmark = pytest.mark.lammps
 
@@ -54,7 +55,7 @@ def swept(cache, tmp_path_factory: pytest.TempPathFactory):  # type: ignore[no-u
     import copy
     import tomllib
 
-    from drumgen.presets import preset_text
+    from drumgen.scene.presets import preset_text
 
     root = tmp_path_factory.mktemp("sweep")
     scene = root / "tiny.toml"
@@ -157,7 +158,7 @@ def test_interrupted_point_continues_through_the_engine_resume(cache, small_dict
     out = tmp_path / "s"
     plan = sweep_plan.create(scene, ["froude=1e-3,1e-2"], "lammps", 1, out)
     p0 = plan.points[0]
-    proc = subprocess.Popen([sys.executable, "-m", "drumgen.sweep_point", str(out), "--index",
+    proc = subprocess.Popen([sys.executable, "-m", "drumgen.sweep.point", str(out), "--index",
                              "0"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                             start_new_session=True)
     # wait until a restart file exists (one is written every dump_every = 2500 steps)

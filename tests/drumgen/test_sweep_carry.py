@@ -17,11 +17,12 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from drumgen import dumps, sweep_plan
+from drumgen import dumps
 from drumgen.cli import main
 from drumgen.observables.segments import segment_dirs
 from drumgen.scene import dump_toml
-from drumgen.sweep_carry import DONE_FILES, FIGURES, carry
+from drumgen.sweep import plan as sweep_plan
+from drumgen.sweep.carry import DONE_FILES, FIGURES, carry
 
 from .test_sweep import tiny_scene
 
@@ -40,9 +41,9 @@ def _cache(tmp_path_factory: pytest.TempPathFactory):  # type: ignore[no-untyped
 def _interrupt_after(plan: sweep_plan.Plan, index: int, steps: int) -> None:
     """Run point ``index`` as ``drumgen sweep`` does and Ctrl-C it after ``steps`` steps.
     It starts with SIGINT ignored, as a background job of a script does (``cmd &``): the
-    point must still stop cleanly (drumgen.signals)."""
+    point must still stop cleanly (drumgen.core.signals)."""
     p = plan.points[index]
-    proc = subprocess.Popen([sys.executable, "-m", "drumgen.sweep_point", str(plan.dir),
+    proc = subprocess.Popen([sys.executable, "-m", "drumgen.sweep.point", str(plan.dir),
                              "--index", str(index)], stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, start_new_session=True,
                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
@@ -67,7 +68,7 @@ def test_a_carried_sweep_continues_elsewhere(small_dict: dict, tmp_path: Path) -
     plan = sweep_plan.create(scene, ["froude=1e-3,1e-2"], "lammps", 1, work)
     p0, p1 = plan.points
     (work / sweep_plan.LOGS).mkdir(exist_ok=True)
-    assert subprocess.run([sys.executable, "-m", "drumgen.sweep_point", str(work), "--index",
+    assert subprocess.run([sys.executable, "-m", "drumgen.sweep.point", str(work), "--index",
                            "1"], capture_output=True, check=False).returncode == 0
     _interrupt_after(plan, 0, 4 * DUMP_EVERY)
     assert sweep_plan.point_state(plan, p0) == sweep_plan.PARTIAL

@@ -1,4 +1,4 @@
-"""``drumgen.sweep_collect``'s per-point Θ(t) panels (theta_series.png): each point's series
+"""``drumgen.sweep.collect``'s per-point Θ(t) panels (theta_series.png): each point's series
 against drum turns, in order of |Ω|, with where its steady mean starts and that mean."""
 
 from __future__ import annotations
@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from drumgen.sweep_collect import SERIES_PNG, plot_series, series_panels
+from drumgen.sweep.collect import SERIES_PNG, plot_series, series_panels
 
 
 def _long() -> pd.DataFrame:

@@ -13,10 +13,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from drumgen import sweep_plan, sweep_slurm
-from drumgen.errors import DrumgenError
-from drumgen.packing import Packing, make_packing
+from drumgen.core.errors import DrumgenError
+from drumgen.model.packing import Packing, make_packing
 from drumgen.scene import load_scene
+from drumgen.sweep import plan as sweep_plan
+from drumgen.sweep import slurm as sweep_slurm
 from drumgen.templating import DeckValueError, builtin_template_dir
 
 FROUDE = "froude=1e-4,2.5e-4,6.3e-4,1.6e-3,4e-3,1e-2"
@@ -83,7 +84,7 @@ def test_array_job_has_one_task_per_point(plan: sweep_plan.Plan) -> None:
     assert minutes == max(10, int(np.ceil(1.5 * worst / (2.0e6 * 2) / 60.0)))
     for k, p in enumerate(plan.points):
         assert f"#   {k}: {p['name']}\n" in text
-    assert '-m drumgen.sweep_point . --index "${SLURM_ARRAY_TASK_ID' in text
+    assert '-m drumgen.sweep.point . --index "${SLURM_ARRAY_TASK_ID' in text
     assert "-m drumgen.cli sweep collect --out ." in text
     # every #SBATCH line comes before the first command
     lines = text.splitlines()
@@ -113,7 +114,7 @@ def test_a_tampered_plan_cannot_inject_into_the_script(plan: sweep_plan.Plan) ->
 
 def test_collect_before_any_run_writes_the_table_and_an_underdetermined_fit(
         plan: sweep_plan.Plan) -> None:
-    from drumgen.sweep_collect import collect
+    from drumgen.sweep.collect import collect
 
     table, fit = collect(plan.dir)
     assert table["point"].tolist() == [p["name"] for p in plan.points]
@@ -148,8 +149,8 @@ def test_reference_point_runs_from_the_plan_start_and_is_not_rerun(
         write_scene, small_dict: dict, tmp_path: Path) -> None:
     import math
 
-    from drumgen.sweep_collect import collect
-    from drumgen.sweep_point import run_point
+    from drumgen.sweep.collect import collect
+    from drumgen.sweep.point import run_point
 
     small_dict.pop("settle")
     small_dict["grains"]["count"] = 30
@@ -185,8 +186,8 @@ def test_a_point_being_run_is_not_run_twice(plan: sweep_plan.Plan) -> None:
     """While one process holds a point's lock (it runs the point), a second runner of it (a
     ``--resume`` beside a running sweep) stops with one line and touches nothing; so does a
     carry, which would record a segment of a dump still being written."""
-    from drumgen.sweep_carry import carry
-    from drumgen.sweep_point import point_lock, run_point
+    from drumgen.sweep.carry import carry
+    from drumgen.sweep.point import point_lock, run_point
 
     p = plan.points[0]
     with point_lock(plan, p):

@@ -8,10 +8,10 @@ from pathlib import Path
 
 import pytest
 
-from drumgen import sweep_spec
 from drumgen.cli import main
-from drumgen.derived import froude
-from drumgen.sweep_spec import VaryError
+from drumgen.scene.derived import froude
+from drumgen.sweep import spec as sweep_spec
+from drumgen.sweep.spec import VaryError
 
 
 def test_one_axis_and_zipped_axes_span_the_cartesian_product() -> None:

@@ -8,11 +8,11 @@ from pathlib import Path
 
 import pytest
 
-from drumgen import sweep_plan
 from drumgen.cli import main
-from drumgen.packing import make_packing
-from drumgen.sweep_point import point_lock
-from drumgen.sweep_status import finish_time, run_log, status
+from drumgen.model.packing import make_packing
+from drumgen.sweep import plan as sweep_plan
+from drumgen.sweep.point import point_lock
+from drumgen.sweep.status import finish_time, run_log, status
 
 
 @pytest.fixture

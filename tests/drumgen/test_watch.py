@@ -10,9 +10,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from drumgen import watch as w
 from drumgen.dumps import DumpWriter
-from drumgen.packing import make_packing
+from drumgen.engines import watch as w
+from drumgen.model.packing import make_packing
 from drumgen.scene import scene_from_dict
 
 R = 1e-3
@@ -299,8 +299,8 @@ def test_monitor_of_a_resumed_run_skips_the_earlier_frames(tmp_path: Path) -> No
 def test_rough_wall_pocket_is_inside_the_drum() -> None:
     """A grain resting in the pocket between two wall spheres spaced 4 r_w apart sits deeper
     than R_drum − R_i + 0.25 R_i (the smooth wall's limit), yet is inside the drum: the watch's
-    limit is the pocket bottom (drumgen.rough_wall) plus its allowance."""
-    from drumgen import rough_wall
+    limit is the pocket bottom (drumgen.model.rough_wall) plus its allowance."""
+    from drumgen.model import rough_wall
 
     base = _pair_scene(wall="rough", gravity=0.0)  # the grains are moved by hand: no work
     scene = base.model_copy(update={"drum": base.drum.model_copy(

@@ -24,11 +24,12 @@ import pytest
 sys.path.insert(0, str(Path(__file__).resolve().parent / "clumps"))
 import clump_support as cs
 
-from drumgen import dumps, physics
-from drumgen import watch as w
+from drumgen import dumps
+from drumgen.core.errors import DrumgenError
 from drumgen.engines import reference as ref
-from drumgen.errors import DrumgenError
-from drumgen.packing import Packing, make_packing
+from drumgen.engines import watch as w
+from drumgen.model import effects as physics
+from drumgen.model.packing import Packing, make_packing
 from drumgen.scene import scene_from_dict
 
 Y = 316227.76601683796
@@ -244,7 +245,7 @@ def test_gear_collision_gain_is_below_its_term(tmp_path: Path) -> None:
     guard's limit for Gear, which takes ω from the packing: forced): over 8 contact phases
     the kinetic energy after the contact differs from before by less than (ω dt)²/8 with that
     ω, the term the watch would apply."""
-    from drumgen import derived
+    from drumgen.scene import derived
 
     probe = _head_on(1e-7)
     pk = make_packing(probe)

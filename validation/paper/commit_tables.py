@@ -19,8 +19,8 @@ import shutil
 import sys
 from pathlib import Path
 
-from drumgen.sweep_carry import DONE_FILES as POINT_FILES
-from drumgen.sweep_carry import FIGURES
+from drumgen.sweep.carry import DONE_FILES as POINT_FILES
+from drumgen.sweep.carry import FIGURES
 
 TOP_FILES = ("sweep.csv", "fit.json", "sweep.json", "theta_omega.png", "sweep_summary.png",
              "theta_series.png")

@@ -29,7 +29,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from drumgen.json_ready import json_ready
+from drumgen.core.json_ready import json_ready
 
 MODELS = ("spheres", "clumps")
 AT = ("froude", "omega_rad_per_s", "theta_mean_deg", "theta_se_deg", "theta_ci_low_deg",

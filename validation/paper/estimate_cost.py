@@ -48,7 +48,7 @@ def main(argv: list[str]) -> int:
     sys.path.insert(0, str(HERE))
     from make_scenes import scene_dicts
 
-    from drumgen.packing import make_packing
+    from drumgen.model.packing import make_packing
     from drumgen.scene import scene_from_dict
 
     pilot = Path(argv[1]) if len(argv) > 1 else HERE / "pilot"

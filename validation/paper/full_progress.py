@@ -22,7 +22,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from drumgen.sweep_status import format_status, run_log, status
+from drumgen.sweep.status import format_status, run_log, status
 
 HERE = Path(__file__).resolve().parent
 #: run_full.sh's default: points run two at a time, one rank each (the machine's 2 cores)

@@ -16,8 +16,8 @@ import sys
 import tomllib
 from pathlib import Path
 
-from drumgen.presets import preset_text
 from drumgen.scene import dump_toml, load_scene
+from drumgen.scene.presets import preset_text
 
 MODELS = {"spheres": "poeschel1995-spheres", "clumps": "poeschel1995-clumps"}
 #: The pilot has 1/6 of the grains (spheres: 400 instead of 2400; clumps: 167 instead of 1000).

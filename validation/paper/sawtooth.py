@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from drumgen.atomic import atomic_path
+from drumgen.core.atomic import atomic_path
 
 #: a phase's slope needs at least this many frames: two frames give a slope with no
 #: redundancy at all, three the smallest least-squares fit that averages anything
@@ -55,9 +55,9 @@ def phase_rates(time_s: np.ndarray, theta_deg: np.ndarray,
 
 def point_sawtooth(point_dir: Path) -> dict[str, float]:
     """The sawtooth row of one committed point, all columns but its name (module docstring)."""
-    from drumgen.derived import froude
     from drumgen.observables.steady import steady_slice
     from drumgen.scene import load_scene
+    from drumgen.scene.derived import froude
 
     scene = load_scene(point_dir / "scene.toml")
     omega = abs(scene.drum.omega)

@@ -34,7 +34,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from drumgen.atomic import atomic_path
+from drumgen.core.atomic import atomic_path
 
 MAX_FRAMES = 40
 SHELL_RADII = 4.0

@@ -14,7 +14,7 @@ from drumgen.bench.accuracy_fit import (
     fit_order,
     fit_range_mask,
 )
-from drumgen.errors import DrumgenError
+from drumgen.core.errors import DrumgenError
 
 DT = np.geomspace(1e-4, 1e-6, 9)  # two decades, like the study's grids
 

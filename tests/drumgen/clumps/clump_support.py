@@ -1,7 +1,7 @@
 """Shared scenes and the linear analysis of one clump (no tests here).
 
 The eigen-analysis is written out here from the model's definition (issue 12), independently
-of :func:`drumgen.physics._clump_rates`: one grain's 10 degrees of freedom (x, y of its five
+of :func:`drumgen.model.effects._clump_rates`: one grain's 10 degrees of freedom (x, y of its five
 spheres), the mass matrix M, the stiffness K and damping C of its 8 springs (and optionally of
 its 4 corner-middle contacts in compression), the continuous modes s of M ẍ + C ẋ + K x = 0,
 and the exact eigenvalues of one velocity-Verlet step in LAMMPS's order (the dashpots see the
@@ -17,9 +17,9 @@ from typing import Any
 
 import numpy as np
 
-from drumgen.packing import CLUMP_BONDS, Packing, make_packing
-from drumgen.presets import preset_text
+from drumgen.model.packing import CLUMP_BONDS, Packing, make_packing
 from drumgen.scene import Scene, scene_from_dict
+from drumgen.scene.presets import preset_text
 
 #: The clump of the tests: the preset's mean grain (L = 3 mm, L/r = 4).
 SIDE = 0.003

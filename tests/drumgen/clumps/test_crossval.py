@@ -20,7 +20,7 @@ import clump_support as cs
 
 from drumgen.crossval import clumps as C
 from drumgen.crossval.forces import BOUND_FACTOR, compare, lammps_forces
-from drumgen.packing import Packing, make_packing
+from drumgen.model.packing import Packing, make_packing
 
 
 def test_applicable_tiers_say_why() -> None:

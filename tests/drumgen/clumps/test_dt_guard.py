@@ -1,4 +1,4 @@
-"""The dt guard's per-grain modes (:func:`drumgen.physics._clump_rates`) against a real
+"""The dt guard's per-grain modes (:func:`drumgen.model.effects._clump_rates`) against a real
 perturbation of one grain in the reference: stable just below the guard's limit, unstable not
 far above it; the springs alone (the guard before issue 12) would have allowed an unstable dt.
 
@@ -18,10 +18,10 @@ import pytest
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import clump_support as cs
 
-from drumgen import physics
+from drumgen.core.errors import DrumgenError
 from drumgen.engines import reference
-from drumgen.errors import DrumgenError
-from drumgen.packing import CLUMP_BONDS
+from drumgen.model import effects as physics
+from drumgen.model.packing import CLUMP_BONDS
 from reference_impl.errors import ReferenceImplError
 
 _A = np.array([a for a, _, _ in CLUMP_BONDS])

@@ -20,7 +20,7 @@ import clump_support as cs
 
 from drumgen.crossval import clumps as C
 from drumgen.crossval.runs import frames
-from drumgen.packing import make_packing
+from drumgen.model.packing import make_packing
 
 pytestmark = [pytest.mark.lammps, pytest.mark.liggghts]
 

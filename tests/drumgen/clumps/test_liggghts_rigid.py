@@ -26,7 +26,7 @@ import clump_support as cs
 from drumgen.crossval import clumps as C
 from drumgen.crossval.forces import BOUND_FACTOR, compare
 from drumgen.crossval.runs import with_updates
-from drumgen.packing import make_packing
+from drumgen.model.packing import make_packing
 
 pytestmark = [pytest.mark.lammps, pytest.mark.liggghts]
 

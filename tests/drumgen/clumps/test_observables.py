@@ -16,8 +16,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import clump_support as cs
 
 from drumgen import dumps
+from drumgen.model.packing import make_packing
 from drumgen.observables import Context, compute
-from drumgen.packing import make_packing
 
 pytestmark = pytest.mark.lammps
 

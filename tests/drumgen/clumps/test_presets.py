@@ -15,7 +15,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import clump_support as cs
 
 from drumgen import dumps
-from drumgen.packing import make_packing
+from drumgen.model.packing import make_packing
 
 
 def _frames(path: Path) -> list[dumps.Frame]:
@@ -57,7 +57,8 @@ def test_liggghts_preset_runs(case: str, tmp_path: Path) -> None:
     always runs LIGGGHTS's rigid variant."""
     if shutil.which("liggghts") is None:
         pytest.skip("Debian's liggghts is not installed")
-    from drumgen.engines import liggghts, liggghts_clumps
+    from drumgen.engines import liggghts
+    from drumgen.model import clumps as liggghts_clumps
 
     changes = {"outputs__dump_every": 100}
     if case == "rigid-model":

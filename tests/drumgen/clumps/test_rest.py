@@ -21,7 +21,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import clump_support as cs
 
 from drumgen import dumps
-from drumgen.packing import Packing
+from drumgen.model.packing import Packing
 
 STEPS = 200
 DT = 1e-6
@@ -101,7 +101,8 @@ def test_liggghts_grain_at_rest(body: str, tmp_path: Path) -> None:
 
     if shutil.which("liggghts") is None:
         pytest.skip("Debian's liggghts is not installed")
-    from drumgen.engines import liggghts, liggghts_clumps
+    from drumgen.engines import liggghts
+    from drumgen.model import clumps as liggghts_clumps
 
     scene = _scene(body)
     assert liggghts_clumps.clump_model(scene) == ("rigid" if body == "rigid" else "bonds")

@@ -37,10 +37,10 @@ import pytest
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import clump_support as cs
 
-from drumgen import dumps, rundir
+from drumgen import dumps
 from drumgen.cli import main
 from drumgen.crossval.runs import with_updates
-from drumgen.engines import lammps
+from drumgen.engines import lammps, rundir
 from drumgen.scene import Scene
 
 pytestmark = pytest.mark.lammps
@@ -157,7 +157,7 @@ def setup_error_estimate(scene: Scene, frame: dict[str, np.ndarray], run_dir: Pa
 
 @pytest.fixture(scope="module")
 def damped(tmp_path_factory: pytest.TempPathFactory):  # type: ignore[no-untyped-def]
-    from drumgen.settle import start_state
+    from drumgen.engines.settle import start_state
 
     with pytest.MonkeyPatch.context() as mp:
         mp.setenv("DRUMGEN_CACHE", str(tmp_path_factory.getbasetemp() / "cache"))

@@ -20,7 +20,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import clump_support as cs
 
 from drumgen import dumps
-from drumgen.packing import Packing
+from drumgen.model.packing import Packing
 
 pytestmark = pytest.mark.lammps
 

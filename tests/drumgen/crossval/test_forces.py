@@ -13,7 +13,7 @@ import pytest
 
 from drumgen.crossval import forces as F
 from drumgen.engines import lammps
-from drumgen.packing import Packing, make_packing
+from drumgen.model.packing import Packing, make_packing
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "engines"))
 from test_lammps_support import ROUGH, scene_of

@@ -12,9 +12,9 @@ import pytest
 from drumgen.crossval import tier1
 from drumgen.crossval.checks import FAILED, PASSED
 from drumgen.crossval.runs import baseline_scene, engine_scene
-from drumgen.packing import make_packing
-from drumgen.presets import preset_path
+from drumgen.model.packing import make_packing
 from drumgen.scene import load_scene
+from drumgen.scene.presets import preset_path
 
 needs_liggghts = pytest.mark.skipif(shutil.which("liggghts") is None,
                                     reason="Debian's liggghts is not installed")

@@ -8,12 +8,11 @@ import math
 import numpy as np
 import pytest
 
-from drumgen import derived
 from drumgen.crossval import ode
 from drumgen.crossval import tier2 as T
-from drumgen.packing import make_packing
-from drumgen.presets import preset_path
-from drumgen.scene import load_scene
+from drumgen.model.packing import make_packing
+from drumgen.scene import derived, load_scene
+from drumgen.scene.presets import preset_path
 
 
 @pytest.fixture(scope="module")

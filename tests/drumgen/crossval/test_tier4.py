@@ -100,9 +100,9 @@ def test_welch_matches_scipy() -> None:
 
 
 def test_mu_halved_and_gear_refused() -> None:
-    from drumgen.errors import DrumgenError
-    from drumgen.presets import preset_path
+    from drumgen.core.errors import DrumgenError
     from drumgen.scene import load_scene
+    from drumgen.scene.presets import preset_path
 
     scene = load_scene(preset_path("small"))
     half = tier4.mu_halved(scene)

@@ -12,13 +12,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from drumgen.contact import lammps as catalogue
+from drumgen.core.errors import DrumgenError, SceneError
 from drumgen.engines import lammps
 from drumgen.engines._deck import Deck
-from drumgen.engines.lammps_deck import context, dump_columns, render_deck
-from drumgen.engines.lammps_log import OutputParser
-from drumgen.errors import DrumgenError, SceneError
-from drumgen.packing import make_packing
+from drumgen.engines.lammps import contact as catalogue
+from drumgen.engines.lammps.deck import context, dump_columns, render_deck
+from drumgen.engines.lammps.log import OutputParser
+from drumgen.model.packing import make_packing
 from drumgen.scene import scene_from_dict
 from drumgen.templating import DeckValueError, num, word
 
@@ -134,7 +134,7 @@ def test_clumps_are_blocks_of_the_same_deck(tmp_path: Path) -> None:
                 r"comm_modify vel yes cutoff \S+$"):
         assert _has(deck, pat), pat
     assert deck.includes == ("contact.in", "bonds.in")
-    templates = Path(lammps.__file__).resolve().parents[2] / "templates" / "lammps"
+    templates = Path(lammps.__file__).resolve().parents[3] / "templates" / "lammps"
     assert sorted(p.name for p in templates.glob("*.j2")) == [
         "base.j2", "bonds.in.j2", "contact.in.j2", "forces.j2", "in.drum.j2", "macros.j2",
         "settle.j2"]
@@ -142,7 +142,7 @@ def test_clumps_are_blocks_of_the_same_deck(tmp_path: Path) -> None:
 
 def test_bond_damping_uses_the_chosen_mass(tmp_path: Path) -> None:
     """gamma_b = gamma_sp m/2 with the corner mass on edges and the scene's choice on spokes."""
-    from drumgen.engines.lammps_data import bond_table
+    from drumgen.engines.lammps.data import bond_table
 
     for choice in ("corner", "middle"):
         scene = scene_of("poeschel1995-clumps", grains__count=10, drum__radius=0.03,

@@ -21,7 +21,7 @@ from pathlib import Path
 import pytest
 
 from drumgen.engines import lammps
-from drumgen.engines.lammps_deck import render_deck
+from drumgen.engines.lammps.deck import render_deck
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from test_lammps_support import GOLDEN, GOLDEN_CASES, golden_scene, packing_of, scene_of

@@ -12,10 +12,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from drumgen import dumps, rundir
-from drumgen.engines import lammps
-from drumgen.errors import EngineError
-from drumgen.packing import Packing, make_packing
+from drumgen import dumps
+from drumgen.core.errors import EngineError
+from drumgen.engines import lammps, rundir
+from drumgen.model.packing import Packing, make_packing
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from test_lammps_support import scene_of
@@ -173,7 +173,7 @@ def test_resume_continues_an_interrupted_run(tmp_path: Path) -> None:
     full-step velocities v(n) where a continuing run's force at step n saw v(n - 1/2), so every
     dashpot force changes once by gamma m_eff (dt/2) a(n) (read_restart's docs: granular pair
     styles do not restart exactly). Up to the checkpoint both runs are the same run."""
-    from drumgen.settle import start_state
+    from drumgen.engines.settle import start_state
 
     scene = scene_of("small", 600, settle=True, outputs__dump_every=100,
                      run__checkpoint_every=200, outputs__columns=["vx", "vy", "omegaz"])
@@ -249,7 +249,7 @@ def test_two_ranks(tmp_path: Path) -> None:
 
 
 def test_bad_ranks_is_a_one_line_error(tmp_path: Path) -> None:
-    from drumgen.errors import DrumgenError
+    from drumgen.core.errors import DrumgenError
 
     with pytest.raises(DrumgenError, match="--ranks"):
         _run(scene_of("small", 10), tmp_path / "run", ranks=0)
@@ -292,7 +292,7 @@ def test_write_job_renders_deck_and_script(tmp_path: Path) -> None:
     assert (out / "in.drum").exists()
     assert (out / "data.drum").exists()
     assert str(out) not in text  # no user path in the script either
-    from drumgen.errors import DrumgenError
+    from drumgen.core.errors import DrumgenError
 
     with pytest.raises(DrumgenError, match="--job"):
         lammps.write_job(scene, None, out, "pbs", 8, packing=make_packing(scene))

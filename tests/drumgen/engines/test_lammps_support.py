@@ -1,7 +1,8 @@
 """Shared scenes and helpers of the LAMMPS tests (no tests here).
 
 Scenes come from the presets without their ``[settle]`` block unless a test settles on purpose,
-so the start state is the deterministic generated packing (:func:`drumgen.packing.make_packing`)
+so the start state is the deterministic generated packing
+(:func:`drumgen.model.packing.make_packing`)
 and no test writes to the user's settle cache.
 """
 
@@ -12,9 +13,9 @@ import tomllib
 from pathlib import Path
 from typing import Any
 
-from drumgen.packing import Packing, make_packing
-from drumgen.presets import preset_text
+from drumgen.model.packing import Packing, make_packing
 from drumgen.scene import Scene, scene_from_dict
+from drumgen.scene.presets import preset_text
 
 GOLDEN = Path(__file__).resolve().parents[2] / "data" / "golden" / "lammps"
 

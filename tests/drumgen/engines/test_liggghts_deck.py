@@ -10,8 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from drumgen.core.errors import DrumgenError, EngineError
 from drumgen.engines import liggghts
-from drumgen.errors import DrumgenError, EngineError
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from test_liggghts_support import (

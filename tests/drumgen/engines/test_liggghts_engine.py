@@ -11,9 +11,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from drumgen import dumps, rundir
-from drumgen.engines import liggghts
-from drumgen.errors import EngineError
+from drumgen import dumps
+from drumgen.core.errors import EngineError
+from drumgen.engines import liggghts, rundir
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from test_liggghts_support import (
@@ -86,9 +86,9 @@ def test_preset_deck_runs_clean(case: str, tmp_path: Path) -> None:
 def test_preset_from_the_settled_state(name: str, tmp_path: Path) -> None:
     """The preset itself (settled by LAMMPS, cached; minutes the first time) for 300 steps."""
     pytest.importorskip("drumgen.engines.lammps", reason="the LAMMPS settler is not built yet")
-    from drumgen.presets import preset_path
+    from drumgen.engines.settle import start_state
     from drumgen.scene import load_scene, scene_from_dict
-    from drumgen.settle import start_state
+    from drumgen.scene.presets import preset_path
 
     scene = load_scene(preset_path(name))
     packing = start_state(scene)
@@ -139,7 +139,7 @@ def test_moment_of_inertia_from_one_step(shape: str, tmp_path: Path) -> None:
     """Velocity Verlet: omega_1 = omega_0 + dt (tau_0 + tau_1)/(2 I), so I = dt (tau_0 + tau_1)
     / (2 (omega_1 - omega_0)); omega_0 = 0 keeps the difference exact. Expected k m r^2 with
     k = 0.4 (sphere rule: the 3D slab) or 0.5 (disc rule: 2D)."""
-    from drumgen import derived
+    from drumgen.scene import derived
 
     scene = _spin_scene(shape)
     packing = packing_of(scene)
@@ -183,7 +183,7 @@ def test_forces_agree_with_the_reference_liggghts_law(tmp_path: Path) -> None:
     would mean nothing; torques alike): LIGGGHTS run 0 against the reference's `liggghts` law
     with the deck's coefficients, primitive wall, on a packing with grain-grain and wall
     contacts and the harness's seeded random v and omega; both Coulomb branches >= 20 %."""
-    from drumgen.engines.liggghts_crossval import liggghts_tier1
+    from drumgen.crossval.liggghts_forces import liggghts_tier1
 
     scene = _force_scene()
     check = liggghts_tier1(scene, compressed_packing(scene), tmp_path, seed=5)
@@ -197,10 +197,10 @@ def test_forces_on_the_settled_small_bed(tmp_path: Path) -> None:
     """Tier 1 on the shared settled state of the `small` preset (LAMMPS settles it; cached),
     read as the `liggghts` law (the very same deck as the paper scene's)."""
     pytest.importorskip("drumgen.engines.lammps", reason="the LAMMPS settler is not built yet")
-    from drumgen.engines.liggghts_crossval import liggghts_tier1
-    from drumgen.presets import preset_path
+    from drumgen.crossval.liggghts_forces import liggghts_tier1
+    from drumgen.engines.settle import start_state
     from drumgen.scene import load_scene
-    from drumgen.settle import start_state
+    from drumgen.scene.presets import preset_path
 
     scene = load_scene(preset_path("small"))
     check = liggghts_tier1(scene, start_state(scene), tmp_path, seed=1)
@@ -211,8 +211,8 @@ def test_forces_on_the_settled_small_bed(tmp_path: Path) -> None:
 
 def test_the_bound_catches_a_wrong_coefficient(tmp_path: Path) -> None:
     """The comparison can fail: the reference with gamma_s off by 1e-9 relative is rejected."""
+    from drumgen.crossval import liggghts_forces as lx
     from drumgen.crossval.forces import compare, random_state
-    from drumgen.engines import liggghts_crossval as lx
 
     scene = lx.engine_law_scene(_force_scene())
     packing = compressed_packing(scene)
@@ -269,8 +269,8 @@ def test_mesh_wall_force_is_the_polygon_hertz_force(tmp_path: Path) -> None:
     """Grains across one segment of the mesh (at the vertex, 10 %, 50 %, 90 % of it) feel
     exactly one Hertz force Y_w xi^1.5 from the polygon (the curvature setting: with LIGGGHTS's
     default a grain near an edge felt up to twice that)."""
-    from drumgen.contact import liggghts as cat
-    from drumgen.engines import liggghts_mesh
+    from drumgen.engines.liggghts import contact as cat
+    from drumgen.engines.liggghts import mesh as liggghts_mesh
     from drumgen.scene import scene_from_dict
 
     big_r, r = 0.02, 0.001
@@ -376,7 +376,7 @@ def test_killed_run_is_incomplete(tmp_path: Path) -> None:
 def test_interrupted_run_records_its_cost(tmp_path: Path, monkeypatch) -> None:  # type: ignore[no-untyped-def]
     """Ctrl-C (a KeyboardInterrupt in the progress loop at step >= 2000) stops LIGGGHTS and
     leaves a manifest saying so, with the wall time spent and the dump's last frame."""
-    from drumgen import progress
+    from drumgen.core import progress
 
     real = progress.Progress.update_to
 

@@ -2,7 +2,7 @@
 
 Scenes are built from the presets without their ``[settle]`` block, so a test needs neither the
 LAMMPS settler nor its cache: the start state is the deterministic generated packing
-(:func:`drumgen.packing.make_packing`), identical on every machine.
+(:func:`drumgen.model.packing.make_packing`), identical on every machine.
 """
 
 from __future__ import annotations
@@ -16,9 +16,9 @@ from typing import Any
 import numpy as np
 import pytest
 
-from drumgen.packing import Packing, make_packing
-from drumgen.presets import preset_text
+from drumgen.model.packing import Packing, make_packing
 from drumgen.scene import Scene, scene_from_dict
+from drumgen.scene.presets import preset_text
 
 HAVE_LIGGGHTS = shutil.which("liggghts") is not None
 

@@ -10,10 +10,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from drumgen.contact import liggghts as cat
-from drumgen.engines import liggghts_data, liggghts_mesh
-from drumgen.engines.liggghts_log import parse_text, parse_version
-from drumgen.packing import radius_levels
+from drumgen.engines.liggghts import contact as cat
+from drumgen.engines.liggghts import data as liggghts_data
+from drumgen.engines.liggghts import mesh as liggghts_mesh
+from drumgen.engines.liggghts.log import parse_text, parse_version
+from drumgen.model.packing import radius_levels
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from test_liggghts_support import (
@@ -208,7 +209,7 @@ def test_hooke_coefficients_are_the_scenes() -> None:
 
 
 def test_rigid_clumps_correct_the_body_mass() -> None:
-    from drumgen.engines.liggghts_clumps import mean_clump_masses
+    from drumgen.model.clumps import mean_clump_masses
 
     scene = with_clump_model(small_clumps(), "rigid")
     co = cat.pair_coefficients(scene, packing_of(scene))

@@ -8,10 +8,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from drumgen import dumps, rundir
+from drumgen import dumps
 from drumgen.cli import main
-from drumgen.engines import reference
-from drumgen.packing import make_packing
+from drumgen.engines import reference, rundir
+from drumgen.model.packing import make_packing
 from drumgen.scene import scene_from_dict
 
 
@@ -80,7 +80,7 @@ def test_only_the_active_effects_are_built(short_dict, mu, gravity, wall) -> Non
 def _interrupt_at(monkeypatch, at: int):  # type: ignore[no-untyped-def]
     """Make the progress bar raise KeyboardInterrupt (a Ctrl-C) once the run reaches step
     ``at``; returns the function that undoes it (call it before the resume)."""
-    from drumgen import progress
+    from drumgen.core import progress
 
     real = progress.Progress.update_to
 
@@ -152,7 +152,7 @@ def test_energy_recorded_per_output_interval(short_dict, tmp_path: Path) -> None
 
 
 def test_ranks_refused(short_dict, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
-    from drumgen.errors import DrumgenError
+    from drumgen.core.errors import DrumgenError
 
     with pytest.raises(DrumgenError, match="serial"):
         reference.run(scene_from_dict(short_dict), tmp_path / "r", ranks=2, progress=False)

@@ -9,10 +9,10 @@ import math
 import numpy as np
 import pytest
 
-from drumgen import scene as scene_mod
+from drumgen.core.errors import DrumgenError
 from drumgen.dumps import Frame
-from drumgen.errors import DrumgenError
 from drumgen.observables import NAMES, REQUIRED_COLUMNS, compute, make, required_columns
+from drumgen.scene import schema as scene_mod
 
 BASE = ("id", "type", "radius", "mass", "x", "y", "z")
 

@@ -13,12 +13,12 @@ import pandas as pd
 import pytest
 
 from drumgen import dumps
-from drumgen.errors import DrumgenError
+from drumgen.core.errors import DrumgenError
 from drumgen.observables import NAMES
 from drumgen.observables.run import observe_run
 from drumgen.scene import load_scene
 
-PRESET = Path(__file__).resolve().parents[3] / "drumgen" / "presets" / "small.toml"
+PRESET = Path(__file__).resolve().parents[3] / "drumgen" / "scene" / "presets" / "small.toml"
 TILT = 20.0  # deg
 N_FRAMES = 8
 

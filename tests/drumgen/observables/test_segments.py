@@ -15,13 +15,13 @@ import pandas as pd
 import pytest
 
 from drumgen import dumps
-from drumgen.errors import DrumgenError
+from drumgen.core.errors import DrumgenError
 from drumgen.observables import REGISTRY
 from drumgen.observables.run import observe_run, record_segment
 from drumgen.observables.segments import segment_dirs
 from drumgen.scene import load_scene
 
-PRESET = Path(__file__).resolve().parents[3] / "drumgen" / "presets" / "small.toml"
+PRESET = Path(__file__).resolve().parents[3] / "drumgen" / "scene" / "presets" / "small.toml"
 N_FRAMES = 24
 SPLIT = 10  # frames 0..9 recorded in the segment
 REPEAT = 3  # the resumed dump starts 3 frames before the split (a restart before the stop)

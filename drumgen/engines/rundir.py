@@ -1,0 +1,128 @@
+"""The run directory: one contract for every engine.
+
+Every ``drumgen run ... --out DIR`` leaves
+- ``DIR/scene.toml``: a copy of the scene file as given;
+- the dumps (LAMMPS text format; paths in the manifest, relative to DIR);
+- ``DIR/manifest.json`` with at least ``engine``, ``engine_version``, ``scene_sha256``, ``seed``,
+  ``particles``, ``steps``, ``wall_s``, ``particle_steps_per_s``, ``completed``, ``failure``,
+  ``dumps``, ``wall_types`` and, for deck engines, ``deck`` (the entry input file);
+  ``runs``: one entry per run of the folder (the first and each ``--resume``), with its
+  ``from_step``, ``to_step``, ``wall_s`` and ``ended`` (UTC); ``wall_s`` is their sum.
+In every engine and dump the drum's centre is the origin and the box spans the drum's square in
+x and y. Later issues add keys; none is ever renamed or removed.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import json
+import platform
+import shutil
+import sys
+from pathlib import Path
+from typing import Any
+
+from drumgen.core.atomic import write_json, write_text
+from drumgen.core.errors import DrumgenError
+from drumgen.scene import Scene
+
+REQUIRED_KEYS = (
+    "engine", "engine_version", "scene_sha256", "seed", "particles", "steps", "wall_s",
+    "particle_steps_per_s", "completed", "failure", "dumps", "wall_types",
+)
+
+MANIFEST = "manifest.json"
+SCENE_COPY = "scene.toml"
+
+
+def prepare(out: Path, scene: Scene, scene_path: Path | None, *, resume: bool = False) -> Path:
+    """Create (or, with ``resume``, reopen) a run directory and copy the scene into it."""
+    out = Path(out)
+    if resume:
+        if not (out / MANIFEST).exists():
+            raise DrumgenError(f"--resume: {out} has no {MANIFEST} (not a run directory)")
+        return out
+    if out.exists() and any(out.iterdir()):
+        manifest = out / MANIFEST
+        if not manifest.exists():
+            raise DrumgenError(f"--out: {out} exists and is not a drumgen run directory "
+                               "(choose an empty or new folder)")
+    out.mkdir(parents=True, exist_ok=True)
+    copy = out / SCENE_COPY
+    if scene_path is not None and Path(scene_path).resolve() != copy.resolve():
+        tmp = copy.with_name(".scene.toml.tmp")
+        shutil.copyfile(scene_path, tmp)
+        tmp.replace(copy)
+    elif scene_path is None:
+        write_text(copy, scene.to_toml())
+    return out
+
+
+def base_manifest(scene: Scene, engine: str, engine_version: str, **extra: Any) -> dict[str, Any]:
+    """The manifest fields known before a run starts (completed = false until it ends)."""
+    import numpy
+
+    from drumgen.core.version import __version__
+
+    return {
+        "engine": engine,
+        "engine_version": engine_version,
+        "scene_name": scene.name,
+        "scene_sha256": scene.sha256(),
+        "seed": scene.seed,
+        "particles": 0,
+        "steps": 0,
+        "dt_s": scene.run.dt,
+        "wall_s": 0.0,
+        "particle_steps_per_s": 0.0,
+        "completed": False,
+        "failure": None,
+        "dumps": [],
+        "wall_types": [],
+        "drumgen_version": __version__,
+        "python": sys.version.split()[0],
+        "numpy": numpy.__version__,
+        "platform": platform.platform(),
+        "started": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
+        **extra,
+    }
+
+
+def record_run(manifest: dict[str, Any], *, from_step: int, wall_s: float) -> None:
+    """Add one run of the folder (``wall_s`` seconds, from step ``from_step`` to the manifest's
+    ``steps``) to its ``runs`` and to its summed ``wall_s`` (in place)."""
+    manifest["wall_s"] = float(manifest.get("wall_s") or 0.0) + wall_s
+    manifest["runs"] = [*manifest.get("runs", []), {
+        "from_step": int(from_step), "to_step": int(manifest.get("steps") or 0),
+        "wall_s": wall_s,
+        "ended": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")}]
+
+
+def write_manifest(out: Path, manifest: dict[str, Any]) -> None:
+    """Write ``manifest.json`` atomically (checked for the contract's keys)."""
+    missing = [k for k in REQUIRED_KEYS if k not in manifest]
+    if missing:
+        raise AssertionError(f"manifest lacks {missing}")
+    write_json(Path(out) / MANIFEST, manifest)
+
+
+def finish(out: Path, manifest: dict[str, Any], *, completed: bool, failure: str | None) -> dict:
+    """Mark the run finished (or failed) and write the manifest."""
+    manifest = dict(manifest)
+    manifest["completed"] = completed
+    manifest["failure"] = failure
+    manifest["finished"] = _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
+    wall = float(manifest.get("wall_s") or 0.0)
+    steps = int(manifest.get("steps") or 0)
+    manifest["particle_steps_per_s"] = (
+        manifest["particles"] * steps / wall if wall > 0 else 0.0)
+    write_manifest(out, manifest)
+    return manifest
+
+
+def read_manifest(run_dir: Path) -> dict[str, Any]:
+    path = Path(run_dir) / MANIFEST
+    try:
+        return json.loads(path.read_text())
+    except (OSError, json.JSONDecodeError) as exc:
+        raise DrumgenError(f"{path}: cannot read the run manifest ({exc})") from None

@@ -1,0 +1,273 @@
+"""``drumgen sweep``: one run per point of a parameter sweep, J at a time, resumable, with one
+progress bar; Slurm array jobs; ``collect`` gathers the points into one table and Θ(Ω).
+
+Command line (the verb's arguments; :func:`run_sweep`)::
+
+    drumgen sweep SCENE --vary drum.omega=V1,V2,... [--vary ...] --engine E [--ranks N]
+                  [--jobs J] --out DIR [--job slurm]
+    drumgen sweep --resume DIR [--jobs J]
+    drumgen sweep collect --out DIR          (or: drumgen sweep collect DIR)
+    drumgen sweep carry DIR --to DEST        (the resumable state, small: drumgen.sweep.carry)
+    drumgen sweep status DIR [--jobs J] [--json]   (steps done and left: drumgen.sweep.status)
+    drumgen sweep status DIR --runs [--json]       (every recorded run and its rate)
+
+A new sweep (:func:`drumgen.sweep.plan.create`) validates every point (``--vary`` grammar:
+:mod:`drumgen.sweep.spec`), settles the base scene once (:func:`drumgen.engines.settle.start_state`)
+and writes each point's scene; every point then starts from that settled packing. Locally
+(:func:`execute`) the points run as J subprocesses ``python -m drumgen.sweep.point DIR
+--index K`` (each N ranks: J × N processes in all), each logging to ``DIR/logs/NAME.log``; one
+progress bar counts the steps of the whole sweep. Each point is observed when it completes;
+when every point is complete the sweep is collected (:func:`drumgen.sweep.collect.collect`).
+``--resume DIR`` runs what is not complete: finished points are never rerun, interrupted
+ones continue through the engine's resume, the furthest along first
+(:func:`drumgen.sweep.plan.run_order`). Ctrl-C (or SIGTERM) interrupts the running points,
+which leave resumable run directories. ``--job slurm`` writes the plan and
+``DIR/sweep_array.slurm`` (:mod:`drumgen.sweep.slurm`) and runs nothing.
+
+Exit codes: 0 every point complete (or the job script / collect written), 1 some point
+failed or is incomplete, 2 bad input (one line ``error: ...``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import json
+import signal
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+from drumgen.core.errors import DrumgenError
+from drumgen.sweep import plan as sweep_plan
+from drumgen.sweep.plan import Plan
+
+#: Seconds between polls of the running points.
+POLL_S = 0.5
+#: Seconds a point may take to stop after SIGINT before it is killed.
+STOP_TIMEOUT_S = 60.0
+
+
+def _read_progress(path: Path) -> int:
+    try:
+        return int(path.read_text().split()[0])
+    except (OSError, ValueError, IndexError):
+        return 0
+
+
+@contextlib.contextmanager
+def _sigterm_as_interrupt() -> Iterator[None]:
+    """SIGTERM raises KeyboardInterrupt in the main thread while active (so a killed sweep
+    stops its points cleanly)."""
+    def handler(_signum: int, _frame: Any) -> None:
+        raise KeyboardInterrupt
+
+    try:
+        old = signal.signal(signal.SIGTERM, handler)
+    except ValueError:  # not the main thread
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, old)
+
+
+def point_command(plan: Plan, index: int) -> list[str]:
+    """The subprocess that runs point ``index``."""
+    return [sys.executable, "-m", "drumgen.sweep.point", str(plan.dir), "--index", str(index)]
+
+
+def execute(plan: Plan, jobs: int = 1, *, progress: bool = True) -> dict[str, str]:
+    """Run the points of ``plan`` that are not complete, ``jobs`` at a time; returns each
+    point's state afterwards (``done``, ``partial``, ``new``) by name. The points run in their
+    own process groups, so a Ctrl-C reaches them once, forwarded by :func:`_stop`."""
+    from drumgen.core.progress import Progress
+
+    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
+        raise DrumgenError(f"--jobs: {jobs!r} (allowed: an integer >= 1)")
+    pts = plan.points
+    todo = sweep_plan.run_order(plan)
+    total = sum(int(p["steps"]) for p in pts)
+    finished = total - sum(int(p["steps"]) for p in todo)
+    # steps the unfinished points ran in earlier sessions: counted from the start, so the bar's
+    # rate and time left are this session's (a resumed point's progress file starts there)
+    before = {p["index"]: min(sweep_plan.steps_run(plan, p), int(p["steps"])) for p in todo}
+    skipped = len(pts) - len(todo)
+    if skipped:
+        sys.stderr.write(f"sweep: {skipped} of {len(pts)} points already complete (not rerun)\n")
+    queue = list(todo)
+    running: dict[int, tuple[subprocess.Popen[bytes], Any, dict[str, Any]]] = {}
+    (plan.dir / sweep_plan.LOGS).mkdir(exist_ok=True)
+    bar = Progress(total, f"sweep {plan.data['scene_name']} ({len(pts)} points, "
+                          f"{plan.engine})", enabled=progress,
+                   initial=finished + sum(before.values()))
+    try:
+        with _sigterm_as_interrupt():
+            while queue or running:
+                while queue and len(running) < jobs:
+                    p = queue.pop(0)
+                    plan.progress_path(p).unlink(missing_ok=True)
+                    log = open(plan.log_path(p), "ab")  # noqa: SIM115 - closed when it ends
+                    log.write(f"--- {time.strftime('%Y-%m-%dT%H:%M:%S')} "
+                              f"{' '.join(point_command(plan, p['index']))}\n".encode())
+                    log.flush()
+                    proc = subprocess.Popen(point_command(plan, p["index"]), stdout=log,
+                                            stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                                            process_group=0)
+                    running[p["index"]] = (proc, log, p)
+                for idx in list(running):
+                    proc, log, p = running[idx]
+                    if proc.poll() is not None:
+                        log.close()
+                        del running[idx]
+                        state = sweep_plan.point_state(plan, p)
+                        ran = (int(p["steps"]) if state == sweep_plan.DONE
+                               else min(sweep_plan.steps_run(plan, p), int(p["steps"])))
+                        finished += ran
+                        # a point that stopped short: its rest is not done in this run
+                        bar.drop(int(p["steps"]) - ran)
+                        if state != sweep_plan.DONE:
+                            sys.stderr.write(f"sweep: point {p['name']} ended {state} (exit "
+                                             f"{proc.returncode}; see {plan.log_path(p)})\n")
+                now = finished + sum(before[p["index"]] for p in queue) + sum(
+                    max(before[p["index"]],
+                        min(_read_progress(plan.progress_path(p)), int(p["steps"])))
+                    for _proc, _log, p in running.values())
+                bar.update_to(now)
+                if queue or running:
+                    time.sleep(POLL_S)
+    except KeyboardInterrupt:
+        _stop(running)
+        raise
+    finally:
+        bar.close()
+    return {p["name"]: sweep_plan.point_state(plan, p) for p in pts}
+
+
+def _stop(running: dict[int, tuple[subprocess.Popen[bytes], Any, dict[str, Any]]]) -> None:
+    """Interrupt the running points (SIGINT: the engines save a resumable state), then wait."""
+    for proc, _log, _p in running.values():
+        if proc.poll() is None:
+            with contextlib.suppress(OSError):
+                proc.send_signal(signal.SIGINT)
+    deadline = time.monotonic() + STOP_TIMEOUT_S
+    for proc, log, _p in running.values():
+        try:
+            proc.wait(timeout=max(0.1, deadline - time.monotonic()))
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+        log.close()
+
+
+def _report(plan: Plan, states: dict[str, str]) -> int:
+    bad = [n for n, s in states.items() if s != sweep_plan.DONE]
+    done = len(states) - len(bad)
+    print(f"{plan.dir}: {done} of {len(states)} points complete")
+    if bad:
+        sys.stderr.write(f"error: sweep: {len(bad)} point(s) not complete: {', '.join(bad)} "
+                         f"(logs in {plan.dir / sweep_plan.LOGS}; continue with "
+                         f"drumgen sweep --resume {plan.dir})\n")
+        return 1
+    return 0
+
+
+def _collect(sweep_dir: Path) -> int:
+    from drumgen.sweep.collect import FIT_JSON, SWEEP_CSV, collect
+
+    table, fit = collect(sweep_dir)
+    n_ok = len(fit.get("points_used", []))
+    if fit["status"] == "ok":
+        msg = (f"Theta_c = {fit['theta_c_deg']:.3g} +- {fit['theta_c_deg_err']:.2g} deg, "
+               f"m = {fit['m']:.3g} +- {fit['m_err']:.2g}")
+    else:
+        msg = f"fit {fit['status']}: {fit.get('message', '')}"
+    lin = fit.get("log_linear", {})
+    if lin.get("status") == "ok":
+        msg += (f"; log-linear: {lin['slope_deg_per_decade']:.3g} +- "
+                f"{lin['slope_deg_per_decade_err']:.2g} deg per decade of |Omega|")
+    print(f"{sweep_dir}: {SWEEP_CSV} ({len(table)} points, {n_ok} with a steady Theta), "
+          f"{FIT_JSON}: {msg}")
+    return 0
+
+
+def run_sweep(args: argparse.Namespace) -> int:
+    """The ``drumgen sweep`` verb (module docstring). ``args``: ``scene``, ``vary``,
+    ``engine``, ``ranks``, ``jobs``, ``out``, ``resume``, ``job`` (and ``dir``, the folder
+    after ``collect``, if the parser has it)."""
+    scene = getattr(args, "scene", None)
+    jobs = getattr(args, "jobs", None)  # None: status counts the running points; a run takes 1
+    if scene == "collect":
+        target = getattr(args, "dir", None) or args.out or args.resume
+        if not target:
+            raise DrumgenError("sweep collect: give the sweep folder (--out DIR)")
+        return _collect(Path(target))
+    if scene == "carry":
+        target = getattr(args, "dir", None) or args.out or args.resume
+        if not target:
+            raise DrumgenError("sweep carry: give the sweep folder (drumgen sweep carry DIR "
+                               "--to DEST)")
+        from drumgen.sweep.carry import main_carry
+
+        return main_carry(target, getattr(args, "to", None))
+    if scene == "status":
+        target = getattr(args, "dir", None) or args.out or args.resume
+        if not target:
+            raise DrumgenError("sweep status: give the sweep folder (drumgen sweep status DIR)")
+        from drumgen.sweep.status import format_run_log, format_status, run_log, status
+
+        as_json = getattr(args, "json", False)
+        if getattr(args, "runs", False):
+            rows = run_log(target)
+            print(json.dumps(rows, indent=2) if as_json else format_run_log(rows))
+            return 0
+        st = status(target, jobs=jobs)
+        print(json.dumps(st, indent=2) if as_json else format_status(st))
+        return 0
+    if getattr(args, "runs", False):
+        raise DrumgenError("--runs: only with `drumgen sweep status DIR`")
+    if getattr(args, "json", False):
+        raise DrumgenError("--json: only with `drumgen sweep status DIR`")
+    if getattr(args, "to", None):
+        raise DrumgenError("--to: only with `drumgen sweep carry DIR --to DEST`")
+    if getattr(args, "dir", None):
+        raise DrumgenError(f"sweep: unexpected argument {args.dir!r} (a folder follows only "
+                           "'collect'; a new sweep takes --out DIR)")
+    if args.resume:
+        if scene or args.vary:
+            raise DrumgenError("--resume DIR continues a sweep as planned (give no SCENE or "
+                               "--vary with it)")
+        plan = sweep_plan.load(args.resume)
+    else:
+        if not scene or not args.out:
+            raise DrumgenError("sweep: give SCENE, --vary KEY=V1,V2,... and --out DIR "
+                               "(or --resume DIR)")
+        plan = sweep_plan.create(scene, args.vary, args.engine, args.ranks, args.out)
+        print(f"{plan.dir}: {len(plan.points)} points of {plan.data['scene_name']} planned "
+              f"({plan.engine}, {plan.ranks} rank(s) each)")
+    if getattr(args, "job", None):
+        if args.job != "slurm":
+            raise DrumgenError(f"--job: {args.job!r} (allowed: slurm)")
+        from drumgen.sweep.slurm import write_array_job
+
+        path = write_array_job(plan)
+        print(f"wrote {path}: submit from {plan.dir} with\n"
+              f"  jid=$(sbatch --parsable {path.name})\n"
+              f"  sbatch --dependency=afterany:$jid --array=0 --ntasks=1 {path.name} collect")
+        return 0
+    import os
+
+    jobs = 1 if jobs is None else jobs
+    cores = os.cpu_count() or 1
+    if isinstance(jobs, int) and jobs * plan.ranks > cores:
+        sys.stderr.write(f"warning: --jobs {jobs} x {plan.ranks} rank(s) = {jobs * plan.ranks} "
+                         f"processes on {cores} cores (the points will share cores)\n")
+    states = execute(plan, jobs)
+    rc = _report(plan, states)
+    if rc == 0:
+        _collect(plan.dir)
+    return rc

@@ -1,0 +1,245 @@
+"""The sweep folder: its plan (``sweep.json``), the points' scenes, the shared start state and
+the state of each point.
+
+Layout of a sweep folder ``DIR``::
+
+    DIR/sweep.json            the plan (below); written last, so a folder with it is complete
+    DIR/base.toml             a copy of the base scene file
+    DIR/start.dump            the shared start state (once, by
+                              drumgen.engines.settle.start_state(base))
+    DIR/starts/NAME.dump      the own start of a point that changes the packing (if any)
+    DIR/scenes/NAME.toml      each point's scene (validated by drumgen.scene.scene_from_dict)
+    DIR/points/NAME/          each point's run directory (drumgen.engines.rundir:
+                              manifest.json, dumps, and after observe: observables.csv,
+                              summary.json, PNGs)
+    DIR/logs/NAME.log         each point's output when run by ``drumgen sweep``
+    DIR/sweep.csv, fit.json, theta_omega.png, sweep_summary.png, theta_series.png
+                              written by collect
+
+``sweep.json``: ``kind`` ("drumgen-sweep"), ``format`` (1), ``base_scene``, ``base_sha256``,
+``scene_name``, ``engine``, ``ranks``, ``vary`` (the arguments), ``created``, and ``points``: one
+object per point with ``index``, ``name``, ``values`` (the varied keys), ``scene``, ``dir``,
+``start`` (paths relative to DIR), ``wall_types``, ``particles``, ``steps``, ``dt_s``,
+``omega_rad_per_s``, ``froude``, ``sha256`` (of the point's scene).
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import json
+import shutil
+import tomllib
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from drumgen.core.errors import DrumgenError
+
+PLAN = "sweep.json"
+BASE = "base.toml"
+START = "start.dump"
+STARTS = "starts"
+SCENES = "scenes"
+POINTS = "points"
+LOGS = "logs"
+KIND = "drumgen-sweep"
+FORMAT = 1
+
+#: Point states (:func:`point_state`).
+DONE, PARTIAL, NEW = "done", "partial", "new"
+
+
+@dataclass(frozen=True)
+class Plan:
+    """A sweep folder and its plan (``data`` is ``sweep.json`` as a dict)."""
+
+    dir: Path
+    data: dict[str, Any]
+
+    @property
+    def engine(self) -> str:
+        return str(self.data["engine"])
+
+    @property
+    def ranks(self) -> int:
+        return int(self.data["ranks"])
+
+    @property
+    def points(self) -> list[dict[str, Any]]:
+        return list(self.data["points"])
+
+    def point(self, index: int) -> dict[str, Any]:
+        pts = self.points
+        if not 0 <= index < len(pts):
+            raise DrumgenError(f"--index: {index} (allowed: 0 to {len(pts) - 1}, the sweep's "
+                               f"{len(pts)} points)")
+        return pts[index]
+
+    def point_dir(self, p: dict[str, Any]) -> Path:
+        return self.dir / p["dir"]
+
+    def scene_path(self, p: dict[str, Any]) -> Path:
+        return self.dir / p["scene"]
+
+    def start_path(self, p: dict[str, Any]) -> Path:
+        return self.dir / p["start"]
+
+    def log_path(self, p: dict[str, Any]) -> Path:
+        return self.dir / LOGS / f"{p['name']}.log"
+
+    def progress_path(self, p: dict[str, Any]) -> Path:
+        return self.dir / LOGS / f"{p['name']}.progress"
+
+    def lock_path(self, p: dict[str, Any]) -> Path:
+        """The point's lock file (held while a process runs the point)."""
+        return self.dir / LOGS / f"{p['name']}.lock"
+
+
+def load(sweep_dir: str | Path) -> Plan:
+    """Read ``DIR/sweep.json``; one-line errors for a missing or foreign file."""
+    d = Path(sweep_dir)
+    path = d / PLAN
+    try:
+        data = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise DrumgenError(f"{path}: missing (not a drumgen sweep folder)") from None
+    except (OSError, ValueError) as exc:
+        raise DrumgenError(f"{path}: unreadable ({str(exc).splitlines()[0]})") from None
+    if not isinstance(data, dict) or data.get("kind") != KIND:
+        raise DrumgenError(f"{path}: not a drumgen sweep plan (kind {KIND!r} missing)")
+    if data.get("format") != FORMAT:
+        raise DrumgenError(f"{path}: format {data.get('format')!r} (allowed: {FORMAT})")
+    return Plan(d, data)
+
+
+def point_state(plan: Plan, p: dict[str, Any]) -> str:
+    """``done`` (manifest says completed), ``partial`` (a manifest, not completed: interrupted
+    or failed) or ``new`` (never started)."""
+    path = plan.point_dir(p) / "manifest.json"
+    if not path.is_file():
+        return NEW
+    try:
+        manifest = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return PARTIAL
+    return DONE if manifest.get("completed") is True else PARTIAL
+
+
+def steps_run(plan: Plan, p: dict[str, Any]) -> int:
+    """Steps point ``p`` has run so far (its manifest's ``steps``; 0 when never started or
+    unreadable)."""
+    try:
+        return int(json.loads((plan.point_dir(p) / "manifest.json").read_text())["steps"] or 0)
+    except (OSError, ValueError, KeyError, TypeError):
+        return 0
+
+
+def run_order(plan: Plan) -> list[dict[str, Any]]:
+    """The points not complete, in the order a run takes them: the interrupted ones first,
+    the furthest along (largest fraction of their planned steps) first, then the points never
+    started in plan order. So a sweep resumed session after session finishes points one by
+    one instead of starting new ones beside half-done ones."""
+    todo = [p for p in plan.points if point_state(plan, p) != DONE]
+    return sorted(todo, key=lambda p: -steps_run(plan, p) / max(int(p["steps"]), 1))
+
+
+def _check_engine(engine: str, ranks: int) -> None:
+    from drumgen.engines import get_engine
+
+    get_engine(engine)
+    if isinstance(ranks, bool) or not isinstance(ranks, int) or ranks < 1:
+        raise DrumgenError(f"--ranks: {ranks!r} (allowed: an integer >= 1)")
+    if engine == "reference" and ranks != 1:
+        raise DrumgenError(f"--ranks: {ranks} (the reference engine is serial; allowed: 1)")
+
+
+def create(
+    scene_path: str | Path,
+    vary: Sequence[str],
+    engine: str,
+    ranks: int,
+    out: str | Path,
+    *,
+    start_state: Callable[[Any], Any] | None = None,
+) -> Plan:
+    """Make the sweep folder ``out``: validate every point first (nothing is written for a bad
+    ``--vary``), settle the base scene once (``start_state``, default
+    :func:`drumgen.engines.settle.start_state`), write the scenes, starts and plan in a temporary
+    folder and move it into place."""
+    from drumgen.core.atomic import atomic_dir, write_json, write_text
+    from drumgen.scene import dump_toml, load_scene
+    from drumgen.scene.derived import froude
+    from drumgen.sweep import spec as sweep_spec
+
+    scene_path, out = Path(scene_path), Path(out)
+    if (out / PLAN).exists():
+        raise DrumgenError(f"--out: {out} already holds a sweep (continue it with "
+                           f"--resume {out}, or choose a new folder)")
+    if out.exists() and (not out.is_dir() or any(out.iterdir())):
+        raise DrumgenError(f"--out: {out} exists and is not an empty folder (choose a new one)")
+    base_scene = load_scene(scene_path)
+    base = tomllib.loads(scene_path.read_text())
+    _check_engine(engine, ranks)
+    axes = sweep_spec.parse_vary(vary)
+    pts = sweep_spec.points(axes)
+    scenes = [sweep_spec.point_scene(base, p, label=f"{SCENES}/{p.name}.toml") for p in pts]
+    if start_state is None:
+        from drumgen.engines.settle import start_state as _start_state
+
+        start_state = _start_state
+    entries = []
+    with atomic_dir(out) as tmp:
+        shutil.copyfile(scene_path, tmp / BASE)
+        (tmp / SCENES).mkdir()
+        (tmp / POINTS).mkdir()
+        (tmp / LOGS).mkdir()
+        shared = None
+        for p, (data, scene) in zip(pts, scenes, strict=True):
+            header = (f"drumgen sweep point {p.name} of scene {base_scene.name!r}: "
+                      + ", ".join(f"{k} = {v!r}" for k, v in p.values.items()))
+            text = dump_toml(data, {"": header})
+            rel_scene = f"{SCENES}/{p.name}.toml"
+            write_text(tmp / rel_scene, text)
+            if load_scene(tmp / rel_scene).sha256() != scene.sha256():
+                raise AssertionError(f"{rel_scene}: does not round-trip")
+            if sweep_spec.needs_own_start(p):
+                (tmp / STARTS).mkdir(exist_ok=True)
+                packing = start_state(scene)
+                rel_start = f"{STARTS}/{p.name}.dump"
+                packing.write(tmp / rel_start)
+            else:
+                if shared is None:
+                    shared = start_state(base_scene)
+                    shared.write(tmp / START)
+                packing, rel_start = shared, START
+            entries.append({
+                "index": p.index, "name": p.name, "values": p.values, "scene": rel_scene,
+                "dir": f"{POINTS}/{p.name}", "start": rel_start,
+                "wall_types": [int(t) for t in packing.wall_types],
+                "particles": int(packing.n), "steps": int(scene.run.n_steps),
+                "dt_s": scene.run.dt, "omega_rad_per_s": scene.drum.omega,
+                "froude": froude(scene), "sha256": scene.sha256(),
+            })
+        plan = {
+            "kind": KIND, "format": FORMAT, "base_scene": BASE,
+            "base_sha256": base_scene.sha256(), "scene_name": base_scene.name,
+            "engine": engine, "ranks": ranks, "vary": list(vary),
+            "axes": [{"keys": list(a.keys), "values": [list(v) for v in a.values]}
+                     for a in axes],
+            "created": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
+            "points": entries,
+        }
+        write_json(tmp / PLAN, plan)
+    _umask_mode(out)
+    return load(out)
+
+
+def _umask_mode(path: Path) -> None:
+    """Give ``path`` (made by :func:`tempfile.mkdtemp`, mode 0700) the usual mode for a new
+    folder under the process's umask."""
+    import os
+
+    mask = os.umask(0)
+    os.umask(mask)
+    path.chmod(0o777 & ~mask)
