@@ -81,6 +81,7 @@ def cmd_settle(args: argparse.Namespace) -> int:
 
 def cmd_deck(args: argparse.Namespace) -> int:
     from drumgen.engines import get_engine
+    from drumgen.engines.settle import start_state
     from drumgen.scene import load_scene
 
     scene = load_scene(args.scene)
@@ -91,13 +92,15 @@ def cmd_deck(args: argparse.Namespace) -> int:
         print(f"wrote {path}")
         return 0
     deck = engine.render(scene, Path(args.out), scene_path=Path(args.scene),
-                         templates=Path(args.templates) if args.templates else None)
+                         templates=Path(args.templates) if args.templates else None,
+                         packing=start_state(scene))
     print(f"wrote {deck.entry}")
     return 0
 
 
 def cmd_run(args: argparse.Namespace) -> int:
     from drumgen.engines import get_engine
+    from drumgen.engines.settle import start_state
     from drumgen.scene import load_scene
 
     resume = Path(args.resume) if args.resume else None
@@ -110,10 +113,12 @@ def cmd_run(args: argparse.Namespace) -> int:
         scene_path, out = Path(args.scene), Path(args.out)
     scene = load_scene(scene_path)
     engine = get_engine(args.engine)
+    start = start_state(scene)
     manifest = engine.run(
         scene, out, scene_path=scene_path, ranks=args.ranks, resume=resume is not None,
         allow_unstable_dt=args.allow_unstable_dt, progress=not args.quiet,
         templates=Path(args.templates) if args.templates else None,
+        **({"start": start} if args.engine == "reference" else {"packing": start}),
     )
     if not manifest.get("completed"):
         return _fail(f"run incomplete: {manifest.get('failure')}")

@@ -20,7 +20,7 @@ from drumgen.bench.accuracy_cost import N_COST
 from drumgen.bench.accuracy_fit import OrderFit, fit_order, fit_range_mask
 
 if TYPE_CHECKING:
-    from drumgen.bench.accuracy import StudyConfig
+    from drumgen.bench.accuracy_config import StudyConfig
 
 #: Fit range: dt ≤ t_contact / FIT_CONTACT_FRACTION and dt ≤ FIT_CRIT_FRACTION dt_crit (the dt
 #: guard's warning fraction: above it a step is stable but not in its asymptotic range).

@@ -26,55 +26,20 @@ Returns True iff every check passed; bad input raises :class:`~drumgen.core.erro
 
 from __future__ import annotations
 
-import os
-import shutil
-import sys
 import time
 from concurrent.futures import Future, ProcessPoolExecutor
 from pathlib import Path
 
 from drumgen.core.errors import DrumgenError
 from drumgen.crossval import checks as C
+from drumgen.crossval import harness
+from drumgen.crossval.harness import (
+    COMPARISON_JSON,
+    RUNS,
+)
 from drumgen.crossval.results import Results
-from drumgen.crossval.runs import ENGINES
 from drumgen.model.packing import Packing
 from drumgen.scene import Scene
-
-COMPARISON_JSON = "comparison.json"
-RUNS = "runs"
-MARKER = ".drumgen-compare"
-ALL_TIERS = (1, 2, 3, 4)
-
-
-def parse_engines(engines: list[str] | str) -> list[str]:
-    """The engine list, validated (known names, no repeats, at least one)."""
-    names = [e.strip() for e in (engines.split(",") if isinstance(engines, str) else engines)
-             if e.strip()]
-    if not names:
-        raise DrumgenError(f"--engines: empty (allowed: a comma-separated subset of "
-                           f"{', '.join(ENGINES)})")
-    for e in names:
-        if e not in ENGINES:
-            raise DrumgenError(f"--engines: {e!r} unknown (allowed: {', '.join(ENGINES)})")
-    if len(set(names)) != len(names):
-        raise DrumgenError(f"--engines: {','.join(names)} names an engine twice")
-    return names
-
-
-def parse_tiers(tiers: str | list[int]) -> list[int]:
-    """The tier list (``"1,2,3,4"``), validated."""
-    if isinstance(tiers, str):
-        parts = [t.strip() for t in tiers.split(",") if t.strip()]
-        try:
-            vals = [int(t) for t in parts]
-        except ValueError:
-            raise DrumgenError(f"--tiers: {tiers!r} (allowed: a comma-separated subset of "
-                               "1,2,3,4)") from None
-    else:
-        vals = list(tiers)
-    if not vals or any(t not in ALL_TIERS for t in vals):
-        raise DrumgenError(f"--tiers: {tiers!r} (allowed: a comma-separated subset of 1,2,3,4)")
-    return sorted(set(vals))
 
 
 def _check_scene(scene: Scene, scene_path: Path) -> None:
@@ -91,50 +56,6 @@ def _check_scene(scene: Scene, scene_path: Path) -> None:
                            "compare: paper, lammps, liggghts)")
 
 
-def _prepare_out(out: Path) -> Path:
-    out = Path(out)
-    if out.exists() and any(out.iterdir()) and not (out / MARKER).exists():
-        raise DrumgenError(f"--out: {out} exists and is not a drumgen compare folder "
-                           "(choose an empty or new folder)")
-    out.mkdir(parents=True, exist_ok=True)
-    (out / MARKER).write_text("drumgen compare output folder\n")
-    runs = out / RUNS
-    if runs.exists():
-        shutil.rmtree(runs)
-    runs.mkdir()
-    return out
-
-
-def _log(msg: str) -> None:
-    print(msg, file=sys.stderr, flush=True)
-
-
-def _workers() -> int:
-    env = os.environ.get("DRUMGEN_COMPARE_WORKERS")
-    if env:
-        try:
-            n = int(env)
-        except ValueError:
-            raise DrumgenError(f"DRUMGEN_COMPARE_WORKERS = {env!r} (allowed: an integer >= 1)"
-                               ) from None
-        if n < 1:
-            raise DrumgenError(f"DRUMGEN_COMPARE_WORKERS = {env!r} (allowed: an integer >= 1)")
-        return n
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except AttributeError:  # pragma: no cover - not Linux
-        return max(1, os.cpu_count() or 1)
-
-
-def cpu_seconds() -> float:
-    """CPU time (user + system, s) of this process and of its finished children."""
-    import resource
-
-    own = resource.getrusage(resource.RUSAGE_SELF)
-    kids = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
-
-
 def tier4_job(name: str, engine: str, scene: Scene, out: str, packing: Packing
               ) -> tuple[str, float, float, str | None]:
     """One tier-4 run and its observables (in a worker process): (name, wall s, CPU s,
@@ -145,7 +66,7 @@ def tier4_job(name: str, engine: str, scene: Scene, out: str, packing: Packing
     from drumgen.crossval.tier4 import NEEDED
     from drumgen.observables.run import observe_run
 
-    t0, c0 = time.perf_counter(), cpu_seconds()
+    t0, c0 = time.perf_counter(), harness.cpu_seconds()
     err = None
     try:
         with warnings.catch_warnings():
@@ -154,7 +75,7 @@ def tier4_job(name: str, engine: str, scene: Scene, out: str, packing: Packing
             observe_run(Path(out), names=list(NEEDED))
     except DrumgenError as exc:
         err = str(exc)
-    return name, time.perf_counter() - t0, cpu_seconds() - c0, err
+    return name, time.perf_counter() - t0, harness.cpu_seconds() - c0, err
 
 
 def run_compare(scene_path: Path, engines: list[str] | str, out: Path,
@@ -167,10 +88,10 @@ def run_compare(scene_path: Path, engines: list[str] | str, out: Path,
     from drumgen.engines.settle import start_state
     from drumgen.scene import load_scene
 
-    t_start, c_start = time.perf_counter(), cpu_seconds()
+    t_start, c_start = time.perf_counter(), harness.cpu_seconds()
     scene_path = Path(scene_path)
-    names = parse_engines(engines)
-    tier_list = parse_tiers(tiers)
+    names = harness.parse_engines(engines)
+    tier_list = harness.parse_tiers(tiers)
     if not any(e != "reference" for e in names) and 2 not in tier_list:
         raise DrumgenError(f"--tiers {','.join(map(str, tier_list))} with --engines "
                            f"{','.join(names)}: no check to run (tiers 1, 3 and 4 compare a deck "
@@ -190,29 +111,29 @@ def run_compare(scene_path: Path, engines: list[str] | str, out: Path,
     from drumgen.crossval.runs import preflight
 
     versions = preflight(names)
-    out = _prepare_out(Path(out))
+    out = harness.prepare_out(Path(out))
     runs = out / RUNS
     res = Results(scene=scene, scene_path=scene_path, out=out, engines=names, tiers=tier_list,
                   versions=versions)
     t0 = time.perf_counter()
     packing = start_state(scene)
     res.timings_s["start state (settle)"] = time.perf_counter() - t0
-    _log(f"compare {scene.name}: {packing.n} atoms, engines {', '.join(names)}, tiers "
-         f"{','.join(map(str, tier_list))}")
+    harness.log(f"compare {scene.name}: {packing.n} atoms, engines {', '.join(names)}, "
+                f"tiers {','.join(map(str, tier_list))}")
 
     pool: ProcessPoolExecutor | None = None
     futures: list[Future] = []
     t4_start = time.perf_counter()
     if t4_jobs:
-        workers = min(_workers(), len(t4_jobs))
+        workers = min(harness.workers(), len(t4_jobs))
         pool = ProcessPoolExecutor(max_workers=workers)
         for name, engine, sc in t4_jobs:
             futures.append(pool.submit(tier4_job, name, engine, sc, str(runs / "tier4" / name),
                                        packing))
-        _log(f"tier 4: {len(t4_jobs)} runs in {workers} worker processes")
+        harness.log(f"tier 4: {len(t4_jobs)} runs in {workers} worker processes")
     try:
         _tiers_1_to_3(res, scene, packing, names, tier_list, runs, bool(t4_jobs))
-        _accuracy(res)  # while the tier-4 runs go on
+        harness.run_accuracy_study(res)  # while the tier-4 runs go on
         if pool is not None:
             _tier4(res, scene, names, futures, runs, t4_start)
     except KeyboardInterrupt:
@@ -224,9 +145,9 @@ def run_compare(scene_path: Path, engines: list[str] | str, out: Path,
             pool.shutdown(wait=True)
     _fidelity(res, scene, packing, names)
     res.timings_s["total"] = time.perf_counter() - t_start
-    res.cpu_s["total (this process and every child)"] = cpu_seconds() - c_start
+    res.cpu_s["total (this process and every child)"] = harness.cpu_seconds() - c_start
     _write(res)
-    _print_result(res)
+    harness.print_result(res)
     return res.passed
 
 
@@ -235,27 +156,27 @@ def _tiers_1_to_3(res: Results, scene: Scene, packing: Packing, names: list[str]
     if 1 in tiers:
         from drumgen.crossval.tier1 import run_tier1
 
-        t0, c0 = time.perf_counter(), cpu_seconds()
+        t0, c0 = time.perf_counter(), harness.cpu_seconds()
         chk, results = run_tier1(scene, packing, names, runs / "tier1")
         res.checks += chk
         res.tier1 = results
         res.timings_s["tier 1"] = time.perf_counter() - t0
-        res.cpu_s["tier 1"] = cpu_seconds() - c0
-        _log(f"tier 1: {_counts(chk)} ({res.timings_s['tier 1']:.1f} s)")
+        res.cpu_s["tier 1"] = harness.cpu_seconds() - c0
+        harness.log(f"tier 1: {harness.counts(chk)} ({res.timings_s['tier 1']:.1f} s)")
     if 2 in tiers:
         from drumgen.crossval.tier2 import run_tier2
 
-        t0, c0 = time.perf_counter(), cpu_seconds()
-        chk, data = run_tier2(scene, names, runs / "tier2", log=_log)
+        t0, c0 = time.perf_counter(), harness.cpu_seconds()
+        chk, data = run_tier2(scene, names, runs / "tier2", log=harness.log)
         res.checks += chk
         res.tier2 = data
         res.timings_s["tier 2"] = time.perf_counter() - t0
-        res.cpu_s["tier 2"] = cpu_seconds() - c0
-        _log(f"tier 2: {_counts(chk)} ({res.timings_s['tier 2']:.1f} s)")
+        res.cpu_s["tier 2"] = harness.cpu_seconds() - c0
+        harness.log(f"tier 2: {harness.counts(chk)} ({res.timings_s['tier 2']:.1f} s)")
     if 3 in tiers:
         from drumgen.crossval.tier3 import run_tier3
 
-        t0, c0 = time.perf_counter(), cpu_seconds()
+        t0, c0 = time.perf_counter(), harness.cpu_seconds()
         # with tier 4 the horizon comes from its runs (same start, the scene's run length);
         # without, it is searched over the scene's run length (at most HORIZON_STEPS)
         from drumgen.crossval.tier3 import HORIZON_STEPS
@@ -263,12 +184,12 @@ def _tiers_1_to_3(res: Results, scene: Scene, packing: Packing, names: list[str]
         chk, data = run_tier3(scene, packing, names, runs / "tier3",
                               horizon_steps=0 if have_t4 else min(HORIZON_STEPS,
                                                                   scene.run.n_steps),
-                              log=_log)
+                              log=harness.log)
         res.checks += chk
         res.tier3 = data
         res.timings_s["tier 3"] = time.perf_counter() - t0
-        res.cpu_s["tier 3"] = cpu_seconds() - c0
-        _log(f"tier 3: {_counts(chk)} ({res.timings_s['tier 3']:.1f} s)")
+        res.cpu_s["tier 3"] = harness.cpu_seconds() - c0
+        harness.log(f"tier 3: {harness.counts(chk)} ({res.timings_s['tier 3']:.1f} s)")
 
 
 def _tier4(res: Results, scene: Scene, names: list[str], futures: list[Future], runs: Path,
@@ -284,9 +205,9 @@ def _tier4(res: Results, scene: Scene, names: list[str], futures: list[Future], 
         res.cpu_s[f"tier 4 run {name}"] = cpu
         if err:
             errors[name] = err
-        _log(f"tier 4 run {name}: {'failed: ' + err if err else 'done'} ({wall:.1f} s wall, "
-             f"{cpu:.1f} s CPU)")
-    chk, data = tier4.evaluate(names, dirs, errors, log=_log)
+        harness.log(f"tier 4 run {name}: {'failed: ' + err if err else 'done'} "
+                    f"({wall:.1f} s wall, {cpu:.1f} s CPU)")
+    chk, data = tier4.evaluate(names, dirs, errors, log=harness.log)
     res.checks += chk
     res.tier4 = data
     res.timings_s["tier 4 (wall, in parallel with tiers 1-3)"] = time.perf_counter() - t4_start
@@ -301,7 +222,7 @@ def _tier4(res: Results, scene: Scene, names: list[str], futures: list[Future], 
             try:
                 h, steps, d = tier4.horizon(dirs[nm["reference"]], dirs[nm["engine"]], r_bar)
             except (DrumgenError, ValueError) as exc:
-                _log(f"tier 3 horizon {e}: {exc}")
+                harness.log(f"tier 3 horizon {e}: {exc}")
                 continue
             res.tier3.horizon[e] = h
             s0, d0 = res.tier3.curves.get(e, ([], []))
@@ -334,28 +255,6 @@ def _fidelity(res: Results, scene: Scene, packing: Packing, names: list[str]) ->
             res.notes.append(f"fidelity of {e}: {exc}")
 
 
-def _accuracy(res: Results) -> None:
-    t0, c0 = time.perf_counter(), cpu_seconds()
-    try:
-        from drumgen.bench.accuracy import small_study  # type: ignore[attr-defined]
-    except ImportError:
-        res.accuracy_note = ("The small accuracy study (drumgen.bench.accuracy.small_study, the "
-                             "accuracy issue) is not built yet.")
-        return
-    try:
-        res.accuracy = small_study(res.out / "accuracy")
-    except DrumgenError as exc:
-        res.accuracy_note = f"The small accuracy study failed: {exc}"
-    res.timings_s["accuracy study"] = time.perf_counter() - t0
-    res.cpu_s["accuracy study"] = cpu_seconds() - c0
-    _log(f"accuracy study: {res.timings_s['accuracy study']:.1f} s")
-
-
-def _counts(checks: list[C.Check]) -> str:
-    n = {s: sum(c.status == s for c in checks) for s in C.STATUSES}
-    return ", ".join(f"{v} {k}" for k, v in n.items() if v) or "no checks"
-
-
 def _write(res: Results) -> None:
     from drumgen.crossval.report import write
 
@@ -367,11 +266,3 @@ def _write(res: Results) -> None:
     write(res)
 
 
-def _print_result(res: Results) -> None:
-    bad = [c for c in res.checks if not c.passed]
-    for c in bad:
-        print(c.line())
-    n = len(res.checks)
-    cpu = next(iter(v for k, v in res.cpu_s.items() if k.startswith("total")), float("nan"))
-    print(f"{res.out}: {n - len(bad)} of {n} checks passed; report {res.out / 'report.html'} "
-          f"({res.timings_s['total']:.0f} s wall, {cpu:.0f} s CPU)")

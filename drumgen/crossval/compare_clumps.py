@@ -36,6 +36,7 @@ import numpy as np
 
 from drumgen.core.errors import DrumgenError
 from drumgen.crossval import checks as C
+from drumgen.crossval import harness
 from drumgen.crossval.results import Results
 from drumgen.model.packing import Packing
 from drumgen.scene import Scene
@@ -106,17 +107,16 @@ def check_selection(scene: Scene, scene_path: Path, engines: list[str],
 def run_compare_clumps(scene: Scene, scene_path: Path, engines: list[str], tiers: list[int],
                        out: Path) -> bool:
     """Run the comparison of a clump scene (module docstring); True iff every check passed.
-    ``engines`` and ``tiers`` are validated already (:func:`drumgen.crossval.compare.parse_engines`,
-    :func:`~drumgen.crossval.compare.parse_tiers`)."""
-    from drumgen.crossval import compare as cmp
+    ``engines`` and ``tiers`` are validated already (:func:`drumgen.crossval.harness.parse_engines`,
+    :func:`~drumgen.crossval.harness.parse_tiers`)."""
     from drumgen.crossval.runs import preflight
     from drumgen.engines.settle import start_state
 
-    t_start, c_start = time.perf_counter(), cmp.cpu_seconds()
+    t_start, c_start = time.perf_counter(), harness.cpu_seconds()
     rows = check_selection(scene, scene_path, engines, tiers)
     versions = preflight(engines)
-    out = cmp._prepare_out(Path(out))
-    runs = out / cmp.RUNS
+    out = harness.prepare_out(Path(out))
+    runs = out / harness.RUNS
     res = Results(scene=scene, scene_path=scene_path, out=out, engines=engines, tiers=tiers,
                   versions=versions)
     res.applicability = [r.row() for r in rows]
@@ -124,33 +124,32 @@ def run_compare_clumps(scene: Scene, scene_path: Path, engines: list[str], tiers
     packing = start_state(scene)
     res.timings_s["start state (settle)"] = time.perf_counter() - t0
     n_grains = int(np.unique(packing.mol[packing.mol > 0]).size)
-    cmp._log(f"compare {scene.name}: {n_grains} clumps, {packing.n} atoms, engines "
-             f"{', '.join(engines)}, tiers {','.join(map(str, tiers))}")
+    harness.log(f"compare {scene.name}: {n_grains} clumps, {packing.n} atoms, engines "
+                f"{', '.join(engines)}, tiers {','.join(map(str, tiers))}")
     for r in rows:
         if not r.applies:
-            cmp._log(f"tier {r.tier} ({r.engine}): does not apply: {r.why}")
+            harness.log(f"tier {r.tier} ({r.engine}): does not apply: {r.why}")
     runnable = {(r.tier, r.engine) for r in rows if r.applies}
     _tier1(res, scene, packing, engines, runnable, runs / "tier1")
     _tier3(res, scene, packing, engines, runnable, runs / "tier3")
-    cmp._accuracy(res)
+    harness.run_accuracy_study(res)
     _fidelity(res, scene, packing, engines)
     res.timings_s["total"] = time.perf_counter() - t_start
-    res.cpu_s["total (this process and every child)"] = cmp.cpu_seconds() - c_start
+    res.cpu_s["total (this process and every child)"] = harness.cpu_seconds() - c_start
     _write(res, rows)
-    cmp._print_result(res)
+    harness.print_result(res)
     return res.passed
 
 
 def _tier1(res: Results, scene: Scene, packing: Packing, engines: list[str],
            runnable: set[tuple[int, str]], work: Path) -> None:
-    from drumgen.crossval import compare as cmp
     from drumgen.crossval.clumps import TIER1_SOURCE, tier1, variant_of
     from drumgen.crossval.forces import BOUND_FACTOR
 
     todo = [e for e in engines if (1, e) in runnable]
     if not todo:
         return
-    t0, c0 = time.perf_counter(), cmp.cpu_seconds()
+    t0, c0 = time.perf_counter(), harness.cpu_seconds()
     chk: list[C.Check] = []
     for e in todo:
         try:
@@ -165,13 +164,12 @@ def _tier1(res: Results, scene: Scene, packing: Packing, engines: list[str],
         chk.append(r.to_check())
     res.checks += chk
     res.timings_s["tier 1"] = time.perf_counter() - t0
-    res.cpu_s["tier 1"] = cmp.cpu_seconds() - c0
-    cmp._log(f"tier 1: {cmp._counts(chk)} ({res.timings_s['tier 1']:.1f} s)")
+    res.cpu_s["tier 1"] = harness.cpu_seconds() - c0
+    harness.log(f"tier 1: {harness.counts(chk)} ({res.timings_s['tier 1']:.1f} s)")
 
 
 def _tier3(res: Results, scene: Scene, packing: Packing, engines: list[str],
            runnable: set[tuple[int, str]], work: Path) -> None:
-    from drumgen.crossval import compare as cmp
     from drumgen.crossval.clumps import (
         TIER3_RIGID_SOURCE,
         TIER3_RIGID_TOLERANCE_R,
@@ -185,7 +183,7 @@ def _tier3(res: Results, scene: Scene, packing: Packing, engines: list[str],
     todo = [e for e in engines if (3, e) in runnable]
     if not todo:
         return
-    t0, c0 = time.perf_counter(), cmp.cpu_seconds()
+    t0, c0 = time.perf_counter(), harness.cpu_seconds()
     steps = min(TIER3_STEPS, scene.run.n_steps)
     every = min(TIER3_EVERY, steps)
     data = Tier3Data()
@@ -216,8 +214,8 @@ def _tier3(res: Results, scene: Scene, packing: Packing, engines: list[str],
     res.notes.append(f"Tier 3 (clumps): the 1 % of R horizon was searched over the tier-3 run "
                      f"only ({steps} steps, every {every}).")
     res.timings_s["tier 3"] = time.perf_counter() - t0
-    res.cpu_s["tier 3"] = cmp.cpu_seconds() - c0
-    cmp._log(f"tier 3: {cmp._counts(chk)} ({res.timings_s['tier 3']:.1f} s)")
+    res.cpu_s["tier 3"] = harness.cpu_seconds() - c0
+    harness.log(f"tier 3: {harness.counts(chk)} ({res.timings_s['tier 3']:.1f} s)")
 
 
 def _fidelity(res: Results, scene: Scene, packing: Packing, engines: list[str]) -> None:
@@ -240,10 +238,9 @@ def _fidelity(res: Results, scene: Scene, packing: Packing, engines: list[str]) 
 
 
 def _write(res: Results, rows: list[Applicability]) -> None:
-    from drumgen.crossval import compare as cmp
     from drumgen.crossval.report import write
 
-    C.write(res.out / cmp.COMPARISON_JSON, res.checks, scene=res.scene.name,
+    C.write(res.out / harness.COMPARISON_JSON, res.checks, scene=res.scene.name,
             scene_sha256=res.scene.sha256(), engines=res.engines, tiers=res.tiers,
             versions=res.versions, passed=res.passed, timings_s=res.timings_s,
             cpu_s=res.cpu_s,

@@ -215,8 +215,9 @@ def lammps_reference_forces(scene: Scene, packing: Packing) -> ReferenceForces:
     coefficients (step 0, region wall velocity 0 as LAMMPS has it at setup), plus the per-atom
     scales of the bound."""
     from drumgen.engines.lammps.contact import coefficients, lammps_params, reference_tables
-    from drumgen.engines.lammps.data import bond_table, rest_shape
+    from drumgen.engines.lammps.data import bond_table
     from drumgen.model.effects import active_effects
+    from drumgen.model.packing import rest_shape
     from drumgen.scene import derived
     from reference_impl import laws as L
     from reference_impl.bonds import Bonds

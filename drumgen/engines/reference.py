@@ -36,7 +36,7 @@ from drumgen.engines import rundir
 from drumgen.engines import watch as run_watch
 from drumgen.model import effects as physics
 from drumgen.model.outputs import dump_columns
-from drumgen.model.packing import CLUMP_BONDS, Packing, make_packing
+from drumgen.model.packing import CLUMP_BONDS, Packing, make_packing, unsettled_start
 from drumgen.scene import Scene, derived
 
 DUMP_FILE = "dump.drum"
@@ -258,11 +258,11 @@ def _clump_contact_table(scene: Scene, packing: Packing, grain: Any, wall_params
 def _bonds(scene: Scene, packing: Packing, eff: physics.Effects) -> Any:
     """The clumps' springs: α (C − r) + γ_b v_rel along each bond, γ_b = γ_Sp m/2 with m the
     corner's mass (edges) or the scene's choice (spokes). Rest lengths C from each grain's rest
-    shape (:func:`drumgen.engines.lammps.data.rest_shape`: a settled start state is deformed),
+    shape (:func:`drumgen.model.packing.rest_shape`: a settled start state is deformed),
     computed as √(dx dx + dy dy) from the rest-shape positions, as LAMMPS's bpm/spring takes r0
     and as :class:`reference_impl.bonds.Bonds` measures r, so a grain at rest shape feels no
     spring force at all."""
-    from drumgen.engines.lammps.data import rest_shape
+    from drumgen.model.packing import rest_shape
     from reference_impl.bonds import Bonds
 
     assert scene.bonds is not None
@@ -339,9 +339,7 @@ def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int =
     del templates
     out = rundir.prepare(Path(out), scene, scene_path, resume=resume)
     if start is None:
-        from drumgen.engines.settle import start_state
-
-        start = start_state(scene)
+        start = unsettled_start(scene)
     _report, warning = physics.check_time_step(scene, start, allow_unstable=allow_unstable_dt)
     if warning:
         sys.stderr.write(f"warning: {warning}\n")

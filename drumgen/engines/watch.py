@@ -245,7 +245,7 @@ def clump_springs(scene: Scene, packing: Packing, rest: str = "rest_shape") -> S
     """The eight springs of every deformable clump (``grains.clump_body = "springs"``) of
     ``packing``; None without springs (spheres, rigid clumps, or the bonds effect off).
     Rest lengths C = √(dx dx + dy dy) of (``rest``) ``"rest_shape"``: each grain rebuilt at its
-    rest shape (:func:`drumgen.engines.lammps.data.rest_shape`; the reference and LAMMPS's
+    rest shape (:func:`drumgen.model.packing.rest_shape`; the reference and LAMMPS's
     bpm/spring), or ``"start"``: the packing's own distances (LIGGGHTS's harmonic bonds,
     :func:`drumgen.model.clumps.bond_table`: no spring energy at the start)."""
     if rest not in SPRING_RESTS:
@@ -258,8 +258,7 @@ def clump_springs(scene: Scene, packing: Packing, rest: str = "rest_shape") -> S
     if not physics.active_effects(scene).has("bonds"):
         return None
     assert scene.bonds is not None
-    from drumgen.engines.lammps.data import rest_shape
-    from drumgen.model.packing import CLUMP_BONDS
+    from drumgen.model.packing import CLUMP_BONDS, rest_shape
 
     xr, yr = rest_shape(scene, packing) if rest == "rest_shape" else (packing.x, packing.y)
     ii: list[int] = []

@@ -240,6 +240,30 @@ CLUMP_BONDS: tuple[tuple[int, int, float], ...] = (
 )
 
 
+def rest_shape(scene: Scene, packing: Packing) -> tuple[np.ndarray, np.ndarray]:
+    """Rest-shape positions (m) of every atom: each clump rebuilt at its rest shape
+    (:func:`clump_layout` with its side L = r · side_to_radius) on its middle
+    sphere, at the mean orientation of its corners; other atoms where they are."""
+    g = scene.grains
+    x, y = packing.x.copy(), packing.y.copy()
+    if g.model != "clumps":
+        return x, y
+    assert g.side_to_radius is not None
+    base, _ = clump_layout(1.0, g.side_to_radius, 0.0)
+    base_angle = np.arctan2(base[:4, 1], base[:4, 0])
+    for m in np.unique(packing.mol[packing.mol > 0]):
+        idx = np.flatnonzero(packing.mol == m)
+        idx = idx[np.argsort(packing.id[idx])]
+        cx, cy = packing.x[idx[4]], packing.y[idx[4]]
+        ang = np.arctan2(packing.y[idx[:4]] - cy, packing.x[idx[:4]] - cx) - base_angle
+        angle = math.atan2(float(np.sin(ang).mean()), float(np.cos(ang).mean()))
+        side = float(packing.radius[idx[0]]) * g.side_to_radius
+        offs, _ = clump_layout(side, g.side_to_radius, angle)
+        x[idx] = cx + offs[:, 0]
+        y[idx] = cy + offs[:, 1]
+    return x, y
+
+
 def clump_bonds(packing: Packing) -> np.ndarray:
     """Bonds of the packing's clumps: array (n_bonds, 3) of (id_a, id_b, kind) with kind 1 for
     edges and 2 for spokes; rest lengths follow from the packing's positions (grains are built at
@@ -375,3 +399,16 @@ def check_packing(packing: Packing, drum_radius: float, *, tol: float = 0.0) -> 
         for a, b in zip(*np.nonzero(bad), strict=True):
             problems.append(f"ids {packing.id[g][start + a]} and {packing.id[g][b]} overlap")
     return problems
+
+
+def unsettled_start(scene: Scene) -> Packing:
+    """The start state of a scene without a ``[settle]`` block: its generated packing.
+
+    A scene with a ``[settle]`` block starts from its settled packing, which an engine settles:
+    the caller passes it (:func:`drumgen.engines.settle.start_state`), so that no engine runs
+    another engine behind its back."""
+    if scene.settle is not None:
+        raise SceneError(str(scene.name), "settle",
+                         "the start state is the settled packing: pass it to the engine "
+                         "(drumgen.engines.settle.start_state)")
+    return make_packing(scene)

@@ -1,6 +1,7 @@
 """The scene: the single description of a run (TOML in, typed and validated objects out).
 
 - :mod:`drumgen.scene.schema`: the typed, validated fields (SI units) and the TOML writer;
+- :mod:`drumgen.scene.loading`: reading a TOML file or a dict into a validated scene;
 - :mod:`drumgen.scene.derived`: quantities computed from a scene (masses, Froude number,
   hydrostatic overlap), pure functions in SI units;
 - :mod:`drumgen.scene.presets`: the preset scene files.
@@ -12,6 +13,7 @@ Library use::
     scene.drum.radius, scene.run.dt
 """
 
+from drumgen.scene.loading import load_scene, scene_from_dict
 from drumgen.scene.schema import (
     ALWAYS_COLUMNS,
     EXTRA_COLUMNS,
@@ -36,8 +38,6 @@ from drumgen.scene.schema import (
     Scene,
     Settle,
     dump_toml,
-    load_scene,
-    scene_from_dict,
 )
 
 __all__ = [

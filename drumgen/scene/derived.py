@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
-    from drumgen.scene import Scene
+    from drumgen.scene.schema import Scene
 
 #: Hertz contact time constant c in t_c = c δ_max / v for an undamped head-on impact:
 #: c = 2 √π Γ(7/5) / Γ(9/10) ≈ 2.943275 (exact expression; a rounded constant would put a

@@ -69,14 +69,14 @@ def _own_cache(tmp_path_factory: pytest.TempPathFactory, monkeypatch: pytest.Mon
                ) -> None:
     """Settle into a cache of the test session, not the user's; leave the small accuracy study
     (30 s, tested with drumgen.bench) out of these runs."""
-    import drumgen.crossval.compare
+    import drumgen.crossval.harness
 
     monkeypatch.setenv("DRUMGEN_CACHE", str(tmp_path_factory.getbasetemp() / "cache"))
 
     def no_study(res):  # type: ignore[no-untyped-def]
         res.accuracy_note = "left out in this test"
 
-    monkeypatch.setattr(drumgen.crossval.compare, "_accuracy", no_study)
+    monkeypatch.setattr(drumgen.crossval.harness, "run_accuracy_study", no_study)
 
 
 def _run(args: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, str, str]:

@@ -6,6 +6,7 @@ from pathlib import Path
 
 from pydantic import BaseModel
 
+from drumgen.scene import loading
 from drumgen.scene import schema as scene_mod
 
 DOC = Path(__file__).resolve().parents[2] / "docs" / "scene.md"
@@ -18,7 +19,7 @@ def _fields(model: type[BaseModel], seen: set) -> set[str]:  # type: ignore[type
     seen.add(model)
     for name, field in model.model_fields.items():
         out.add(name)
-        found = scene_mod._find_model(field.annotation)
+        found = loading._find_model(field.annotation)
         if found is not None:
             out |= _fields(found, seen)
     return out

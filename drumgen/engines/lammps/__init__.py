@@ -45,7 +45,7 @@ from drumgen.engines.lammps.deck import (
     render_deck,
 )
 from drumgen.engines.lammps.log import LammpsOutput, OutputParser
-from drumgen.model.packing import Packing
+from drumgen.model.packing import Packing, unsettled_start
 from drumgen.scene import Scene
 
 ENGINE = "lammps"
@@ -191,9 +191,7 @@ def render(scene: Scene, out: Path, *, scene_path: Path | None = None,
     deck (decks carry the scene's hash, not its path)."""
     del scene_path
     if packing is None:
-        from drumgen.engines.settle import start_state
-
-        packing = start_state(scene)
+        packing = unsettled_start(scene)
     deck = render_deck(scene, Path(out), packing, templates=templates)
     if echo:
         print(f"fidelity of the LAMMPS deck ({scene.contact.law} law):\n{deck.fidelity_table}")
@@ -307,12 +305,10 @@ def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int =
     Raises :class:`EngineError` for a LAMMPS ``ERROR`` (one line, quoting the deck line) and
     :class:`DtGuardError` when dt exceeds the critical time step (unless ``allow_unstable_dt``).
     A run that ends without the completion marker is returned with ``completed = false``."""
-    from drumgen.engines.settle import start_state
-
     out = Path(out)
     command("in.drum", ranks=ranks)  # validates ranks and finds the binaries before any work
     if packing is None:
-        packing = start_state(scene)
+        packing = unsettled_start(scene)
     _guard(scene, packing, allow_unstable_dt)
     rundir.prepare(out, scene, scene_path, resume=resume)
     n_steps = scene.run.n_steps

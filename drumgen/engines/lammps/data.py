@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from drumgen.core.atomic import atomic_path
-from drumgen.model.packing import CLUMP_BONDS, Packing, clump_layout
+from drumgen.model.packing import CLUMP_BONDS, Packing, rest_shape
 from drumgen.scene import Scene
 
 #: The ``read_data`` section read by ``fix property/atom`` (a name LAMMPS does not use itself).
@@ -78,30 +78,6 @@ def bond_table(scene: Scene, packing: Packing) -> BondTable:
         rows=np.array(rows, dtype=np.int64).reshape(-1, 3),
         gamma=list(types), kind=["+".join(sorted(k)) for k in kinds], alpha=scene.bonds.alpha,
     )
-
-
-def rest_shape(scene: Scene, packing: Packing) -> tuple[np.ndarray, np.ndarray]:
-    """Rest-shape positions (m) of every atom: each clump rebuilt at its rest shape
-    (:func:`drumgen.model.packing.clump_layout` with its side L = r · side_to_radius) on its middle
-    sphere, at the mean orientation of its corners; other atoms where they are."""
-    g = scene.grains
-    x, y = packing.x.copy(), packing.y.copy()
-    if g.model != "clumps":
-        return x, y
-    assert g.side_to_radius is not None
-    base, _ = clump_layout(1.0, g.side_to_radius, 0.0)
-    base_angle = np.arctan2(base[:4, 1], base[:4, 0])
-    for m in np.unique(packing.mol[packing.mol > 0]):
-        idx = np.flatnonzero(packing.mol == m)
-        idx = idx[np.argsort(packing.id[idx])]
-        cx, cy = packing.x[idx[4]], packing.y[idx[4]]
-        ang = np.arctan2(packing.y[idx[:4]] - cy, packing.x[idx[:4]] - cx) - base_angle
-        angle = math.atan2(float(np.sin(ang).mean()), float(np.cos(ang).mean()))
-        side = float(packing.radius[idx[0]]) * g.side_to_radius
-        offs, _ = clump_layout(side, g.side_to_radius, angle)
-        x[idx] = cx + offs[:, 0]
-        y[idx] = cy + offs[:, 1]
-    return x, y
 
 
 def write_data(path: Path, scene: Scene, packing: Packing, *, n_types: int,

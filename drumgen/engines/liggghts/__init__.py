@@ -27,7 +27,7 @@ import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
@@ -41,11 +41,9 @@ from drumgen.engines.liggghts import data as liggghts_data
 from drumgen.engines.liggghts import mesh as liggghts_mesh
 from drumgen.engines.liggghts.log import LogState, parse_version
 from drumgen.model import clumps as liggghts_clumps
+from drumgen.model.packing import Packing, unsettled_start
+from drumgen.scene import Scene
 from drumgen.templating import render as render_template
-
-if TYPE_CHECKING:
-    from drumgen.model.packing import Packing
-    from drumgen.scene import Scene
 
 ENGINE = "liggghts"
 ENTRY = "in.drum"
@@ -248,9 +246,7 @@ def render(scene: Scene, out: Path, *, scene_path: Path | None = None,
     the fidelity table unless ``print_fidelity`` is false. ``packing`` defaults to the shared
     start state (:func:`drumgen.engines.settle.start_state`)."""
     if packing is None:
-        from drumgen.engines.settle import start_state
-
-        packing = start_state(scene)
+        packing = unsettled_start(scene)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     ctx, side = deck_context(scene, packing, steps=steps, extra_columns=extra_columns,
@@ -373,9 +369,7 @@ def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int =
     binary()
     launcher(ranks)
     if packing is None:
-        from drumgen.engines.settle import start_state
-
-        packing = start_state(scene)
+        packing = unsettled_start(scene)
     report, warning = check_time_step(scene, packing, allow_unstable=allow_unstable_dt)
     if warning:
         print(f"warning: {warning}", file=sys.stderr)
