@@ -40,7 +40,7 @@ from drumgen.observables.steady import (
 )
 from drumgen.observables.surface import SpaceTime, SurfaceProfile, SurfaceSpeed
 from drumgen.observables.theta import Theta
-from drumgen.scene import OBSERVABLE_NAMES
+from drumgen.scene import OBSERVABLE_COLUMNS, OBSERVABLE_NAMES
 
 #: Every observable, in a fixed order: the scene schema's list (one source of truth; the scene's
 #: ``outputs.observables`` choose from these).
@@ -56,6 +56,7 @@ assert tuple(REGISTRY) == NAMES
 #: Dump columns each observable needs beyond ``id type radius mass x y z`` (+ ``mol`` for
 #: clumps, always dumped); the deck generators take the union over a scene's observables.
 REQUIRED_COLUMNS: dict[str, frozenset[str]] = {n: REGISTRY[n].required_columns for n in NAMES}
+assert REQUIRED_COLUMNS == OBSERVABLE_COLUMNS, "observables and the scene's column table differ"
 
 
 def make(name: str, **params: Any) -> Observable:

@@ -40,6 +40,25 @@ OBSERVABLE_NAMES: tuple[str, ...] = (
     "normal_forces",
 )
 
+#: Dump columns each observable reads beyond ``id type radius mass x y z`` (+ ``mol`` for
+#: clumps, always dumped): a scene's dumps carry the union over its ``outputs.observables``.
+#: Each observable class declares the same set (``required_columns``; checked when
+#: :mod:`drumgen.observables` is imported).
+OBSERVABLE_COLUMNS: dict[str, frozenset[str]] = {
+    "theta": frozenset(),
+    "surface_speed": frozenset({"vx", "vy"}),
+    "surface_profile": frozenset(),
+    "spacetime": frozenset({"vx", "vy"}),
+    "snapshot": frozenset({"vx", "vy"}),
+    "traces": frozenset(),
+    "convection": frozenset({"vx", "vy"}),
+    "avalanches": frozenset({"vx", "vy"}),
+    "kinetic_energy": frozenset({"vx", "vy", "omegaz"}),
+    "coordination": frozenset(),
+    "sliding_fraction": frozenset({"vx", "vy", "omegaz"}),
+    "normal_forces": frozenset({"vx", "vy"}),
+}
+
 #: Per-atom dump columns a scene may add beyond the always-present ones.
 ALWAYS_COLUMNS: tuple[str, ...] = ("id", "type", "radius", "mass", "x", "y", "z")
 EXTRA_COLUMNS: tuple[str, ...] = ("vx", "vy", "vz", "omegaz", "fx", "fy", "fz", "tqz")

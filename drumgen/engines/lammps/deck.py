@@ -24,7 +24,7 @@ from drumgen.engines.lammps import contact as catalogue
 from drumgen.engines.lammps.data import EXTRAS_SECTION, BondTable, bond_table, write_data
 from drumgen.model.effects import active_effects
 from drumgen.model.packing import Packing, n_grain_types, wall_type
-from drumgen.scene import ALWAYS_COLUMNS, EXTRA_COLUMNS, Scene, derived
+from drumgen.scene import ALWAYS_COLUMNS, EXTRA_COLUMNS, OBSERVABLE_COLUMNS, Scene, derived
 from drumgen.templating import render as render_template
 
 ENTRY = "in.drum"
@@ -51,12 +51,10 @@ MAX_THERMO_EVERY = 5000
 
 
 def _required_columns(names: list[str]) -> set[str]:
-    """Dump columns the scene's observables need (``drumgen.observables.REQUIRED_COLUMNS``)."""
-    from drumgen.observables import REQUIRED_COLUMNS
-
+    """Dump columns the scene's observables need (``drumgen.scene.OBSERVABLE_COLUMNS``)."""
     out: set[str] = set()
     for n in names:
-        out |= set(REQUIRED_COLUMNS[n])
+        out |= set(OBSERVABLE_COLUMNS[n])
     return out
 
 

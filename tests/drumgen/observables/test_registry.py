@@ -20,6 +20,7 @@ BASE = ("id", "type", "radius", "mass", "x", "y", "z")
 def test_names_match_the_scene_schema():
     assert NAMES == scene_mod.OBSERVABLE_NAMES
     assert tuple(REQUIRED_COLUMNS) == NAMES
+    assert REQUIRED_COLUMNS == scene_mod.OBSERVABLE_COLUMNS  # the table the decks read
     extra = set(scene_mod.EXTRA_COLUMNS)
     for name, cols in REQUIRED_COLUMNS.items():
         assert isinstance(cols, frozenset)
