@@ -12,9 +12,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from drumgen.rate_groups import pi_group
+from drumgen.model.rate_groups import pi_group
 from drumgen.scene import load_scene
-from drumgen.sweep_spec import parse_vary, point_data, points
+from drumgen.sweep.spec import parse_vary, point_data, points
 
 PAPER = Path(__file__).resolve().parents[2] / "validation" / "paper"
 #: runs.csv holds 10 significant digits (%.10g)

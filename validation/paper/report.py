@@ -24,9 +24,9 @@ import jinja2
 import numpy as np
 import pandas as pd
 
-from drumgen.presets import preset_text
-from drumgen.rate_groups import rate_groups
+from drumgen.model.rate_groups import rate_groups
 from drumgen.scene import scene_from_dict
+from drumgen.scene.presets import preset_text
 
 HERE = Path(__file__).resolve().parent
 TEMPLATE = "REPORT.md.j2"

@@ -194,7 +194,7 @@ def table_rows(runs: list[LabelledRun]) -> list[dict[str, Any]]:
     """One row per committed run (:data:`TABLE_COLUMNS`), from ``COMMITTED`` alone."""
     import pandas as pd
 
-    from drumgen.rate_groups import pi_group
+    from drumgen.model.rate_groups import pi_group
     from drumgen.scene import load_scene
 
     rows = []

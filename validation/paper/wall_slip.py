@@ -41,7 +41,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from drumgen.atomic import atomic_path
+from drumgen.core.atomic import atomic_path
 
 MAX_FRAMES = 40
 SHELL_RADII = 4.0
@@ -85,8 +85,8 @@ def _event_intervals(run_dir: Path) -> np.ndarray:
 
 
 def point_slip(run_dir: Path) -> dict[str, float]:
-    from drumgen import derived, dumps
-    from drumgen.scene import load_scene
+    from drumgen import dumps
+    from drumgen.scene import derived, load_scene
 
     scene = load_scene(run_dir / "scene.toml")
     manifest = json.loads((run_dir / "manifest.json").read_text())
