@@ -9,6 +9,7 @@ from __future__ import annotations
 import importlib.util
 import json
 import shutil
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -117,6 +118,7 @@ def _load(script: str):  # type: ignore[no-untyped-def]
     assert spec is not None
     assert spec.loader is not None
     mod = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = mod  # dataclasses look their module up while it loads
     spec.loader.exec_module(mod)
     return mod
 
@@ -169,11 +171,11 @@ def test_compare_models_reproduces_claims(mode_dir: Path, tmp_path: Path) -> Non
 PROGRESS = PAPER / "full" / "progress.json"
 
 
-@pytest.mark.skipif(not PROGRESS.is_file(), reason="no full-size sweep carried yet")
-def test_full_progress_reproduces_committed_progress(tmp_path: Path) -> None:
-    """REPORT §5's progress figures and run logs come from the carried plans and the points'
-    manifests (drumgen sweep status, through full_progress.py)."""
-    mod = _load("full_progress.py")
+@pytest.mark.skipif(not PROGRESS.is_file(), reason="no full-size sweep committed yet")
+def test_progress_reproduces_committed_progress(tmp_path: Path) -> None:
+    """The full sweeps' progress and run logs come from the committed plans and the points'
+    manifests (drumgen sweep status, through study.py's progress)."""
+    study = _load("study.py")
     for plan in (PAPER / "full").glob("*/sweep.json"):
         (tmp_path / plan.parent.name).mkdir()
         shutil.copy2(plan, tmp_path / plan.parent.name / "sweep.json")
@@ -181,10 +183,10 @@ def test_full_progress_reproduces_committed_progress(tmp_path: Path) -> None:
             dest = tmp_path / m.relative_to(PAPER / "full")
             dest.parent.mkdir(parents=True)
             shutil.copy2(m, dest)
-    assert mod.main(["full_progress.py", str(tmp_path)]) == 0
+    study.progress(tmp_path)
     _same_json(json.loads((tmp_path / "progress.json").read_text()),
                json.loads(PROGRESS.read_text()))
-    for plan in (PAPER / "full").glob("*/sweep.json"):  # the run log behind §5's rates
+    for plan in (PAPER / "full").glob("*/sweep.json"):  # every start and resume of the points
         name = plan.parent.name
         made, kept = tmp_path / name / "runs.csv", plan.parent / "runs.csv"
         assert made.is_file() == kept.is_file(), name
@@ -192,25 +194,33 @@ def test_full_progress_reproduces_committed_progress(tmp_path: Path) -> None:
             assert made.read_text() == kept.read_text(), name
 
 
-@pytest.mark.skipif(shutil.which("bash") is None, reason="needs bash to source window.sh")
-def test_cost_estimate_reads_the_window_the_scripts_run() -> None:
-    """estimate_cost.py parses window.sh; the values must be those `window full` gives bash."""
-    import subprocess
+def test_the_study_file_describes_every_committed_sweep() -> None:
+    """study.toml is the one description: each committed sweep's plan (its --vary axes and
+    ranks, in sweep.json) is what the study file's entry of that name asks for."""
+    study = _load("study.py")
+    sweeps = study.load()
+    for model_dir in COMMITTED:
+        name = str(model_dir.relative_to(PAPER))
+        plan = json.loads((model_dir / "sweep.json").read_text())
+        assert name in sweeps, name
+        assert plan["vary"] == sweeps[name].vary_args(), name
+        assert plan["ranks"] == sweeps[name].ranks, name
+        assert plan["engine"] == "lammps"
+    assert {str(d.relative_to(PAPER)) for d in COMMITTED} == set(sweeps)
 
-    zip_full = subprocess.run(
-        ["bash", "-c", f'source "{PAPER / "window.sh"}" && window full && echo "$ZIP"'],
-        capture_output=True, text=True, check=True).stdout.strip()
-    pairs = [tuple(float(v) for v in item.split(":")) for item in zip_full.split(",")]
-    froude, revs = _load("estimate_cost.py").full_plan()
-    assert list(zip(froude, revs, strict=True)) == pairs
-    assert len(pairs) >= 6  # the issue: at least 6 values of Omega
+
+def test_cost_estimate_reads_the_study_file() -> None:
+    froude, turns = _load("estimate_cost.py").full_plan()
+    sweep = _load("study.py").load()["full/spheres"]
+    assert (froude, turns) == (list(sweep.froude), list(sweep.turns))
+    assert len(froude) >= 6  # at least 6 values of Omega
 
 
 @pytest.mark.parametrize("earlier", [None, "", "\n"], ids=["none", "empty", "headerless"])
 def test_wall_slip_table_with_no_point_complete_reads_back(tmp_path: Path, earlier) -> None:
-    """A carried sweep's first chunks have no complete point: wall_slip.py writes the header
-    alone, and the next chunk reads it back (before the fix, pandas could not parse the
-    headerless file an empty table left, and run_full.sh stopped after the carry)."""
+    """A sweep with no complete point yet: wall_slip.py writes the header alone, and the next
+    collection reads it back (pandas cannot parse the headerless file an empty table would
+    leave)."""
     mod = _load("wall_slip.py")
     src, dest = tmp_path / "sweep", tmp_path / "dest"
     src.mkdir()
@@ -220,7 +230,7 @@ def test_wall_slip_table_with_no_point_complete_reads_back(tmp_path: Path, earli
     if earlier is not None:
         dest.mkdir()
         (dest / "wall_slip.csv").write_text(earlier)
-    for _ in range(2):  # the chunk that writes the table, then the next one that reads it
+    for _ in range(2):  # the collection that writes the table, then the next one that reads it
         assert mod.main(["wall_slip.py", str(src), str(dest)]) == 0
         table = pd.read_csv(dest / "wall_slip.csv")
         assert list(table.columns) == list(mod.COLUMNS)

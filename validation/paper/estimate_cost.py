@@ -2,13 +2,13 @@
 
     python validation/paper/estimate_cost.py [PILOT_DIR]     # default validation/paper/pilot
 
-For each model: the full sweep's points (Froude numbers and revolutions of run_sweeps.sh's
-``full`` mode, parsed from window.sh so there is one source), the particles of the full
+For each model: the full sweep's points (Froude numbers and turns of ``study.toml``'s
+``full/<model>`` sweep, their one source), the particles of the full
 scene (the generated packing, drum-wall spheres included), its time step, hence steps and
 particle-steps per point; divided by (a) the pilot's measured particle-steps per second
 (sum of particle-steps over sum of wall seconds, as run: see the pilot's manifests for the
-ranks) and (b) that rate times the 2-rank speed-up ENGINES.md measured for 2400 discs
-(1.21e7 with 2 ranks against 6.4e6 with one). Writes
+ranks) and (b) that rate times the 2-rank speed-up measured for 2400 discs with the pinned
+LAMMPS build (1.21e7 with 2 ranks against 6.4e6 with one; docs/engines.md). Writes
 ``PILOT_DIR/full_cost_estimate.json`` and prints a table.
 """
 
@@ -16,32 +16,24 @@ from __future__ import annotations
 
 import json
 import math
-import re
 import sys
 from pathlib import Path
 
 import pandas as pd
 
 HERE = Path(__file__).resolve().parent
-#: ENGINES.md: 2400 discs, settled: 6.4e6 particle-steps/s on one rank, 1.21e7 with
-#: mpirun -np 2 and fix balance.
+#: 2400 discs, settled: 6.4e6 particle-steps/s on one rank, 1.21e7 with mpirun -np 2 and
+#: fix balance (the pinned LAMMPS build).
 TWO_RANK_SPEEDUP = 1.21e7 / 6.4e6
 
 
-def full_plan() -> tuple[list[float], list[float]]:
-    """The full mode's Froude numbers and revolutions, read from window.sh (their one source:
-    the bash arrays ``FROUDE=(...)`` and, in ``window()``, ``full)  revs=(...)``)."""
-    text = (HERE / "window.sh").read_text()
-    froude = re.search(r"^FROUDE=\(([^)]*)\)", text, re.M)
-    revs = re.search(r"^\s*full\)\s*revs=\(([^)]*)\)", text, re.M)
-    if froude is None or revs is None:
-        raise SystemExit("window.sh: FROUDE=(...) or full) revs=(...) not found")
-    froude_values = [float(x) for x in froude.group(1).split()]
-    rev_values = [float(x) for x in revs.group(1).split()]
-    if len(froude_values) != len(rev_values):
-        raise SystemExit(f"window.sh: {len(froude_values)} Froude numbers but "
-                         f"{len(rev_values)} revolutions in full mode")
-    return froude_values, rev_values
+def full_plan(model: str = "spheres") -> tuple[list[float], list[float]]:
+    """The full sweep's Froude numbers and turns, from study.toml (their one source)."""
+    sys.path.insert(0, str(HERE))
+    import study
+
+    sweep = study.load()[f"full/{model}"]
+    return list(sweep.froude), list(sweep.turns)
 
 
 def main(argv: list[str]) -> int:
@@ -52,13 +44,14 @@ def main(argv: list[str]) -> int:
     from drumgen.scene import scene_from_dict
 
     pilot = Path(argv[1]) if len(argv) > 1 else HERE / "pilot"
-    froude, revs = full_plan()
     scenes = scene_dicts()
-    out = {"froude": froude, "revolutions": revs, "models": {}}
+    out: dict = {"models": {}}
     for model in ("spheres", "clumps"):
         table_path = pilot / model / "sweep.csv"
         if not table_path.is_file():
             continue
+        froude, revs = full_plan(model)
+        out["froude"], out["revolutions"] = froude, revs
         t = pd.read_csv(table_path)
         measured = float((t["particles"] * t["steps"]).sum() / t["wall_s"].sum())
         scene = scene_from_dict(scenes[model])

@@ -26,10 +26,11 @@ events in the dump's span): a surface avalanche leaves the outer shell
 turning with the drum (events' shell median near 1), a bed slipping back on the wall stops
 or reverses it (near or below 0). Rows written before a column was added (points whose
 dumps are gone) leave it empty. Needs the dumps, so
-it runs where the sweep ran (run_sweeps.sh calls it before anything is deleted); the table
-is committed beside sweep.csv. A point whose dumps are gone (a sweep carried across
-sessions, drumgen sweep carry) keeps its row from DEST/wall_slip.csv; a point resumed in a new
-session has only that session's dump, whose frames (step_first .. step_last) are used.
+it runs where the sweep ran (study.py's collect calls it before anything is deleted); the table
+is committed beside sweep.csv. A point whose dumps are gone (a sweep continued elsewhere from
+its committed resumable state, drumgen sweep carry) keeps its row from DEST/wall_slip.csv; a
+point resumed in another folder has only that folder's dump, whose frames (step_first ..
+step_last) are used.
 """
 
 from __future__ import annotations
