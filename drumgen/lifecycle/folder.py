@@ -31,7 +31,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from drumgen.errors import DrumgenError
+from drumgen.core.errors import DrumgenError
 from drumgen.lifecycle import lock, stop, supervise
 
 MANIFEST = "manifest.json"
@@ -168,7 +168,7 @@ def _empty(folder: Path) -> None:
 
 
 def _copy_scene(out: Path, scene: Any, scene_path: Path | None) -> None:
-    from drumgen.atomic import write_text
+    from drumgen.core.atomic import write_text
 
     copy = out / SCENE_COPY
     if scene_path is not None and Path(scene_path).resolve() != copy.resolve():

@@ -9,7 +9,7 @@ from pathlib import Path
 
 from filelock import FileLock, Timeout
 
-from drumgen.errors import DrumgenError
+from drumgen.core.errors import DrumgenError
 
 LOCK_FILE = ".drumgen.lock"
 

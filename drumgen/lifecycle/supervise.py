@@ -186,7 +186,7 @@ def engine(cmd: Sequence[str], *, cwd: Path, record_dir: Path | None = None,
     record = None
     if record_dir is not None:
         record = Path(record_dir) / RECORD
-        from drumgen.atomic import write_json
+        from drumgen.core.atomic import write_json
 
         write_json(record, {"pid": proc.pid, "pgid": proc.pid, "argv": list(cmd),
                             "cwd": str(cwd.resolve()), "drumgen_pid": parent,

@@ -35,10 +35,11 @@ from typing import Any
 
 import pandas as pd
 
-from drumgen.json_ready import json_ready
+from drumgen.core.json_ready import json_ready
 from drumgen.observables import NAMES, REQUIRED_COLUMNS, compute
 from drumgen.observables.base import Context, DrumgenError, check_columns
-from drumgen.observables.steady import steady_mean
+from drumgen.observables.stationarity import METHOD as STATIONARITY_METHOD
+from drumgen.observables.steady import STATIONARITY_COLS, steady_mean
 
 OBSERVABLES_CSV = "observables.csv"
 SUMMARY_JSON = "summary.json"
@@ -107,7 +108,7 @@ def _choose(names: Iterable[str] | None, all_: bool, scene_names: Sequence[str])
 
 
 def _write_csv(df: pd.DataFrame, path: Path) -> None:
-    from drumgen.atomic import atomic_path
+    from drumgen.core.atomic import atomic_path
 
     with atomic_path(path) as tmp:
         df.to_csv(tmp, index=False, float_format="%.10g")
@@ -214,8 +215,8 @@ def observe_run(
     (the ``observables.csv`` table, the summary dict). A run with recorded segments
     (:func:`record_segment`) is observed over the segments' frames, then the dumps' later
     ones."""
-    from drumgen.derived import froude
     from drumgen.observables import segments
+    from drumgen.scene.derived import froude
 
     run_dir = Path(run_dir)
     scene, manifest, ctx, run_names, skipped, dump_paths = _prepare(run_dir, names, all_)
@@ -276,9 +277,10 @@ def observe_run(
     for c in table.columns:
         if c in ("step", "time_s") or not pd.api.types.is_numeric_dtype(table[c]):
             continue
-        st = steady_mean(t, table[c].to_numpy(float))
+        st = steady_mean(t, table[c].to_numpy(float), omega_rad_per_s=scene.drum.omega)
         steady[c] = {k: st[k] for k in ("mean", "se", "ci_low", "ci_high", "n_samples",
-                                         "n_blocks", "block_lag1_corr", "steady_from_s")}
+                                         "n_blocks", "block_lag1_corr", "steady_from_s",
+                                         *STATIONARITY_COLS)}
     summary = {
         "run_dir": str(run_dir),
         "engine": manifest.get("engine"),
@@ -299,11 +301,12 @@ def observe_run(
         "steady": steady,
         "steady_rule": "first quarter of the recorded time span discarded; 8 blocks, "
                        "Student-t 95 % interval",
+        "stationarity_rule": STATIONARITY_METHOD,
         "results": summaries,
         "files": [*files, SUMMARY_JSON],
     }
     summary = json_ready(summary)
-    from drumgen.atomic import write_text
+    from drumgen.core.atomic import write_text
 
     write_text(run_dir / SUMMARY_JSON, json.dumps(summary, indent=2) + "\n")
     return table, summary

@@ -11,9 +11,10 @@ from pathlib import Path
 
 import pytest
 
-from drumgen import rundir, sweep_plan
 from drumgen.cli import main
+from drumgen.engines import rundir
 from drumgen.lifecycle.lock import hold
+from drumgen.sweep import plan as sweep_plan
 from tests.helpers.lifecycle import manifest, tiny_scene, write_scene
 
 
@@ -225,8 +226,8 @@ def test_a_vary_key_that_changes_nothing_is_refused(tmp_path: Path,
     assert not out.exists()
     # values that give two points one scene (here built directly: the grammar already
     # refuses a value given twice)
-    from drumgen import sweep_spec
     from drumgen.scene import load_scene
+    from drumgen.sweep import spec as sweep_spec
 
     sc = load_scene(scene)
     axes = sweep_spec.parse_vary(["contact.mu=0.4,0.5"])
@@ -251,7 +252,7 @@ def test_two_sweeps_into_one_folder(tmp_path: Path, capsys: pytest.CaptureFixtur
 
 
 def test_one_point_twice(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    from drumgen.sweep_point import main as point_main
+    from drumgen.sweep.point import main as point_main
 
     out = _plan(tmp_path)
     plan = sweep_plan.load(out)
