@@ -43,6 +43,10 @@ STOP_RESTART = RESTART_FILES[2]
 #: The file whose appearance asks a running deck to stop (``fix halt`` on ``is_file``): drumgen
 #: creates it on SIGINT, SIGTERM or SIGHUP (:mod:`drumgen.lifecycle.supervise`).
 STOP_FILE = ".drumgen.stop"
+#: The deck's one command after the run that is not made of filtered values: when the run was
+#: halted by the stop file before its last step, write the stop restart and end without the
+#: completion marker (a constant: no scene value enters it).
+STOP_COMMAND = 'if "${drumgen_halted} > 0" then "write_restart restart.stop.drum" "quit 0"'
 
 #: Columns of the settled state written by the settling deck (the packing's dump columns that
 #: LAMMPS knows; ``fixed`` is restored from the packing).
@@ -306,6 +310,7 @@ def context(scene: Scene, packing: Packing, *, phase: str = "run", resume: bool 
         "n_steps": n_steps,
         "stop_file": None if settle else STOP_FILE,
         "stop_restart": STOP_RESTART,
+        "stop_command": STOP_COMMAND,
         # the stop falls on a dump frame: a resumed dump then starts at its restart's step, as
         # the watch (its energy budget from the first frame) and carried segments expect
         "halt_every": scene.outputs.dump_every,

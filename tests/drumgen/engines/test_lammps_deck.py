@@ -308,13 +308,16 @@ def test_filters_pass_ordinary_values() -> None:
 
 
 def test_no_deck_line_carries_a_special_character(tmp_path: Path) -> None:
-    """No command in any rendered deck contains ; & $ or quotes (the only quoted text is the
-    completion marker) - what a scene value would need to add a command."""
+    """No command in any rendered deck contains ; & $ or quotes (the only quoted texts are the
+    completion marker and the constant stop command) - what a scene value would need to add a
+    command."""
+    from drumgen.engines.lammps.deck import STOP_COMMAND
+
     for scene in (scene_of("small"), scene_of("small", **ROUGH, contact__radius_levels=3),
                   scene_of("poeschel1995-clumps", grains__count=20, drum__radius=0.03)):
         deck = _render(scene, tmp_path, scene.drum.wall + str(scene.contact.radius_levels))
         for c in _commands(deck):
-            if c == 'print "DRUMGEN_RUN_COMPLETE"':
+            if c in ('print "DRUMGEN_RUN_COMPLETE"', STOP_COMMAND):
                 continue
             assert not set(c) & set(";&$'\"#\\"), c
 
