@@ -34,7 +34,7 @@ from drumgen.core.progress import Progress
 from drumgen.dumps import DumpWriter, truncate_after
 from drumgen.engines import rundir
 from drumgen.engines import watch as run_watch
-from drumgen.lifecycle.stop import signal_name
+from drumgen.lifecycle.stop import Interrupted, signal_name
 from drumgen.model import effects as physics
 from drumgen.model.outputs import dump_columns
 from drumgen.model.packing import CLUMP_BONDS, Packing, make_packing, unsettled_start
@@ -480,12 +480,23 @@ def _run(scene: Scene, folder: Any, *, allow_unstable_dt: bool, progress: bool,
     if not resume:
         write_frame(sim)
     failure: str | None = None
+    # a signal before the last step stops the run (KeyboardInterrupt below: checkpoint and
+    # ``interrupted``); from the end of the stepping on, the run is written whole
+    phase = ["run"]
+
+    def on_signal(signum: int, _again: bool) -> None:
+        if phase[0] == "run":
+            raise Interrupted(signum)
+
+    deferral = folder.stop.deferred(on_signal)
+    deferral.__enter__()
     t0 = time.perf_counter()
     try:
         if watch_state(sim) is not None:  # the start state itself
             raise run_watch.WatchStop(watch.failure)
         sim.run(n_total - sim.step, every=tick, callback=callback)
     except KeyboardInterrupt as exc:
+        phase[0] = "final"
         signum = sim.stopped_by or getattr(exc, "signum", None) or folder.stop.signum
         failure = f"interrupted at step {sim.step}"
         manifest["interrupted"] = {"signal": signal_name(signum), "step": int(sim.step)}
@@ -503,13 +514,16 @@ def _run(scene: Scene, folder: Any, *, allow_unstable_dt: bool, progress: bool,
         if failure is None:
             raise
     finally:
+        phase[0] = "final"
         wall = time.perf_counter() - t0
         bar.close()
         writer.close()
         energy_fh.close()
-    with folder.stop.deferred(_ignore):  # after the last step the run is written whole
+    try:
         return _finish(out, manifest, sim, system, watch, step_before, wall, failure,
                        n_total, ck_every, ck_path, scene)
+    finally:
+        deferral.__exit__(None, None, None)
 
 
 def _ignore(_signum: int, _again: bool) -> None:
