@@ -16,6 +16,8 @@
 - everything one comparison produced: :mod:`~drumgen.crossval.results`.
 """
 
-from drumgen.crossval.forces import BOUND_FACTOR, ForceCheck, compare, lammps_tier1, random_state
+# (the force comparison itself is drumgen.crossval.forces.compare: the name `compare` here is the
+# `drumgen compare` command module, drumgen.crossval.compare)
+from drumgen.crossval.forces import BOUND_FACTOR, ForceCheck, lammps_tier1, random_state
 
-__all__ = ["BOUND_FACTOR", "ForceCheck", "compare", "lammps_tier1", "random_state"]
+__all__ = ["BOUND_FACTOR", "ForceCheck", "lammps_tier1", "random_state"]
