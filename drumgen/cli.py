@@ -13,6 +13,9 @@ from pathlib import Path
 
 from drumgen.core.errors import DrumgenError
 
+# Each verb imports its library when it runs, not at start-up: `drumgen --help`, `--version` and
+# `scene validate` then start without pandas, matplotlib, scipy, MDAnalysis or the LAMMPS module.
+
 PRESETS = ("small", "poeschel1995-spheres", "poeschel1995-clumps")
 
 

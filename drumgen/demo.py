@@ -10,6 +10,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from drumgen.core.atomic import write_text
+from drumgen.crossval import compare
 from drumgen.explain import explain_text
 from drumgen.scene import load_scene
 from drumgen.scene.presets import preset_text
@@ -17,8 +18,6 @@ from drumgen.scene.presets import preset_text
 
 def run_demo(out: Path, *, engines: str = "reference,lammps,liggghts") -> int:
     """Run the demo into ``out``; returns the exit code of the comparison (0 = all passed)."""
-    from drumgen.crossval.compare import run_compare
-
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     scene_path = out / "small.toml"
@@ -28,7 +27,7 @@ def run_demo(out: Path, *, engines: str = "reference,lammps,liggghts") -> int:
     write_text(out / "explain.txt", explanation + "\n")
     print(explanation)
     names = [e.strip() for e in engines.split(",") if e.strip()]
-    ok = run_compare(scene_path, names, out / "compare", tiers="1,2,3,4")
+    ok = compare.run_compare(scene_path, names, out / "compare", tiers="1,2,3,4")
     report = out / "compare" / "report.html"
     verdict = "every check passed" if ok else "some checks did not pass (listed in the report)"
     print(f"\ncomparison: {verdict}\nreport: {report} (and {report.with_suffix('.md')})")

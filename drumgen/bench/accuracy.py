@@ -40,7 +40,10 @@ from drumgen.bench.accuracy_config import MEASURES, StudyConfig
 from drumgen.bench.accuracy_cost import measure_costs
 from drumgen.bench.accuracy_findings import fit_all, run_checks, summary_info
 from drumgen.bench.accuracy_report import UNITS, plot, summary_markdown, write_table
-from drumgen.core.atomic import write_json
+from drumgen.core.atomic import write_json, write_text
+from drumgen.core.progress import Progress
+from drumgen.core.version import __version__
+from drumgen.engines import lammps
 
 TABLE_FILE = "work_precision.csv"
 FIGURE_FILE = "work_precision.png"
@@ -96,8 +99,6 @@ def _estimate(steps: int, particles: int, lammps: bool) -> float:
 
 
 def _run_jobs(jobs: list[dict[str, Any]], workers: int, progress: bool) -> dict[int, Any]:
-    from drumgen.core.progress import Progress
-
     total = sum(j["est"] for j in jobs)
     scale = 1000.0 / total if total > 0 else 1.0
     results: dict[int, Any] = {}
@@ -175,8 +176,6 @@ def _impact_jobs(cfg: StudyConfig, case: cases.ImpactCase, dense: bool, work: Pa
 
 def run_study(out: Path, cfg: StudyConfig, *, progress: bool = True) -> dict[str, Any]:
     """Run the study of ``cfg`` and write its outputs into ``out``; returns the result dict."""
-    from drumgen.core.version import __version__
-
     t_start = time.perf_counter()
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -193,8 +192,6 @@ def _study(out: Path, work: Path, cfg: StudyConfig, progress: bool, t_start: flo
     methods = cfg.methods
     lammps_version = "not used"
     if "lammps-verlet" in methods:
-        from drumgen.engines import lammps
-
         lammps_version = lammps.version()
     # 1. the cost per particle-step at N = 2400 (serially, before the workers start)
     cost = measure_costs(methods, work, steps=cfg.cost_steps,
@@ -346,7 +343,6 @@ def _study(out: Path, work: Path, cfg: StudyConfig, progress: bool, t_start: flo
     plot(table, [m for m in MEASURES if m in meas and (m in set(table["measure"]))], figure,
          fits)
     summary = out / SUMMARY_FILE
-    from drumgen.core.atomic import write_text
 
     info["runtime_s"] = time.perf_counter() - t_start
     write_text(summary, summary_markdown(info, table, fits, [m for m in MEASURES if m in meas

@@ -31,8 +31,15 @@ from typing import Any
 
 import numpy as np
 
+from drumgen import dumps
+from drumgen.engines import lammps
 from drumgen.model.effects import stability_interval
-from drumgen.scene import derived
+from drumgen.model.packing import make_packing
+from drumgen.scene import derived, scene_from_dict
+from reference_impl.integrators import hermite_coefficients, make_integrator
+from reference_impl.laws import PaperParams
+from reference_impl.simulation import Simulation
+from reference_impl.system import Particles, System
 
 #: Methods of the study: the reference's integrators and LAMMPS's velocity Verlet.
 METHODS = ("verlet", "gear4", "gear5", "gear6", "lammps-verlet")
@@ -199,11 +206,6 @@ class ImpactTask:
 def run_reference(task: ImpactTask) -> dict[str, Any]:
     """Run ``task`` with the reference DEM; returns separations ``s`` (steps+1, K) or (1, K) and
     their rates ``vs`` (m, m/s), ``wall_s`` of the time loop (recording included)."""
-    from reference_impl.integrators import make_integrator
-    from reference_impl.laws import PaperParams
-    from reference_impl.simulation import Simulation
-    from reference_impl.system import Particles, System
-
     case, dt = task.case, task.dt
     x, v, _ = case.initial(dt)
     n = 2 * case.phases
@@ -237,8 +239,6 @@ def run_reference(task: ImpactTask) -> dict[str, Any]:
 def lammps_scene(task: ImpactTask) -> Any:
     """The explicit-grain scene of ``task`` for the LAMMPS engine (the paper's law: one K for
     two equal grains is exact; no wall, no gravity, no friction)."""
-    from drumgen.scene import scene_from_dict
-
     case, dt = task.case, task.dt
     x, v, _ = case.initial(dt)
     grains = [{"x": float(x[i, 0]), "y": float(x[i, 1]), "vx": float(v[i, 0]),
@@ -261,10 +261,6 @@ def lammps_scene(task: ImpactTask) -> Any:
 def run_lammps(task: ImpactTask, work: Path) -> dict[str, Any]:
     """Run ``task`` through the LAMMPS engine's generated deck in folder ``work``; ``wall_s`` is
     LAMMPS's own loop time (``Loop time of ...``)."""
-    from drumgen import dumps
-    from drumgen.engines import lammps
-    from drumgen.model.packing import make_packing
-
     scene = lammps_scene(task)
     packing = make_packing(scene)
     with contextlib.redirect_stderr(io.StringIO()):  # the dt guard's warnings: expected here
@@ -315,8 +311,6 @@ def position_error(task: ImpactTask, out: dict[str, Any]) -> dict[str, float]:
 
 def _crossings(s: np.ndarray, vs: np.ndarray, dt: float, level: float) -> list[float]:
     """Times where s(t) = level, from the cubic Hermite interpolant of each step."""
-    from reference_impl.integrators import hermite_coefficients
-
     out = []
     d = s - level
     outside = d > 0  # a sample exactly at the level counts as inside (no double crossing)
@@ -332,8 +326,6 @@ def _crossings(s: np.ndarray, vs: np.ndarray, dt: float, level: float) -> list[f
 def _min_separation(s: np.ndarray, vs: np.ndarray, dt: float) -> float | None:
     """Smallest s along the Hermite interpolant (zero of ds/dt inside the step where the
     rate changes sign)."""
-    from reference_impl.integrators import hermite_coefficients
-
     turn = np.flatnonzero((vs[:-1] < 0) & (vs[1:] >= 0))
     if turn.size == 0:
         return None

@@ -25,7 +25,13 @@ from typing import Any
 import numpy as np
 
 from drumgen.bench.accuracy_cases import integrator_of
+from drumgen.bench.accuracy_drum import with_method
+from drumgen.bench.lammps_throughput import bench_scene
+from drumgen.engines import lammps
+from drumgen.engines.reference import build_integrator, build_system
+from drumgen.model.packing import Packing, box_for
 from drumgen.scene import derived
+from reference_impl.simulation import Simulation
 
 #: Grains of the cost bed (the paper's N).
 N_COST = 2400
@@ -37,8 +43,6 @@ OVERLAP = 1e-4
 
 def cost_scene(steps: int) -> Any:
     """The N = 2400 benchmark scene run for ``steps`` steps (no dumps in between)."""
-    from drumgen.bench.lammps_throughput import bench_scene
-
     scene = bench_scene(N_COST, steps)
     return scene.model_copy(update={"run": scene.run.model_copy(update={
         "dt": DT_COST, "checkpoint_every": steps + 1})})
@@ -46,8 +50,6 @@ def cost_scene(steps: int) -> Any:
 
 def dense_bed(scene: Any) -> Any:
     """The lattice bed of the module docstring as a :class:`drumgen.model.packing.Packing`."""
-    from drumgen.model.packing import Packing, box_for
-
     r = scene.grains.mean_radius()
     pitch = 2.0 * r * (1.0 - 0.5 * OVERLAP)
     big = scene.drum.radius - r
@@ -74,10 +76,6 @@ def reference_costs(methods: tuple[str, ...], *, steps: int = 40, warmup: int = 
     """Seconds per particle-step of the reference with each of ``methods`` on the cost bed:
     the fastest of ``repeats`` blocks of ``steps`` steps, the methods taking turns block by
     block (so that a busy moment of a shared machine does not favour one of them)."""
-    from drumgen.bench.accuracy_drum import with_method
-    from drumgen.engines.reference import build_integrator, build_system
-    from reference_impl.simulation import Simulation
-
     sims = {}
     for m in methods:
         scene = with_method(cost_scene(steps), m)
@@ -97,8 +95,6 @@ def reference_costs(methods: tuple[str, ...], *, steps: int = 40, warmup: int = 
 def lammps_cost(work: Path, *, steps: int = 2000, repeats: int = 2) -> float:
     """Seconds per particle-step of LAMMPS (one rank) on the cost bed, from its loop time (the
     fastest of ``repeats`` runs)."""
-    from drumgen.engines import lammps
-
     scene = cost_scene(steps)
     bed = dense_bed(scene)
     best = math.inf

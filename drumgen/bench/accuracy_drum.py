@@ -39,8 +39,15 @@ from typing import Any
 
 import numpy as np
 
+from drumgen import dumps
 from drumgen.bench.accuracy_cases import integrator_of
-from drumgen.scene import Scene, derived
+from drumgen.engines import lammps
+from drumgen.engines.reference import build_integrator, build_system
+from drumgen.engines.settle import start_state
+from drumgen.model.effects import critical_time_step
+from drumgen.scene import Scene, derived, scene_from_dict
+from drumgen.scene.presets import preset_text
+from reference_impl.simulation import Simulation
 
 #: Froude number of the drum (the ``small`` preset's regime).
 FROUDE = 0.01
@@ -59,9 +66,6 @@ class DrumCase:
 
 def drum_scene(grains: int) -> Scene:
     """The drum-window scene (see the module docstring)."""
-    from drumgen.scene import scene_from_dict
-    from drumgen.scene.presets import preset_text
-
     data = copy.deepcopy(tomllib.loads(preset_text("small")))
     data["name"] = f"accuracy-drum-{grains}"
     radius = data["drum"]["radius"] * math.sqrt(grains / data["grains"]["count"])
@@ -99,9 +103,6 @@ class DrumSetup:
 def prepare(case: DrumCase, methods: tuple[str, ...]) -> DrumSetup:
     """Scene, settled state (computed once by the default settler, then cached) and the
     critical steps of every method from the packing's assembled matrices."""
-    from drumgen.engines.settle import start_state
-    from drumgen.model.effects import critical_time_step
-
     scene = drum_scene(case.grains)
     packing = start_state(scene)
     dt_crit, binding = {}, {}
@@ -141,9 +142,6 @@ def _energies(sim: Any) -> dict[str, float]:
 def run_reference(task: DrumTask) -> dict[str, Any]:
     """Run ``task`` with the reference DEM; final positions (N, 2) in packing order, the
     energies at the start and the end (with ``track_energy``), ``wall_s`` of the time loop."""
-    from drumgen.engines.reference import build_integrator, build_system
-    from reference_impl.simulation import Simulation
-
     scene = with_method(task.scene, task.method)
     system = build_system(scene, task.packing, track_energy=task.track_energy)
     sim = Simulation(system, build_integrator(scene, task.dt))
@@ -158,9 +156,6 @@ def run_reference(task: DrumTask) -> dict[str, Any]:
 def run_lammps(task: DrumTask, work: Path) -> dict[str, Any]:
     """Run ``task`` through the LAMMPS deck (velocity Verlet) in ``work``; final positions in
     packing order; ``wall_s`` = LAMMPS's loop time."""
-    from drumgen import dumps
-    from drumgen.engines import lammps
-
     n = task.n_steps
     scene = with_method(task.scene, "verlet")
     scene = scene.model_copy(update={

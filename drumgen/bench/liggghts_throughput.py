@@ -20,6 +20,10 @@ from pathlib import Path
 from typing import Any
 
 from drumgen.core.atomic import write_json
+from drumgen.engines import liggghts
+from drumgen.engines.settle import start_state
+from drumgen.scene import scene_from_dict
+from drumgen.scene.presets import preset_text
 
 #: Settling before the measurement (s): the bed falls a few centimetres and comes to rest.
 SETTLE_S = 0.3
@@ -27,9 +31,6 @@ SETTLE_S = 0.3
 
 def bench_scene(n: int = 2400, steps: int = 20000, wall_style: str = "primitive"):  # type: ignore[no-untyped-def]
     """The benchmark scene: the paper's spheres preset with ``n`` grains."""
-    from drumgen.scene import scene_from_dict
-    from drumgen.scene.presets import preset_text
-
     data = tomllib.loads(preset_text("poeschel1995-spheres"))
     data["name"] = f"bench-liggghts-{n}"
     data["grains"]["count"] = n
@@ -46,9 +47,6 @@ def run(out_dir: Path, n: int = 2400, ranks: tuple[int, ...] = (1, 2), *, steps:
         wall_styles: tuple[str, ...] = ("primitive",), full: bool = False) -> dict[str, Any]:
     """Measure particle-steps/s of the LIGGGHTS deck at ``n`` grains on each of ``ranks``
     (and each wall style). ``full`` runs 5× more steps."""
-    from drumgen.engines import liggghts
-    from drumgen.engines.settle import start_state
-
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     steps = steps * (5 if full else 1)

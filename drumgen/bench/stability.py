@@ -50,6 +50,15 @@ from drumgen.bench.stability_cases import (
     tangential_start,
 )
 from drumgen.core.atomic import write_json, write_text
+from drumgen.core.errors import DtGuardError, EngineError, SceneError
+from drumgen.engines import get_engine
+from drumgen.engines.lammps import contact as cl
+from drumgen.engines.lammps.contact import LawNotExpressible
+from drumgen.engines.liggghts import contact as cg
+from drumgen.engines.settle import start_state, wall_types_of
+from drumgen.model import effects as physics
+from drumgen.model.packing import Packing, make_packing
+from drumgen.scene import derived, load_scene
 
 TABLE_CSV = "stability.csv"
 TABLE_MD = "stability.md"
@@ -95,9 +104,6 @@ def _row(job: Job, **kw: Any) -> dict[str, Any]:
 
 def _variant(scene: Any, job: Job, packing: Any) -> tuple[Any, dict[str, Any]]:
     """The scene as this row runs it, and what the evaluators need to know."""
-    from drumgen.model import effects as physics
-    from drumgen.scene import derived
-
     case = job.case
     run = scene.run
     upd: dict[str, Any] = {"integrator": job.integrator}
@@ -134,15 +140,11 @@ def _k_eff(scene: Any, packing: Any, engine: str) -> tuple[float, float]:
     own coefficients), kn sqrt(R*) (LIGGGHTS)."""
     r = float(packing.radius[0])
     if engine == "lammps":
-        from drumgen.engines.lammps import contact as cl
-
         co = cl.coefficients(scene, packing)
         k = co["pairs"][0].K * math.sqrt(cl.effective_radius(r, r))
         kw = co["walls"][0].K * math.sqrt(cl.wall_effective_radius(r, scene.drum.radius))
         return k, kw
     if engine == "liggghts":
-        from drumgen.engines.liggghts import contact as cg
-
         props = cg.pair_coefficients(scene, packing)
         kn = props["kn"]
         nt = kn.shape[0]
@@ -154,9 +156,6 @@ def _k_eff(scene: Any, packing: Any, engine: str) -> tuple[float, float]:
 
 def run_job(job: Job, scene_dir: str, work: str) -> dict[str, Any]:
     """Run one row and judge it (in a worker process)."""
-    from drumgen.core.errors import SceneError
-    from drumgen.scene import load_scene
-
     case = job.case
     t0 = time.perf_counter()
     path = Path(scene_dir) / case.scene
@@ -180,12 +179,6 @@ def run_job(job: Job, scene_dir: str, work: str) -> dict[str, Any]:
 
 
 def _run_and_judge(job: Job, scene: Any, work: Path, t0: float) -> dict[str, Any]:
-    from drumgen.core.errors import DtGuardError, EngineError
-    from drumgen.engines import get_engine
-    from drumgen.engines.lammps.contact import LawNotExpressible
-    from drumgen.engines.settle import wall_types_of
-    from drumgen.model.packing import Packing, make_packing
-
     case = job.case
     packing = (Packing.read(job.start, wall_types_of(scene)) if job.start
                else make_packing(scene))
@@ -263,10 +256,6 @@ def _jobs(selected: list[Case], starts: dict[str, str | None], full: bool) -> li
 
 def _starts(selected: list[Case], scene_dir: Path, work: Path) -> dict[str, str | None]:
     """Settle the scenes that have a [settle] block once (shared by all their rows)."""
-    from drumgen.core.errors import SceneError
-    from drumgen.engines.settle import start_state
-    from drumgen.scene import load_scene
-
     out: dict[str, str | None] = {}
     done: dict[str, str] = {}
     for c in selected:

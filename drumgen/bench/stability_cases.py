@@ -22,6 +22,9 @@ from typing import Any
 import numpy as np
 
 from drumgen.bench import stability_figures as fig
+from drumgen.model import effects as physics
+from drumgen.observables.theta import theta_rad
+from drumgen.scene import derived
 
 ENGINES = ("reference", "lammps", "liggghts")
 INTEGRATORS = ("verlet", "gear")
@@ -70,8 +73,6 @@ def eval_head_on(scene: Any, s: fig.Series, info: dict[str, Any]) -> tuple[str, 
     Tolerance (both): (π dt / t_c)², the leading term of the integrators' error over one
     contact (Verlet's O((ω dt)²) at ω = π / t_c), plus the sampling error of the maximum from a
     dump every step, ½ ξ'' (dt/2)² / δ_max."""
-    from drumgen.scene import derived
-
     dt = info["dt"]
     m = s["mass"][0]
     m_eff = m[0] * m[1] / (m[0] + m[1])
@@ -101,9 +102,6 @@ def eval_size_ratio(scene: Any, s: fig.Series, info: dict[str, Any]) -> tuple[st
     E(t) = KE(0) + PE(0) − PE(t) (no wall work: the drum is at rest), and the dt guard's pair
     rate: it must be sqrt(z k / m_eff) with m_eff = ½ m(r_min), z = max_coordination(r_max,
     r_min), i.e. the small grain's mass (1e-12: the same float operations)."""
-    from drumgen.model import effects as physics
-    from drumgen.scene import derived
-
     r = s["radius"][0]
     small = int(np.argmin(r))
     m = s["mass"][0]
@@ -183,8 +181,6 @@ def tangential_start(scene: Any, packing: Any, engine: str) -> Any:
     radius R, wall speed Ω R_drum), or for LIGGGHTS the same construction from its own steady
     spin ω_ss = Ω (R_drum − R + ξ) / (R − ξ/2): ω0 = ω_ss (1 − 1e-3), vx0 = I (ω0 − ω_ss) /
     (m a) with a = R − ξ/2 (angular momentum about the contact point as in the steady state)."""
-    from drumgen.scene import derived
-
     if engine != "liggghts":
         return packing
     r = float(packing.radius[0])
@@ -203,8 +199,6 @@ def eval_oblique(scene: Any, s: fig.Series, info: dict[str, Any]) -> tuple[str, 
     initial value, minus 1. Tolerance (π dt / t_c)² with t_c the Hertz contact time at 1 m/s
     (the integrators' energy error over a contact; slower normal approach means longer
     contacts and a smaller error)."""
-    from drumgen.scene import derived
-
     k_i = info["inertia_factor"]
     m = s["mass"]
     e = 0.5 * m * (s["vx"] ** 2 + s["vy"] ** 2) + 0.5 * k_i * m * s["radius"] ** 2 * s[
@@ -238,8 +232,6 @@ def eval_bed_at_rest(scene: Any, s: fig.Series, info: dict[str, Any]) -> tuple[s
     blocks); no grain beyond R_drum − R_i + ξ_max (ξ_max = 2 × the hydrostatic overlap; with a
     rough wall R_drum − R_i becomes the depth of a pocket between two wall spheres,
     :func:`fig.pocket_reach`); centre-of-mass drift < 1e-9 m over the second half."""
-    from drumgen.scene import derived
-
     g = info["grains"]
     k = fig.kinetic(s, info["inertia_factor"], g)
     floor = _ke_floor(scene, s, info)
@@ -321,8 +313,6 @@ def eval_resolved(scene: Any, s: fig.Series, info: dict[str, Any]) -> tuple[str,
 def eval_centrifuge(scene: Any, s: fig.Series, info: dict[str, Any]) -> tuple[str, bool, dict]:
     """Case 8: fraction of grains co-rotating within 5 % in each of the last 5 frames (the
     smallest counts); Fr = Ω² R / g."""
-    from drumgen.scene import derived
-
     fr = derived.froude(scene)
     fracs = [fig.corotating_fraction(s, scene.drum.omega, k, mask=info["grains"])
              for k in range(-5, 0)]
@@ -347,9 +337,6 @@ def eval_settle_level(scene: Any, s: fig.Series, info: dict[str, Any]
                       ) -> tuple[str, bool, dict]:
     """Case 9b: kinetic energy per grain at the end < 1e-9 J and |Θ| ≤ atan(2 R̄ / L), L the
     chord of the free surface of the settled bed (:func:`drumgen.scene.derived.bed_depth`)."""
-    from drumgen.observables.theta import theta_rad
-    from drumgen.scene import derived
-
     k = fig.kinetic(s, info["inertia_factor"], info["grains"])
     n = int(np.sum(info["grains"]))
     ke_end = float(k[-1] / n)

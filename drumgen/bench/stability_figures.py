@@ -14,6 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
+from drumgen import dumps
+
 EPS = float(np.finfo(float).eps)
 
 COLUMNS = ("id", "type", "radius", "mass", "x", "y", "vx", "vy", "omegaz")
@@ -38,8 +40,6 @@ class Series:
 def load_series(path: Path, dt: float) -> Series:
     """All frames of the dump at ``path`` (equal atom counts required); ``time`` from the dump's
     ``ITEM: TIME`` or step × ``dt``."""
-    from drumgen import dumps
-
     with dumps.read(path, warn=False) as traj:
         steps = np.array(traj.steps, dtype=np.int64)
         times = np.array(traj.times, dtype=float)

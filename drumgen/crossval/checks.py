@@ -22,6 +22,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
+from drumgen.core.atomic import write_text
 from drumgen.core.json_ready import json_ready
 
 PASSED, FAILED, UNDERPOWERED = "passed", "failed", "underpowered"
@@ -113,8 +114,6 @@ def to_json(checks: Iterable[Check], **extra: Any) -> dict[str, Any]:
 
 def write(path: Path, checks: Iterable[Check], **extra: Any) -> None:
     """Write ``comparison.json`` (atomically)."""
-    from drumgen.core.atomic import write_text
-
     write_text(Path(path), json.dumps(to_json(checks, **extra), indent=2) + "\n")
 
 

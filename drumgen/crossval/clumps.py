@@ -35,6 +35,8 @@ from typing import Any
 import numpy as np
 
 from drumgen.core.errors import DrumgenError
+from drumgen.crossval import liggghts_forces as LC
+from drumgen.crossval.checks import bound_check
 from drumgen.crossval.forces import (
     BOUND_FACTOR,
     EPS,
@@ -43,9 +45,27 @@ from drumgen.crossval.forces import (
     ReferenceForces,
     compare,
     lammps_forces,
+    lammps_reference_forces,
+    random_state,
+    transition_speed,
 )
+from drumgen.crossval.liggghts_forces import _scales, reference_particles, reference_tables
+from drumgen.crossval.runs import frames, run, with_updates
+from drumgen.crossval.tier1 import ratios
+from drumgen.engines.lammps.contact import coefficients, lammps_params
+from drumgen.engines.lammps.deck import rigid_coefficients
+from drumgen.engines.reference import build_integrator, build_system
+from drumgen.model.clumps import bond_table, clump_model
+from drumgen.model.effects import active_effects
 from drumgen.model.packing import Packing
-from drumgen.scene import Scene
+from drumgen.scene import Scene, derived
+from reference_impl import laws as L
+from reference_impl.bonds import Bonds
+from reference_impl.neighbours import cell_list_pairs
+from reference_impl.rigid import RigidClumpSystem
+from reference_impl.simulation import Simulation
+from reference_impl.system import FREE, PRESCRIBED, Particles, System
+from reference_impl.walls import RigidRotation, SmoothDrum
 
 #: Tier 3: the largest allowed |Δx| between the reference and LAMMPS over the run, in mean
 #: corner radii (issue 12: 1e-12 R; the spheres model reaches 4.5e-16 R after 1000 steps).
@@ -130,8 +150,6 @@ def _tiers(scene: Scene, engine: str) -> dict[int, tuple[bool, str]]:
                 "counts as one grain"),
         }
     if engine == "liggghts":
-        from drumgen.model.clumps import clump_model
-
         variant = clump_model(scene)
         if variant == "rigid":
             if scene.drum.wall == "smooth":
@@ -210,12 +228,6 @@ def rigid_reference_forces(scene: Scene, packing: Packing) -> ReferenceForces:
     """One setup force evaluation of the reference's rigid grains with LAMMPS's law (m_eff of
     the bodies, the deck's dashpots per type pair), per sphere, and the scales of the bound:
     Σ|F_n| over the sphere's contacts (spheres of other grains and the ring) plus m g."""
-    from drumgen.engines.lammps.contact import coefficients, lammps_params
-    from drumgen.engines.lammps.deck import rigid_coefficients
-    from drumgen.engines.reference import build_system
-    from reference_impl import laws as L
-    from reference_impl.neighbours import cell_list_pairs
-
     system = build_system(scene, packing, track_energy=False, rigid_meff="bodies")
     st = system.initial_state()
     system.compute_forces(st, scene.run.dt, setup=True)
@@ -262,13 +274,6 @@ def liggghts_rigid_reference_forces(scene: Scene, packing: Packing) -> Reference
     exclude molecule all``), the rough wall's spheres prescribed; per sphere, with the scales of
     the bound: the elastic and damping parts of every contact
     (:func:`drumgen.crossval.liggghts_forces._scales`) plus m g."""
-    from drumgen.crossval.liggghts_forces import _scales, reference_particles, reference_tables
-    from drumgen.model.clumps import clump_model
-    from drumgen.model.effects import active_effects
-    from reference_impl import laws as L
-    from reference_impl.rigid import RigidClumpSystem
-    from reference_impl.system import System
-
     _require_clumps(scene)
     if clump_model(scene) != "rigid":
         raise DrumgenError("tier 1 (liggghts, rigid): grains.clump_body = 'springs' (the bonds "
@@ -316,8 +321,6 @@ def variant_of(scene: Scene, engine: str) -> str:
     """The clump variant ``engine`` runs: ``springs`` or ``rigid`` (LAMMPS: the scene's own),
     ``bonds`` or ``rigid`` (LIGGGHTS: :func:`drumgen.model.clumps.clump_model`)."""
     if engine == "liggghts":
-        from drumgen.model.clumps import clump_model
-
         return clump_model(scene)
     return "rigid" if _rigid(scene) else "springs"
 
@@ -328,9 +331,6 @@ def force_comparison(scene: Scene, packing: Packing, work: Path, *, engine: str 
     """The reference's and ``engine``'s forces on ``packing`` with seeded random velocities
     (module docstring). ``engine_scene``: a scene for the engine only (a deliberately wrong
     coefficient, for the harness's own tests); the reference keeps ``scene``."""
-    from drumgen.crossval.forces import random_state, transition_speed
-    from drumgen.model.effects import active_effects
-
     _require_clumps(scene)
     eng_scene = scene if engine_scene is None else engine_scene
     variant = variant_of(scene, engine)
@@ -341,7 +341,6 @@ def force_comparison(scene: Scene, packing: Packing, work: Path, *, engine: str 
             forces = lammps_forces(eng_scene, state, work, templates=templates)
             return ForceData(engine, variant, state, rigid_reference_forces(scene, state),
                              forces, False)
-        from drumgen.crossval.forces import lammps_reference_forces
 
         rotation = "rotation" in active_effects(scene)
         state = random_state(packing, seed, speeds=SPEED_RANGE,
@@ -350,8 +349,6 @@ def force_comparison(scene: Scene, packing: Packing, work: Path, *, engine: str 
         return ForceData(engine, variant, state, lammps_reference_forces(scene, state), forces,
                          rotation)
     if engine == "liggghts":
-        from drumgen.crossval import liggghts_forces as LC
-
         if variant == "rigid":
             state = rigid_random_state(packing, seed)
             forces = LC.liggghts_forces(eng_scene, state, work, templates=templates)
@@ -383,8 +380,6 @@ class Tier1Result:
         return f"clumps ({self.variant}), random state"
 
     def to_check(self) -> Any:
-        from drumgen.crossval.checks import bound_check
-
         c = self.check
         return bound_check(
             1, f"clump forces ({self.variant})", ("reference", self.engine),
@@ -397,8 +392,6 @@ def tier1(scene: Scene, packing: Packing, work: Path, *, seed: int = 0,
           engine_scene: Scene | None = None) -> Tier1Result:
     """Tier 1 of a clump scene in ``engine`` (module docstring). ``work``: a folder for the
     deck; ``engine_scene``: see :func:`force_comparison`."""
-    from drumgen.crossval.tier1 import ratios
-
     d = force_comparison(scene, packing, work, engine=engine, seed=seed, templates=templates,
                          engine_scene=engine_scene)
     chk = compare(d.ref, d.state, d.forces, factor=BOUND_FACTOR, rotation=d.rotation)
@@ -443,8 +436,6 @@ class Tier3Result:
         return d
 
     def to_check(self) -> Any:
-        from drumgen.crossval.checks import bound_check
-
         source = TIER3_RIGID_SOURCE if self.variant == "rigid" else TIER3_SOURCE
         return bound_check(3, f"clump trajectory ({self.variant})", ("reference", self.engine),
                            "max |dx| / R over the run", self.worst, self.tolerance,
@@ -455,8 +446,6 @@ class Tier3Result:
 def short_scene(scene: Scene, steps: int, dump_every: int) -> Scene:
     """``scene`` shortened to ``steps`` steps, dumping x, y, vx, vy every ``dump_every`` steps
     (no observables: the comparison reads positions only)."""
-    from drumgen.crossval.runs import with_updates
-
     return with_updates(scene, run={"steps": steps, "duration": None},
                         outputs={"dump_every": dump_every, "observables": [],
                                  "columns": ["vx", "vy"]})
@@ -471,14 +460,6 @@ def liggghts_bonds_system(scene: Scene, packing: Packing) -> Any:
     damping, the rough ring prescribed (``fix move rotate``), gravity; summed in the deck's order
     (pair, bonds, wall, gravity). The same system as the LIGGGHTS tier 1
     (:func:`drumgen.crossval.liggghts_forces.liggghts_reference_forces`)."""
-    from drumgen.crossval.liggghts_forces import reference_tables
-    from drumgen.model.clumps import bond_table, clump_model
-    from drumgen.model.effects import active_effects
-    from drumgen.scene import derived
-    from reference_impl.bonds import Bonds
-    from reference_impl.system import FREE, PRESCRIBED, Particles, System
-    from reference_impl.walls import RigidRotation, SmoothDrum
-
     _require_clumps(scene)
     if clump_model(scene) != "bonds":
         raise DrumgenError(f"LIGGGHTS clump variant {clump_model(scene)!r} (allowed: bonds)")
@@ -521,9 +502,6 @@ def reference_positions(scene: Scene, packing: Packing, steps: int, every: int, 
     ``every`` (step 0 included), as ``engine`` computes it: rigid grains as ``fix rigid/small``
     and LIGGGHTS's ``fix rigid`` do (m_eff of the bodies, the orientation turned by Richardson
     iteration); LIGGGHTS's bonds variant by :func:`liggghts_bonds_system`."""
-    from drumgen.engines.reference import build_integrator, build_system
-    from reference_impl.simulation import Simulation
-
     rigid = _rigid(scene)
     if engine == "liggghts" and not rigid:
         system = liggghts_bonds_system(scene, packing)
@@ -551,8 +529,6 @@ def tier3(scene: Scene, packing: Packing, work: Path, *, steps: int = 1000,
     ``dump_every`` steps (module docstring). ``work``: the engine's run directory (created).
     ``tolerance`` (in R): default :data:`TIER3_TOLERANCE_R`, for rigid grains
     :data:`TIER3_RIGID_TOLERANCE_R`."""
-    from drumgen.crossval.runs import frames, run
-
     _require_clumps(scene)
     if engine not in ("lammps", "liggghts"):
         raise DrumgenError(f"engine: {engine!r} (allowed: lammps, liggghts)")

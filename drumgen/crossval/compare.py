@@ -32,14 +32,26 @@ from pathlib import Path
 
 from drumgen.core.errors import DrumgenError
 from drumgen.crossval import checks as C
-from drumgen.crossval import harness
+from drumgen.crossval import harness, tier4
+from drumgen.crossval.compare_clumps import run_compare_clumps
 from drumgen.crossval.harness import (
     COMPARISON_JSON,
     RUNS,
 )
+from drumgen.crossval.lawdiff import law_differences
+from drumgen.crossval.report import write
 from drumgen.crossval.results import Results
+from drumgen.crossval.runs import baseline_scene, engine_scene, preflight, run
+from drumgen.crossval.tier1 import random_state_for, run_tier1
+from drumgen.crossval.tier2 import run_tier2
+from drumgen.crossval.tier3 import HORIZON_STEPS, run_tier3
+from drumgen.crossval.tier4 import NEEDED
+from drumgen.crossval.tier4 import jobs as tier4_jobs
+from drumgen.engines.contact import fidelity
+from drumgen.engines.settle import start_state
 from drumgen.model.packing import Packing
-from drumgen.scene import Scene
+from drumgen.observables.run import observe_run
+from drumgen.scene import Scene, load_scene
 
 
 def _check_scene(scene: Scene, scene_path: Path) -> None:
@@ -62,9 +74,6 @@ def tier4_job(name: str, engine: str, scene: Scene, out: str, packing: Packing
     error)."""
     import warnings
 
-    from drumgen.crossval.runs import run
-    from drumgen.crossval.tier4 import NEEDED
-    from drumgen.observables.run import observe_run
 
     t0, c0 = time.perf_counter(), harness.cpu_seconds()
     err = None
@@ -84,9 +93,6 @@ def run_compare(scene_path: Path, engines: list[str] | str, out: Path,
     checks that did not pass."""
     # the report's code is loaded now, not after the runs: a comparison writes its report with
     # the code it started with, even if the package's files change while it runs
-    import drumgen.crossval.report  # noqa: F401
-    from drumgen.engines.settle import start_state
-    from drumgen.scene import load_scene
 
     t_start, c_start = time.perf_counter(), harness.cpu_seconds()
     scene_path = Path(scene_path)
@@ -99,16 +105,9 @@ def run_compare(scene_path: Path, engines: list[str] | str, out: Path,
     scene = load_scene(scene_path)
     _check_scene(scene, scene_path)
     if scene.grains.model == "clumps":  # drumgen.crossval.compare_clumps: the tiers that apply
-        from drumgen.crossval.compare_clumps import run_compare_clumps
-
         return run_compare_clumps(scene, scene_path, names, tier_list, Path(out))
-    if 4 in tier_list:
-        from drumgen.crossval.tier4 import jobs as tier4_jobs
-
-        t4_jobs = tier4_jobs(scene, names)  # validates the integrator before any work
-    else:
-        t4_jobs = []
-    from drumgen.crossval.runs import preflight
+    # tier 4's jobs first: this validates the integrator before any work
+    t4_jobs = tier4_jobs(scene, names) if 4 in tier_list else []
 
     versions = preflight(names)
     out = harness.prepare_out(Path(out))
@@ -154,8 +153,6 @@ def run_compare(scene_path: Path, engines: list[str] | str, out: Path,
 def _tiers_1_to_3(res: Results, scene: Scene, packing: Packing, names: list[str],
                   tiers: list[int], runs: Path, have_t4: bool) -> None:
     if 1 in tiers:
-        from drumgen.crossval.tier1 import run_tier1
-
         t0, c0 = time.perf_counter(), harness.cpu_seconds()
         chk, results = run_tier1(scene, packing, names, runs / "tier1")
         res.checks += chk
@@ -164,8 +161,6 @@ def _tiers_1_to_3(res: Results, scene: Scene, packing: Packing, names: list[str]
         res.cpu_s["tier 1"] = harness.cpu_seconds() - c0
         harness.log(f"tier 1: {harness.counts(chk)} ({res.timings_s['tier 1']:.1f} s)")
     if 2 in tiers:
-        from drumgen.crossval.tier2 import run_tier2
-
         t0, c0 = time.perf_counter(), harness.cpu_seconds()
         chk, data = run_tier2(scene, names, runs / "tier2", log=harness.log)
         res.checks += chk
@@ -174,12 +169,9 @@ def _tiers_1_to_3(res: Results, scene: Scene, packing: Packing, names: list[str]
         res.cpu_s["tier 2"] = harness.cpu_seconds() - c0
         harness.log(f"tier 2: {harness.counts(chk)} ({res.timings_s['tier 2']:.1f} s)")
     if 3 in tiers:
-        from drumgen.crossval.tier3 import run_tier3
-
         t0, c0 = time.perf_counter(), harness.cpu_seconds()
         # with tier 4 the horizon comes from its runs (same start, the scene's run length);
         # without, it is searched over the scene's run length (at most HORIZON_STEPS)
-        from drumgen.crossval.tier3 import HORIZON_STEPS
 
         chk, data = run_tier3(scene, packing, names, runs / "tier3",
                               horizon_steps=0 if have_t4 else min(HORIZON_STEPS,
@@ -194,8 +186,6 @@ def _tiers_1_to_3(res: Results, scene: Scene, packing: Packing, names: list[str]
 
 def _tier4(res: Results, scene: Scene, names: list[str], futures: list[Future], runs: Path,
            t4_start: float) -> None:
-    from drumgen.crossval import tier4
-
     errors: dict[str, str] = {}
     dirs: dict[str, Path] = {}
     for f in futures:
@@ -239,11 +229,6 @@ def _tier4(res: Results, scene: Scene, names: list[str], futures: list[Future], 
 
 
 def _fidelity(res: Results, scene: Scene, packing: Packing, names: list[str]) -> None:
-    from drumgen.crossval.lawdiff import law_differences
-    from drumgen.crossval.runs import baseline_scene, engine_scene
-    from drumgen.crossval.tier1 import random_state_for
-    from drumgen.engines.contact import fidelity
-
     for e in names:
         if e == "reference":
             continue
@@ -256,8 +241,6 @@ def _fidelity(res: Results, scene: Scene, packing: Packing, names: list[str]) ->
 
 
 def _write(res: Results) -> None:
-    from drumgen.crossval.report import write
-
     C.write(res.out / COMPARISON_JSON, res.checks, scene=res.scene.name,
             scene_sha256=res.scene.sha256(), engines=res.engines, tiers=res.tiers,
             versions=res.versions, passed=res.passed, timings_s=res.timings_s,

@@ -37,7 +37,25 @@ import numpy as np
 from drumgen.core.errors import DrumgenError
 from drumgen.crossval import checks as C
 from drumgen.crossval import harness
+from drumgen.crossval.clumps import (
+    TIER1_SOURCE,
+    TIER3_RIGID_SOURCE,
+    TIER3_RIGID_TOLERANCE_R,
+    TIER3_SOURCE,
+    TIER3_TOLERANCE_R,
+    applicable_tiers,
+    inapplicable_tiers,
+    tier1,
+    tier3,
+    variant_of,
+)
+from drumgen.crossval.forces import BOUND_FACTOR
+from drumgen.crossval.report import write
 from drumgen.crossval.results import Results
+from drumgen.crossval.runs import preflight
+from drumgen.crossval.tier3 import Tier3Data
+from drumgen.engines.contact import fidelity
+from drumgen.engines.settle import start_state
 from drumgen.model.packing import Packing
 from drumgen.scene import Scene
 
@@ -74,8 +92,6 @@ class Applicability:
 def applicability(scene: Scene, engines: list[str], tiers: list[int]) -> list[Applicability]:
     """Every (tier, deck engine) of the selection: whether compare runs it and why
     (:func:`drumgen.crossval.clumps.applicable_tiers`; tier 4: :data:`TIER4_NOT_RUN`)."""
-    from drumgen.crossval.clumps import applicable_tiers, inapplicable_tiers
-
     rows = []
     for e in engines:
         if e == "reference":
@@ -109,9 +125,6 @@ def run_compare_clumps(scene: Scene, scene_path: Path, engines: list[str], tiers
     """Run the comparison of a clump scene (module docstring); True iff every check passed.
     ``engines`` and ``tiers`` are validated already (:func:`drumgen.crossval.harness.parse_engines`,
     :func:`~drumgen.crossval.harness.parse_tiers`)."""
-    from drumgen.crossval.runs import preflight
-    from drumgen.engines.settle import start_state
-
     t_start, c_start = time.perf_counter(), harness.cpu_seconds()
     rows = check_selection(scene, scene_path, engines, tiers)
     versions = preflight(engines)
@@ -143,9 +156,6 @@ def run_compare_clumps(scene: Scene, scene_path: Path, engines: list[str], tiers
 
 def _tier1(res: Results, scene: Scene, packing: Packing, engines: list[str],
            runnable: set[tuple[int, str]], work: Path) -> None:
-    from drumgen.crossval.clumps import TIER1_SOURCE, tier1, variant_of
-    from drumgen.crossval.forces import BOUND_FACTOR
-
     todo = [e for e in engines if (1, e) in runnable]
     if not todo:
         return
@@ -170,16 +180,6 @@ def _tier1(res: Results, scene: Scene, packing: Packing, engines: list[str],
 
 def _tier3(res: Results, scene: Scene, packing: Packing, engines: list[str],
            runnable: set[tuple[int, str]], work: Path) -> None:
-    from drumgen.crossval.clumps import (
-        TIER3_RIGID_SOURCE,
-        TIER3_RIGID_TOLERANCE_R,
-        TIER3_SOURCE,
-        TIER3_TOLERANCE_R,
-        tier3,
-        variant_of,
-    )
-    from drumgen.crossval.tier3 import Tier3Data
-
     todo = [e for e in engines if (3, e) in runnable]
     if not todo:
         return
@@ -221,8 +221,6 @@ def _tier3(res: Results, scene: Scene, packing: Packing, engines: list[str],
 def _fidelity(res: Results, scene: Scene, packing: Packing, engines: list[str]) -> None:
     """Each deck's verdicts (the clumps' linear law is every engine's own law, so there is no
     per-term law difference to measure; each variant's approximations are verdicts)."""
-    from drumgen.engines.contact import fidelity
-
     for e in engines:
         if e == "reference":
             continue
@@ -238,8 +236,6 @@ def _fidelity(res: Results, scene: Scene, packing: Packing, engines: list[str]) 
 
 
 def _write(res: Results, rows: list[Applicability]) -> None:
-    from drumgen.crossval.report import write
-
     C.write(res.out / harness.COMPARISON_JSON, res.checks, scene=res.scene.name,
             scene_sha256=res.scene.sha256(), engines=res.engines, tiers=res.tiers,
             versions=res.versions, passed=res.passed, timings_s=res.timings_s,

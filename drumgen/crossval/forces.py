@@ -28,9 +28,20 @@ from typing import Any
 
 import numpy as np
 
-from drumgen.core.errors import DrumgenError
-from drumgen.model.packing import Packing
-from drumgen.scene import Scene
+from drumgen import dumps
+from drumgen.core.errors import DrumgenError, EngineError
+from drumgen.engines.lammps import execute, failure_message
+from drumgen.engines.lammps.contact import coefficients, lammps_params, reference_tables
+from drumgen.engines.lammps.data import bond_table
+from drumgen.model.effects import active_effects
+from drumgen.model.packing import Packing, rest_shape
+from drumgen.scene import Scene, derived
+from reference_impl import laws as L
+from reference_impl.bonds import Bonds
+from reference_impl.laws import effective_mass, effective_radius
+from reference_impl.neighbours import cell_list_pairs
+from reference_impl.system import FREE, PRESCRIBED, Particles, System
+from reference_impl.walls import RigidRotation, SmoothDrum
 
 EPS = float(np.finfo(float).eps)
 
@@ -103,11 +114,6 @@ def transition_speed(scene: Scene, packing: Packing) -> float | None:
     """The median over the packing's touching grain pairs of μ F_el / (γ_S m_eff) (m/s): the
     tangential speed at which a contact of the resting bed leaves the viscous branch for the
     Coulomb cap. None without friction or without contacts."""
-    from drumgen.engines.lammps.contact import coefficients, lammps_params
-    from drumgen.model.effects import active_effects
-    from reference_impl.laws import effective_mass, effective_radius
-    from reference_impl.neighbours import cell_list_pairs
-
     if "tangential_force" not in active_effects(scene):
         return None
     g = np.flatnonzero(packing.grain_mask)
@@ -198,8 +204,6 @@ def setup_evaluation(scene: Scene, parts: Any, pair_table: dict, wall_table: dic
     """One force evaluation of the reference at set-up (step 0, as an engine's ``run 0``), in
     the engines' order of terms: the state, F_x, F_y (N) and the torque τ_z (N m; zeros
     without rotation)."""
-    from reference_impl.system import System
-
     system = System(parts, contact=pair_table, wall=drum, wall_contact=wall_table,
                     gravity=gravity, bonds=bonds, prescribed=prescribed,
                     skin=0.2 * scene.grains.mean_radius(), rotation=rotation,
@@ -214,17 +218,6 @@ def lammps_reference_forces(scene: Scene, packing: Packing) -> ReferenceForces:
     """One setup force evaluation of the reference with exactly the LAMMPS deck's law and
     coefficients (step 0, region wall velocity 0 as LAMMPS has it at setup), plus the per-atom
     scales of the bound."""
-    from drumgen.engines.lammps.contact import coefficients, lammps_params, reference_tables
-    from drumgen.engines.lammps.data import bond_table
-    from drumgen.model.effects import active_effects
-    from drumgen.model.packing import rest_shape
-    from drumgen.scene import derived
-    from reference_impl import laws as L
-    from reference_impl.bonds import Bonds
-    from reference_impl.neighbours import cell_list_pairs
-    from reference_impl.system import FREE, PRESCRIBED, Particles
-    from reference_impl.walls import RigidRotation, SmoothDrum
-
     eff = active_effects(scene)
     coeffs = coefficients(scene, packing)
     pair_table, wall_table = reference_tables(coeffs)
@@ -327,16 +320,12 @@ def lammps_forces(scene: Scene, packing: Packing, work: Path, *,
                   templates: Path | None = None) -> dict[str, np.ndarray]:
     """Forces and torques of the LAMMPS deck at its setup (``run 0``), by atom id order:
     columns ``id type x y vx vy omegaz fx fy fz tqz`` of the force dump."""
-    from drumgen import dumps
-    from drumgen.engines.lammps import execute, failure_message
     from drumgen.engines.lammps.deck import FORCES_ENTRY, FORCES_FILE, render_deck
 
     deck = render_deck(scene, Path(work), packing, phase="forces", templates=templates)
     out, rc, _ = execute(deck, entry=FORCES_ENTRY, progress=False)
     failure = failure_message(out, deck, rc)
     if failure or not out.completed:
-        from drumgen.core.errors import EngineError
-
         raise EngineError(failure or f"LAMMPS force evaluation incomplete (deck {work})")
     with dumps.read(Path(work) / FORCES_FILE) as traj:
         frame = traj[0]
@@ -401,8 +390,6 @@ def lammps_tier1(scene: Scene, packing: Packing, work: Path, *, seed: int = 0,
     """Tier 1 for LAMMPS: the packing with seeded random v and ω (:func:`random_state`), LAMMPS
     ``run 0`` of the scene's deck against the reference running LAMMPS's own law with the deck's
     coefficients (a ``paper`` scene is compared as ``lammps``: :func:`engine_law_scene`)."""
-    from drumgen.model.effects import active_effects
-
     scene = engine_law_scene(scene)
 
     state = random_state(packing, seed, speeds=speeds,

@@ -20,8 +20,11 @@ from typing import Any
 
 import numpy as np
 
+from drumgen.crossval.runs import baseline_scene
+from drumgen.engines.reference import _law_params
 from drumgen.model.packing import Packing
 from drumgen.scene import Scene
+from reference_impl import laws as L
 
 TERMS = ("normal_elastic", "normal_damping", "tangential", "torque")
 
@@ -85,9 +88,6 @@ def law_differences(scene: Scene, engine: str, packing: Packing) -> list[TermDif
     ``packing`` (its velocities as given), pairs and wall."""
     from scipy.spatial import cKDTree
 
-    from drumgen.crossval.runs import baseline_scene
-    from drumgen.engines.reference import _law_params
-    from reference_impl import laws as L
 
     paper_grain, paper_wall, _ = _law_params(scene, packing)
     eng_grain, eng_wall, _ = _law_params(baseline_scene(scene, engine), packing)

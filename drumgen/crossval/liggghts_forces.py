@@ -18,7 +18,24 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from drumgen import dumps
 from drumgen.core.errors import DrumgenError
+from drumgen.crossval.forces import (
+    ReferenceForces,
+    bond_indices,
+    compare,
+    random_state,
+    setup_evaluation,
+)
+from drumgen.engines.liggghts import force_evaluation
+from drumgen.engines.liggghts.contact import n_types, normal_model, pair_coefficients, wall_type
+from drumgen.model.clumps import bond_table, clump_model
+from drumgen.model.effects import active_effects
+from drumgen.scene import derived
+from reference_impl import laws as L
+from reference_impl.bonds import Bonds
+from reference_impl.system import FREE, PRESCRIBED, Particles
+from reference_impl.walls import RigidRotation, SmoothDrum
 
 if TYPE_CHECKING:
     from drumgen.crossval.forces import ForceCheck, ReferenceForces
@@ -36,8 +53,6 @@ def engine_law_scene(scene: Scene) -> Scene:
 
 
 def _check_supported(scene: Scene) -> None:
-    from drumgen.engines.liggghts.contact import normal_model
-
     if scene.drum.wall == "smooth" and scene.engines.liggghts.wall_style == "mesh":
         raise DrumgenError("tier 1 (liggghts): the mesh wall has no reference counterpart "
                            "(use engines.liggghts.wall_style = 'primitive')")
@@ -48,9 +63,6 @@ def _check_supported(scene: Scene) -> None:
 
 def _params(scene: Scene, co: dict[str, np.ndarray], a: int, b: int) -> Any:
     """Reference parameters of the deck's type pair (a, b) (0-based indices)."""
-    from drumgen.engines.liggghts.contact import normal_model
-    from reference_impl import laws as L
-
     floor = scene.contact.normal_force_floor
     if normal_model(scene) == "hooke":
         return L.LinearParams(Y=float(co["kn"][a, b]), gamma_n=float(co["gamman"][a, b]),
@@ -63,8 +75,6 @@ def _params(scene: Scene, co: dict[str, np.ndarray], a: int, b: int) -> Any:
 def reference_tables(scene: Scene, packing: Packing) -> tuple[dict, dict | None]:
     """``contact`` ``{(type_i, type_j): params}`` over every type pair of the deck and
     ``wall_contact`` ``{grain type: params}`` for the smooth wall (None otherwise)."""
-    from drumgen.engines.liggghts.contact import n_types, pair_coefficients, wall_type
-
     co = pair_coefficients(scene, packing)
     nt = n_types(scene)
     pairs = {(i + 1, j + 1): _params(scene, co, i, j) for i in range(nt) for j in range(i, nt)}
@@ -80,11 +90,6 @@ def reference_particles(scene: Scene, packing: Packing, *, rotation: bool) -> tu
     """The reference's particles of ``packing`` (wall spheres prescribed, infinite mass) and
     the rough ring's prescribed rotation (None without wall spheres), as the LIGGGHTS deck
     moves it: Ω recovered from the period 2π/|Ω| that ``fix move rotate`` is given."""
-    from drumgen.model.effects import active_effects
-    from drumgen.scene import derived
-    from reference_impl.system import FREE, PRESCRIBED, Particles
-    from reference_impl.walls import RigidRotation
-
     eff = active_effects(scene)
     wall = ~packing.grain_mask
     mass = np.where(wall, np.inf, packing.mass)
@@ -107,13 +112,6 @@ def reference_particles(scene: Scene, packing: Packing, *, rotation: bool) -> tu
 def liggghts_reference_forces(scene: Scene, packing: Packing) -> ReferenceForces:
     """The reference's forces and torques of one setup evaluation with the LIGGGHTS deck's law
     and coefficients, and the per-atom scales Σ|term| of the bound."""
-    from drumgen.crossval.forces import ReferenceForces, bond_indices, setup_evaluation
-    from drumgen.model.clumps import bond_table
-    from drumgen.model.effects import active_effects
-    from reference_impl import laws as L
-    from reference_impl.bonds import Bonds
-    from reference_impl.walls import SmoothDrum
-
     _check_supported(scene)
     eff = active_effects(scene)
     pair_table, wall_table = reference_tables(scene, packing)
@@ -127,12 +125,9 @@ def liggghts_reference_forces(scene: Scene, packing: Packing) -> ReferenceForces
                           omega=scene.drum.omega if "drum_rotation" in eff else 0.0,
                           convention="liggghts_primitive")
     bonds = None
-    if scene.grains.model == "clumps":
-        from drumgen.model.clumps import clump_model
-
-        if clump_model(scene) == "rigid":
-            raise DrumgenError("tier 1 (liggghts): rigid clumps have no reference counterpart "
-                               "in a single force evaluation")
+    if scene.grains.model == "clumps" and clump_model(scene) == "rigid":
+        raise DrumgenError("tier 1 (liggghts): rigid clumps have no reference counterpart "
+                           "in a single force evaluation")
         table = bond_table(scene, packing)
         bi, bj = bond_indices(packing, table.rows)
         rest = table.rest_lengths[table.rows[:, 2] - 1]
@@ -163,11 +158,8 @@ def _scales(scene: Scene, packing: Packing, pair_table: dict, wall_table: dict |
     pairs = cKDTree(x).query_pairs(2.0 * float(r.max()), output_type="ndarray")
     i, j = pairs[:, 0], pairs[:, 1]
     keep = ~(~g[i] & ~g[j])
-    if scene.grains.model == "clumps":
-        from drumgen.model.clumps import clump_model
-
-        if clump_model(scene) == "rigid":
-            keep &= ~((packing.mol[i] == packing.mol[j]) & (packing.mol[i] > 0))
+    if scene.grains.model == "clumps" and clump_model(scene) == "rigid":
+        keep &= ~((packing.mol[i] == packing.mol[j]) & (packing.mol[i] > 0))
     i, j = i[keep], j[keep]
     dx, dy = x[i, 0] - x[j, 0], x[i, 1] - x[j, 1]
     d = np.sqrt(dx * dx + dy * dy)
@@ -236,17 +228,12 @@ def _term_size(res: Any) -> np.ndarray:
 
 
 def _effects(scene: Scene) -> Any:
-    from drumgen.model.effects import active_effects
-
     return active_effects(scene)
 
 
 def liggghts_forces(scene: Scene, packing: Packing, work: Path, *,
                     templates: Path | None = None) -> dict[str, np.ndarray]:
     """The LIGGGHTS deck's forces at setup (``run 0``), columns of the force dump by id."""
-    from drumgen import dumps
-    from drumgen.engines.liggghts import force_evaluation
-
     path = force_evaluation(scene, packing, Path(work), templates=templates)
     with dumps.read(path) as traj:
         frame = traj[0]
@@ -256,9 +243,6 @@ def liggghts_forces(scene: Scene, packing: Packing, work: Path, *,
 def transition_speed(scene: Scene, packing: Packing) -> float | None:
     """Median over the packing's touching grain pairs of μ F_el / (γ_t s m_eff) (m/s), the
     tangential speed where a resting contact leaves the viscous branch (LIGGGHTS's law)."""
-    from drumgen.engines.liggghts.contact import pair_coefficients
-    from drumgen.model.effects import active_effects
-
     if "tangential_force" not in active_effects(scene):
         return None
     from scipy.spatial import cKDTree
@@ -291,9 +275,6 @@ def liggghts_tier1(scene: Scene, packing: Packing, work: Path, *, seed: int = 0,
     """Tier 1 for LIGGGHTS: the packing with the harness's seeded random v and ω, LIGGGHTS
     ``run 0`` of the scene's deck against the reference with the deck's law and coefficients,
     compared with :func:`drumgen.crossval.forces.compare`."""
-    from drumgen.crossval.forces import compare, random_state
-    from drumgen.model.effects import active_effects
-
     scene = engine_law_scene(scene)
     _check_supported(scene)
     rotation = "rotation" in active_effects(scene)

@@ -24,8 +24,13 @@ from typing import Any
 
 import numpy as np
 
+from drumgen.core.errors import DrumgenError
+from drumgen.engines.reference import _law_params
+from drumgen.model import effects as physics
 from drumgen.model.packing import Packing
-from drumgen.scene import Scene
+from drumgen.scene import Scene, derived
+from reference_impl.system import FREE, Particles, System
+from reference_impl.walls import SmoothDrum
 
 RTOL = 1e-12
 ATOL_X = 1e-18
@@ -46,12 +51,6 @@ def sub_packing(packing: Packing, index: np.ndarray) -> Packing:
 def ode_system(scene: Scene, packing: Packing) -> Any:
     """The reference's :class:`~reference_impl.system.System` of ``scene`` on ``packing`` with
     the wall velocity of a vanishing step (module docstring)."""
-    from drumgen.engines.reference import _law_params
-    from drumgen.model import effects as physics
-    from drumgen.scene import derived
-    from reference_impl.system import FREE, Particles, System
-    from reference_impl.walls import SmoothDrum
-
     eff = physics.active_effects(scene)
     rot = eff.has("rotation")
     parts = Particles(
@@ -139,8 +138,6 @@ def solve(scene: Scene, packing: Packing, t_end: float, *, max_step: float,
                     events=events, dense_output=True, max_step=max_step,
                     first_step=max_step / 100.0)
     if sol.status < 0:
-        from drumgen.core.errors import DrumgenError
-
         raise DrumgenError(f"ODE solution failed: {sol.message}")
     t_stop = float(sol.t[-1])
     if t_eval is None:

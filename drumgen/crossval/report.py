@@ -15,8 +15,10 @@ import math
 from pathlib import Path
 from typing import Any
 
+from drumgen.core.atomic import write_text
 from drumgen.crossval.checks import Check, summary
 from drumgen.crossval.results import Results
+from drumgen.crossval.tier2 import ANGLES_DEG
 from drumgen.report import figures
 from drumgen.report.document import Document, to_html, to_markdown
 
@@ -186,8 +188,6 @@ def build(res: Results) -> Document:
             doc.img(p, "Tier 2: coefficient of restitution e(v), engines (markers) against the "
                        "ODE solution of each engine's law (lines)")
     if t2 is not None and t2.oblique:
-        from drumgen.crossval.tier2 import ANGLES_DEG
-
         p = figures.oblique_outcomes(ANGLES_DEG, t2.oblique, out / "oblique.png")
         if p:
             doc.img(p, "Tier 2: oblique wall impacts with friction: tangential velocity, spin "
@@ -259,8 +259,6 @@ def _accuracy(doc: Document, acc: dict[str, Any], out: Path) -> None:
 
 def write(res: Results) -> tuple[Path, Path]:
     """Write report.md and report.html (and the PNGs) into ``res.out``."""
-    from drumgen.core.atomic import write_text
-
     doc = build(res)
     md = res.out / REPORT_MD
     html_path = res.out / REPORT_HTML

@@ -23,9 +23,12 @@ from typing import Any
 
 import numpy as np
 
+from drumgen import dumps
 from drumgen.core.errors import DrumgenError, EngineError
+from drumgen.engines import get_engine
+from drumgen.engines.rundir import read_manifest
 from drumgen.model.packing import Packing
-from drumgen.scene import Scene
+from drumgen.scene import Scene, scene_from_dict
 
 ENGINES = ("reference", "lammps", "liggghts")
 #: Engines with a deck (compared against the reference).
@@ -55,8 +58,6 @@ def engine_scene(scene: Scene, engine: str) -> Scene:
 def with_updates(scene: Scene, **sections: dict[str, Any]) -> Scene:
     """``scene`` with fields of its sections replaced, e.g. ``run={"steps": 10}``; the result
     is validated again (a bad value raises the scene's own error)."""
-    from drumgen.scene import scene_from_dict
-
     data = scene.model_dump(mode="json")
     for sec, values in sections.items():
         if values is None:
@@ -71,8 +72,6 @@ def with_updates(scene: Scene, **sections: dict[str, Any]) -> Scene:
 def preflight(engines: list[str]) -> dict[str, str]:
     """Every named engine's version string; raises a one-line :class:`EngineError` when an
     engine's binary is missing or does not start (before any work is done)."""
-    from drumgen.engines import get_engine
-
     out = {}
     for name in engines:
         mod = get_engine(name)
@@ -91,8 +90,6 @@ def run(engine: str, scene: Scene, out: Path, packing: Packing, *,
     """Run ``scene`` on ``engine`` from ``packing`` into the run directory ``out`` (the
     engines' own ``run``; progress bars and fidelity tables off). Raises
     :class:`~drumgen.core.errors.EngineError` when the engine fails or stops early."""
-    from drumgen.engines import get_engine
-
     mod = get_engine(engine)
     quiet = io.StringIO()
     with contextlib.redirect_stdout(quiet):
@@ -123,9 +120,6 @@ class Frames:
 def frames(run_dir: Path, manifest: dict[str, Any] | None = None,
            columns: tuple[str, ...] = ("x", "y", "vx", "vy", "omegaz")) -> Frames:
     """Read every frame of a run directory's dumps (the manifest's ``dumps``)."""
-    from drumgen import dumps
-    from drumgen.engines.rundir import read_manifest
-
     run_dir = Path(run_dir)
     manifest = manifest or read_manifest(run_dir)
     steps: list[int] = []

@@ -22,11 +22,23 @@ from typing import Any
 
 import numpy as np
 
-from drumgen.crossval.checks import Check, bound_check
-from drumgen.crossval.forces import BOUND_FACTOR, EPS, ForceCheck, ReferenceForces, compare
+from drumgen.core.errors import DrumgenError
+from drumgen.crossval.checks import Check, bound_check, failed_check
+from drumgen.crossval.forces import (
+    BOUND_FACTOR,
+    EPS,
+    ForceCheck,
+    ReferenceForces,
+    compare,
+    lammps_forces,
+    lammps_reference_forces,
+    random_state,
+)
+from drumgen.crossval.liggghts_forces import liggghts_forces, liggghts_reference_forces
 from drumgen.crossval.runs import baseline_scene, engine_scene
+from drumgen.model.effects import active_effects
 from drumgen.model.packing import Packing, make_packing
-from drumgen.scene import Scene
+from drumgen.scene import Scene, derived, scene_from_dict
 
 TOL_SOURCE = ("issue 6 bound: per grain 8 eps sum|F_term| (a few roundings per term in both "
               "codes plus a different summation order)")
@@ -71,10 +83,7 @@ def ratios(ref: ReferenceForces, packing: Packing, engine: dict[str, np.ndarray]
 def _evaluate(engine: str, scene: Scene, state: Packing, work: Path
               ) -> tuple[ReferenceForces, dict[str, np.ndarray]]:
     if engine == "lammps":
-        from drumgen.crossval.forces import lammps_forces, lammps_reference_forces
-
         return lammps_reference_forces(scene, state), lammps_forces(scene, state, work)
-    from drumgen.crossval.liggghts_forces import liggghts_forces, liggghts_reference_forces
 
     return liggghts_reference_forces(scene, state), liggghts_forces(scene, state, work)
 
@@ -85,8 +94,6 @@ def force_comparison(engine: str, scene: Scene, state: Packing, work: Path, *,
     """Reference and ``engine`` forces on ``state`` (velocities as given). ``scene``: the
     baseline scene (the engine's law). ``wrong``: a scene for the engine only (a deliberately
     wrong coefficient, for the harness's own tests); the reference keeps ``scene``."""
-    from drumgen.model.effects import active_effects
-
     rotation = "rotation" in active_effects(scene)
     if wrong is not None:
         ref = _reference(engine, scene, state)
@@ -100,19 +107,13 @@ def force_comparison(engine: str, scene: Scene, state: Packing, work: Path, *,
 
 def _reference(engine: str, scene: Scene, state: Packing) -> ReferenceForces:
     if engine == "lammps":
-        from drumgen.crossval.forces import lammps_reference_forces
-
         return lammps_reference_forces(scene, state)
-    from drumgen.crossval.liggghts_forces import liggghts_reference_forces
 
     return liggghts_reference_forces(scene, state)
 
 
 def random_state_for(engine: str, scene: Scene, packing: Packing, seed: int) -> Packing:
     """The harness's seeded random state with the transition speed of ``engine``'s law."""
-    from drumgen.crossval.forces import random_state
-    from drumgen.model.effects import active_effects
-
     if engine == "lammps":
         from drumgen.crossval.forces import transition_speed
     else:
@@ -138,8 +139,6 @@ def handmade_scene(scene: Scene, engine: str) -> tuple[Scene, dict[str, int]]:
     against the wall's velocity at setup in ``engine`` (0 in LAMMPS's region at setup; Ω × the
     grain centre in LIGGGHTS's primitive wall). Returns (scene, expected counts:
     ``pairs``, ``wall``, ``sliding``, ``viscous``)."""
-    from drumgen.model.effects import active_effects
-
     eff = active_effects(scene)
     r_bar = scene.grains.mean_radius()
     c = scene.contact
@@ -149,8 +148,6 @@ def handmade_scene(scene: Scene, engine: str) -> tuple[Scene, dict[str, int]]:
     friction = eff.has("tangential_force")
 
     def mass(r: float) -> float:
-        from drumgen.scene import derived
-
         return derived.mass(scene, r)
 
     grains: list[dict[str, Any]] = []
@@ -231,7 +228,6 @@ def handmade_scene(scene: Scene, engine: str) -> tuple[Scene, dict[str, int]]:
     g["explicit"] = grains
     g["allow_initial_overlap"] = True
     data["settle"] = None
-    from drumgen.scene import scene_from_dict
 
     out = scene_from_dict(data)
     return out, {"pairs": (len(grains) - n_wall) // 2, "wall": n_wall, "sliding": sliding,
@@ -280,9 +276,6 @@ def run_tier1(scene: Scene, packing: Packing, engines: list[str], work: Path, *,
               seed: int = 0) -> tuple[list[Check], list[ForceResult]]:
     """Tier 1 for every deck engine in ``engines``: random state on ``packing`` and the
     hand-made contacts. Returns the checks and the comparisons (for the histograms)."""
-    from drumgen.core.errors import DrumgenError
-    from drumgen.crossval.checks import failed_check
-
     checks: list[Check] = []
     results: list[ForceResult] = []
     for engine in engines:

@@ -36,11 +36,13 @@ from typing import Any
 
 import numpy as np
 
+from drumgen.core.errors import DrumgenError
 from drumgen.crossval import ode
 from drumgen.crossval.checks import Check, bound_check, failed_check
 from drumgen.crossval.runs import baseline_scene, engine_scene, frames, run, with_updates
 from drumgen.model.packing import Packing, make_packing
-from drumgen.scene import Scene
+from drumgen.scene import Scene, derived, scene_from_dict
+from drumgen.scene.derived import hertz_contact_time
 
 #: Restitution at the middle speed that sets the tier's normal dashpot (0.2 < e < 0.9).
 TARGET_E = 0.6
@@ -105,7 +107,6 @@ def _e_paper(youngs: float, gamma: float, m_eff: float, v: float) -> float:
 
     leave.terminal = True  # type: ignore[attr-defined]
     leave.direction = -1  # type: ignore[attr-defined]
-    from drumgen.scene.derived import hertz_contact_time
 
     tc = hertz_contact_time(m_eff, youngs, v)
     sol = solve_ivp(f, (0.0, 20 * tc), [0.0, v], events=leave, rtol=1e-10, atol=1e-22,
@@ -117,7 +118,6 @@ def params(scene: Scene) -> Params:
     """The tier's parameter set (:class:`Params`) for ``scene``."""
     from scipy.optimize import brentq
 
-    from drumgen.scene import derived
 
     c = scene.contact
     r = scene.grains.mean_radius()
@@ -139,8 +139,6 @@ def params(scene: Scene) -> Params:
 def _base(scene: Scene, p: Params, name: str, *, gamma_n: float, mu: float, wall: str,
           gravity: float, omega: float, explicit: list[dict[str, float]], steps: int,
           dump_every: int, wall_contact: dict[str, float] | None = None) -> Scene:
-    from drumgen.scene import scene_from_dict
-
     data = scene.model_dump(mode="json")
     data["name"] = f"{scene.name}-t2-{name}"
     data["gravity"] = gravity
@@ -178,8 +176,6 @@ def _pair(x: float, y: float, r: float, v: float) -> list[dict[str, float]]:
 
 def headon_scene(scene: Scene, p: Params) -> Scene:
     """One undamped, frictionless pair at v_typ; dumped every step for 1.3 t_c."""
-    from drumgen.scene.derived import hertz_contact_time
-
     dt = scene.run.dt
     tc = hertz_contact_time(p.m_eff, p.youngs, p.v_typ)
     steps = math.ceil(1.3 * tc / dt)
@@ -189,8 +185,6 @@ def headon_scene(scene: Scene, p: Params) -> Scene:
 
 def restitution_scene(scene: Scene, p: Params) -> Scene:
     """Head-on pairs at :attr:`Params.speeds`, 6 R̄ apart, dashpot γ_e."""
-    from drumgen.scene.derived import hertz_contact_time
-
     dt = scene.run.dt
     tc = hertz_contact_time(p.m_eff, p.youngs, min(p.speeds))
     steps = math.ceil(3.0 * tc / dt)
@@ -215,8 +209,6 @@ def oblique_geometry() -> list[tuple[float, np.ndarray, np.ndarray]]:
 def oblique_scene(scene: Scene, p: Params) -> Scene:
     """One grain per angle touching the wall (drum at rest, no gravity) and moving into it at
     v_typ, dashpot γ_e, the scene's μ (grains and wall)."""
-    from drumgen.scene.derived import hertz_contact_time
-
     dt = scene.run.dt
     rd = scene.drum.radius
     v = p.v_typ
@@ -241,8 +233,6 @@ def oblique_scene(scene: Scene, p: Params) -> Scene:
 def drag_scene(scene: Scene, p: Params) -> Scene:
     """One grain at rest on the bottom of the drum turning at the scene's Ω, gravity on, the
     scene's own wall contact; overlap at the elastic equilibrium m g = Y_w ξ^{3/2}."""
-    from drumgen.scene import derived
-
     wc = scene.drum.wall_contact
     assert wc is not None
     m = derived.mass(scene, p.radius)
@@ -280,8 +270,6 @@ def half_step(scene: Scene) -> Scene:
 
 def _ke(scene: Scene, m: np.ndarray, r: np.ndarray, vx: np.ndarray, vy: np.ndarray,
         w: np.ndarray) -> np.ndarray:
-    from drumgen.scene import derived
-
     k = derived.inertia_factor(scene)
     return 0.5 * m * (vx * vx + vy * vy) + 0.5 * k * m * r * r * w * w
 
@@ -354,8 +342,6 @@ def _end(t: np.ndarray, q: np.ndarray) -> float:
 def measure_ode(case: str, scene: Scene, packing: Packing) -> dict[str, np.ndarray]:
     """The case's quantities from the high-accuracy ODE solution (:mod:`drumgen.crossval.ode`),
     each group of grains solved on its own."""
-    from drumgen.scene import derived
-
     r = packing.radius
     if case == "head-on":
         m_eff = 0.5 * packing.mass[0]
@@ -495,8 +481,6 @@ class Tier2Data:
 def run_tier2(scene: Scene, engines: list[str], work: Path,
               log: Callable[[str], None] = lambda _s: None) -> tuple[list[Check], Tier2Data]:
     """Every case in every engine of ``engines`` (module docstring)."""
-    from drumgen.core.errors import DrumgenError
-
     p = params(scene)
     data = Tier2Data(speeds=p.speeds, e_engine={}, e_ode={}, oblique={})
     checks: list[Check] = []

@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from drumgen.core.errors import DrumgenError
 from drumgen.crossval.checks import Check, bound_check, failed_check
 from drumgen.crossval.runs import baseline_scene, engine_scene, frames, run, with_updates
 from drumgen.model.packing import Packing
@@ -70,7 +71,6 @@ def run_tier3(scene: Scene, packing: Packing, engines: list[str], work: Path, *,
     caller reads it from longer runs from the same start, e.g. tier 4's)."""
     if horizon_steps is None:
         horizon_steps = HORIZON_STEPS
-    from drumgen.core.errors import DrumgenError
 
     r_bar = scene.grains.mean_radius()
     data = Tier3Data()

@@ -32,8 +32,11 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from drumgen.core.errors import DrumgenError
 from drumgen.crossval.checks import FAILED, PASSED, UNDERPOWERED, Check, failed_check
 from drumgen.crossval.runs import baseline_scene, with_updates
+from drumgen.crossval.tier3 import divergence
+from drumgen.observables.steady import steady_mean
 from drumgen.scene import Scene
 
 #: (column, label, unit) of the compared observables; ``ke_J`` = ke_trans_J + ke_rot_J.
@@ -66,8 +69,6 @@ def mu_halved(scene: Scene) -> Scene:
 
 def jobs(scene: Scene, engines: list[str]) -> list[tuple[str, str, Scene]]:
     """(run name, engine, scene) of every tier-4 run, longest first (the reference)."""
-    from drumgen.core.errors import DrumgenError
-
     if scene.run.integrator != "verlet":
         raise DrumgenError(f"tier 4: run.integrator = {scene.run.integrator!r} (allowed: "
                            "verlet; Gear-6 needs a much smaller step than the ensemble's, keep "
@@ -93,8 +94,6 @@ def load_series(run_dir: Path) -> pd.DataFrame:
 
 
 def stats_of(df: pd.DataFrame, column: str) -> dict[str, float]:
-    from drumgen.observables.steady import steady_mean
-
     return steady_mean(df["time_s"].to_numpy(float), df[column].to_numpy(float))
 
 
@@ -181,8 +180,6 @@ def horizon(ref_dir: Path, eng_dir: Path, r_bar: float, fraction: float = 0.01
             ) -> tuple[int | None, np.ndarray, np.ndarray]:
     """First dumped step where the two ensemble runs part by ``fraction`` R̄ (tier 3's
     horizon, at the dump interval's resolution), and the divergence curve (steps, max|dx|/R̄)."""
-    from drumgen.crossval.tier3 import divergence
-
     steps, d = divergence(ref_dir, eng_dir)
     apart = np.flatnonzero(d > fraction * r_bar)
     return (int(steps[apart[0]]) if apart.size else None), steps, d / r_bar

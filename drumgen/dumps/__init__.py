@@ -54,6 +54,7 @@ from typing import IO, Any
 import numpy as np
 import pandas as pd
 
+from drumgen.core.atomic import atomic_path
 from drumgen.core.errors import DrumgenError
 
 __all__ = [
@@ -1347,8 +1348,6 @@ def write(
     """Write ``frames`` as one dump, all or nothing (a temporary file beside ``path``, renamed
     into place when every frame is written). ``columns`` defaults to the first frame's; each
     frame must have them. Gzipped when ``path`` ends in ``.gz``."""
-    from drumgen.core.atomic import atomic_path
-
     p = Path(path)
     it = iter(frames)
     first = next(it, None)

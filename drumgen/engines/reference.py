@@ -31,13 +31,32 @@ import numpy as np
 
 from drumgen.core.errors import DrumgenError
 from drumgen.core.progress import Progress
+from drumgen.core.version import __version__
 from drumgen.dumps import DumpWriter, truncate_after
 from drumgen.engines import rundir
 from drumgen.engines import watch as run_watch
+from drumgen.engines.lammps import contact as cl
+from drumgen.engines.liggghts import contact as cg
 from drumgen.model import effects as physics
+from drumgen.model.clumps import rigid_damping_factors
 from drumgen.model.outputs import dump_columns
-from drumgen.model.packing import CLUMP_BONDS, Packing, make_packing, unsettled_start
+from drumgen.model.packing import (
+    CLUMP_BONDS,
+    Packing,
+    make_packing,
+    n_grain_types,
+    rest_shape,
+    unsettled_start,
+    wall_type,
+)
 from drumgen.scene import Scene, derived
+from reference_impl import laws
+from reference_impl.bonds import Bonds
+from reference_impl.integrators import Gear, VelocityVerlet
+from reference_impl.rigid import RigidClumpSystem
+from reference_impl.simulation import Simulation
+from reference_impl.system import FREE, PRESCRIBED, Particles, System
+from reference_impl.walls import RigidRotation, SmoothDrum
 
 DUMP_FILE = "dump.drum"
 ENERGY_FILE = "energy.csv"
@@ -52,8 +71,6 @@ ENERGY_COLUMNS = ("kinetic_J", "rotational_J", "elastic_J", "gravity_J", "wall_w
 
 def version() -> str:
     """reference_impl version (the drumgen version; it ships in the same distribution)."""
-    from drumgen.core.version import __version__
-
     return f"reference_impl {__version__} (numpy {np.__version__})"
 
 
@@ -64,8 +81,6 @@ def version() -> str:
 
 def _law_params(scene: Scene, packing: Packing) -> tuple[Any, Any, str]:
     """(grain contact params or {(ti, tj): params}, wall params or {type: params}, convention)."""
-    from reference_impl import laws
-
     eff = physics.active_effects(scene)
     c = scene.contact
     wc = scene.drum.wall_contact
@@ -89,8 +104,6 @@ def _law_params(scene: Scene, packing: Packing) -> tuple[Any, Any, str]:
             Y=wc.youngs, gamma_n=wc.gamma_n if damping else 0.0, floor=floor)
         return grain, wall, "exact"
     if law == "lammps":
-        from drumgen.engines.lammps import contact as cl
-
         coeffs = cl.coefficients(scene, packing)
         fl = "zero" if coeffs["limit_damping"] else "none"
 
@@ -107,8 +120,6 @@ def _law_params(scene: Scene, packing: Packing) -> tuple[Any, Any, str]:
             wall_t = {t: lp(by_type.get(t, by_type.get(None)), wall_friction) for t in types}
         return grain_t, wall_t, "lammps"
     if law == "liggghts":
-        from drumgen.engines.liggghts import contact as cg
-
         props = cg.pair_coefficients(scene, packing)
         nt = props["kn"].shape[0]
 
@@ -149,9 +160,6 @@ def build_system(scene: Scene, packing: Packing, *, track_energy: bool = True,
     inside a grain excluded) with m_eff from the spheres (``rigid_meff = "spheres"``, the scene's
     law) or from the bodies (``"bodies"``, what LAMMPS and LIGGGHTS compute), turned exactly
     (``rigid_rotation = "exact"``) or by LAMMPS's Richardson iteration (``"richardson"``)."""
-    from reference_impl.system import FREE, PRESCRIBED, Particles, System
-    from reference_impl.walls import RigidRotation, SmoothDrum
-
     eff = physics.active_effects(scene)
     rigid = is_rigid(scene)
     wall_mask = ~packing.grain_mask
@@ -199,8 +207,6 @@ def build_system(scene: Scene, packing: Packing, *, track_energy: bool = True,
                     gravity=gravity, bonds=bonds, prescribed=prescribed or None, skin=skin,
                     rotation=rot, exclude_same_mol=rigid, track_energy=track_energy)
     if rigid:
-        from reference_impl.rigid import RigidClumpSystem
-
         if scene.run.integrator != "verlet":
             raise DrumgenError(f"run.integrator: {scene.run.integrator!r} with rigid clumps "
                                "(allowed: verlet; the rigid-body step is velocity Verlet)")
@@ -212,8 +218,6 @@ def _rough_wall_table(scene: Scene, grain: Any, wall_params: Any) -> dict[tuple[
     """Per-type-pair params for spheres with a rough wall: grain types with each other by the
     grains' law, with the wall spheres' type by the wall's own (``drum.wall_contact``), as the
     decks have it."""
-    from drumgen.model.packing import n_grain_types, wall_type
-
     nt = n_grain_types(scene)
     wt = wall_type(scene)
     assert wt is not None
@@ -233,7 +237,6 @@ def _clump_contact_table(scene: Scene, packing: Packing, grain: Any, wall_params
     decks correct it (:func:`drumgen.engines.lammps.deck.rigid_coefficients`)."""
     from dataclasses import replace
 
-    from drumgen.model.packing import wall_type
 
     if isinstance(grain, dict):
         table = dict(grain)
@@ -243,8 +246,6 @@ def _clump_contact_table(scene: Scene, packing: Packing, grain: Any, wall_params
         if wt is not None and wall_params is not None and not isinstance(wall_params, dict):
             table.update({(1, wt): wall_params, (2, wt): wall_params, (wt, wt): wall_params})
     if body_masses:
-        from drumgen.model.clumps import rigid_damping_factors
-
         types = max(max(k) for k in table)
         f = rigid_damping_factors(scene, types)
         def scaled(p: Any, factor: float) -> Any:
@@ -262,9 +263,6 @@ def _bonds(scene: Scene, packing: Packing, eff: physics.Effects) -> Any:
     computed as √(dx dx + dy dy) from the rest-shape positions, as LAMMPS's bpm/spring takes r0
     and as :class:`reference_impl.bonds.Bonds` measures r, so a grain at rest shape feels no
     spring force at all."""
-    from drumgen.model.packing import rest_shape
-    from reference_impl.bonds import Bonds
-
     assert scene.bonds is not None
     gsp = scene.bonds.gamma_sp if eff.has("bond_damping") else 0.0
     xr, yr = rest_shape(scene, packing)
@@ -290,8 +288,6 @@ def _bonds(scene: Scene, packing: Packing, eff: physics.Effects) -> Any:
 
 def build_integrator(scene: Scene, dt: float | None = None) -> Any:
     """Velocity Verlet (LAMMPS's order) or Gear with the scene's stored values."""
-    from reference_impl.integrators import Gear, VelocityVerlet
-
     step = scene.run.dt if dt is None else dt
     if scene.run.integrator == "verlet":
         return VelocityVerlet(step)
@@ -331,8 +327,6 @@ def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int =
     manifest. ``start``: the initial state (default: the shared settled state).
     ``ranks`` must be 1 (the reference is serial; scale out with LAMMPS on MPI ranks).
     ``track_energy``: keep the energy ledger (``energy.csv``; off in throughput benchmarks)."""
-    from reference_impl.simulation import Simulation
-
     if ranks != 1:
         raise DrumgenError(f"--ranks: {ranks} (the reference engine is serial; allowed: 1; "
                            "use --engine lammps for MPI runs)")
@@ -473,8 +467,6 @@ def settle(scene: Scene, packing: Packing, out_path: Path, *, progress: bool = T
     """Settle ``packing`` under gravity with the drum at rest (the reference as settler; the
     default settler is LAMMPS). Stops at ``settle.duration`` or when the mean kinetic energy per
     grain falls below ``settle.ke_per_grain``; writes the settled state as a packing dump."""
-    from reference_impl.simulation import Simulation
-
     assert scene.settle is not None
     still = scene.model_copy(update={"drum": scene.drum.model_copy(update={"omega": 0.0})})
     dt = scene.settle.dt or scene.run.dt

@@ -24,6 +24,7 @@ from typing import Any
 
 from drumgen.core.atomic import write_json, write_text
 from drumgen.core.errors import DrumgenError
+from drumgen.core.version import __version__
 from drumgen.scene import Scene
 
 REQUIRED_KEYS = (
@@ -62,7 +63,6 @@ def base_manifest(scene: Scene, engine: str, engine_version: str, **extra: Any) 
     """The manifest fields known before a run starts (completed = false until it ends)."""
     import numpy
 
-    from drumgen.core.version import __version__
 
     return {
         "engine": engine,

@@ -72,6 +72,10 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from drumgen.core.errors import DrumgenError
+from drumgen.model import effects as physics
+from drumgen.model.packing import CLUMP_BONDS, rest_shape
+from drumgen.model.rough_wall import pocket_radius_of, ring_count
+from drumgen.scene import derived
 
 if TYPE_CHECKING:
     from drumgen.model.packing import Packing
@@ -163,7 +167,6 @@ class Geometry:
         smooth = self.drum_radius - radius
         if self.wall != "rough" or self.ring_count == 0:
             return smooth
-        from drumgen.model.rough_wall import pocket_radius_of
 
         return np.maximum(smooth, pocket_radius_of(self.ring_radius, self.wall_sphere_radius,
                                                    self.ring_count, radius))
@@ -171,16 +174,11 @@ class Geometry:
     @classmethod
     def from_scene(cls, scene: Scene, box: np.ndarray, wall_types: tuple[int, ...] = ()
                    ) -> Geometry:
-        from drumgen.model import effects as physics
-        from drumgen.scene import derived
-
         eff = physics.active_effects(scene)
         wc = scene.drum.wall_contact
         c = scene.contact
         ring, r_w, count = 0.0, 0.0, 0
         if scene.drum.wall == "rough":
-            from drumgen.model.rough_wall import ring_count
-
             assert scene.drum.wall_sphere_radius is not None
             r_w = scene.drum.wall_sphere_radius
             ring = scene.drum.radius + r_w
@@ -251,14 +249,12 @@ def clump_springs(scene: Scene, packing: Packing, rest: str = "rest_shape") -> S
     if rest not in SPRING_RESTS:
         raise DrumgenError(f"watch: spring rest lengths {rest!r} (allowed: "
                            f"{', '.join(SPRING_RESTS)})")
-    from drumgen.model import effects as physics
 
     if scene.grains.model != "clumps" or scene.grains.clump_body == "rigid":
         return None
     if not physics.active_effects(scene).has("bonds"):
         return None
     assert scene.bonds is not None
-    from drumgen.model.packing import CLUMP_BONDS, rest_shape
 
     xr, yr = rest_shape(scene, packing) if rest == "rest_shape" else (packing.x, packing.y)
     ii: list[int] = []
@@ -414,8 +410,6 @@ class Watch:
 
     def _set_energy_tolerance(self) -> None:
         """ε_rel = floor + ε_int(ω dt), ω the guard's stiffest mode at the scene's dt."""
-        from drumgen.model import effects as physics
-
         method = physics.integrator_key(self.scene)
         dt = float(self.scene.run.dt)
         self.integrator = method

@@ -25,6 +25,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from drumgen.core.atomic import atomic_path
+from drumgen.core.errors import SceneError
 from drumgen.model.packing import clump_bonds
 from drumgen.scene import derived
 
@@ -48,8 +49,6 @@ def clump_model(scene: Scene) -> str:
         return "rigid"
     value = getattr(scene.engines.liggghts, "clump_model", None) or DEFAULT_CLUMP_MODEL
     if value not in CLUMP_MODELS:
-        from drumgen.core.errors import SceneError
-
         raise SceneError("<scene>", "engines.liggghts.clump_model",
                          f"{value!r} (allowed: {', '.join(CLUMP_MODELS)})")
     return value

@@ -24,7 +24,9 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from drumgen.core.errors import DtGuardError
+from drumgen.model.packing import CLUMP_BONDS, Packing, clump_layout
 from drumgen.scene import Scene, derived
+from reference_impl.stability import stability_limit
 
 if TYPE_CHECKING:
     from drumgen.model.packing import Packing
@@ -173,8 +175,6 @@ def stability_interval(method: str, kind: str, rotation_values: int = 4,
     by a Gear of ``rotation_values`` stored values; ``inertia_ratio`` = m R²/I), from the
     integrator's own step
     (:func:`reference_impl.stability.stability_limit`)."""
-    from reference_impl.stability import stability_limit
-
     name = "verlet" if method == "verlet" else f"gear-{method[-1]}"
     opts: dict[str, Any] = {}
     if kind == "tangential":
@@ -319,8 +319,6 @@ def _clump_rates(scene: Scene, eff: Effects) -> list[Rate]:
     :data:`UNDAMPED_CLUMP_FRACTION` (switching contacts). Gear: the largest eigenfrequency of
     M^-1/2 K M^-1/2 and the largest eigenvalue of M^-1/2 C M^-1/2 as separate rates (their
     combination is not covered). Rigid grains (``clump_body = "rigid"``) have no own modes."""
-    from drumgen.model.packing import CLUMP_BONDS, clump_layout
-
     g = scene.grains
     if g.clump_body == "rigid":
         return []
@@ -545,8 +543,6 @@ def reference_bed(scene: Scene) -> Packing:
     the smallest radius on a touching hexagonal lattice (coordination 6) in the lower half of
     the drum, the lowest row against the wall. Its assembled rates are what a settled bed of
     the scene reaches, up to polydispersity."""
-    from drumgen.model.packing import Packing
-
     r_lo, _ = _radius_range(scene)
     pitch = 2.0 * r_lo * (1.0 - 1e-6)
     big = scene.drum.radius - r_lo * (1.0 - 1e-6)

@@ -23,6 +23,8 @@ from pathlib import Path
 
 import numpy as np
 
+from drumgen import dumps
+from drumgen.core.atomic import atomic_path
 from drumgen.core.errors import SceneError
 from drumgen.scene import Scene, derived
 
@@ -74,9 +76,6 @@ class Packing:
 
     def write(self, path: str | Path, step: int = 0) -> None:
         """Write as a single-frame dump (atomically: temp file, then rename)."""
-        from drumgen import dumps
-        from drumgen.core.atomic import atomic_path
-
         with atomic_path(Path(path)) as tmp:
             frame = dumps.Frame(step=step, columns=self.columns(), box=self.box)
             dumps.write(tmp, [frame], columns=list(self.COLUMNS))
@@ -84,8 +83,6 @@ class Packing:
     @classmethod
     def read(cls, path: str | Path, wall_types: list[int], frame: int = -1) -> Packing:
         """Read a packing (or any dump with the packing's columns; missing velocities are 0)."""
-        from drumgen import dumps
-
         with dumps.read(path) as traj:
             f = traj[frame]
             n = f.natoms

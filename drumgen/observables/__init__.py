@@ -25,7 +25,7 @@ from collections.abc import Iterable, Mapping
 from typing import Any
 
 from drumgen.observables.avalanches import Avalanches
-from drumgen.observables.base import Context, FrameData, FrameLike, Observable
+from drumgen.observables.base import Context, DrumgenError, FrameData, FrameLike, Observable
 from drumgen.observables.contacts import Coordination, NormalForces, SlidingFraction
 from drumgen.observables.convection import Convection
 from drumgen.observables.energy import KineticEnergy
@@ -61,8 +61,6 @@ assert REQUIRED_COLUMNS == OBSERVABLE_COLUMNS, "observables and the scene's colu
 
 def make(name: str, **params: Any) -> Observable:
     """A new observable by name; unknown names raise :class:`drumgen.core.errors.DrumgenError`."""
-    from drumgen.observables.base import DrumgenError
-
     if name not in REGISTRY:
         raise DrumgenError(f"observable {name!r} unknown (allowed: {', '.join(NAMES)})")
     return REGISTRY[name](**params)

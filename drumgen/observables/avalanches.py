@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from drumgen.observables import plots
 from drumgen.observables.base import Context, FrameData, Observable
 from drumgen.observables.steady import steady_slice
 from drumgen.observables.surface import SurfaceParams, find_surface
@@ -189,8 +190,6 @@ class Avalanches(Observable):
         return dict(self._stats)
 
     def plot(self, out_dir: str, *, stem: str | None = None) -> list[str]:
-        from drumgen.observables import plots
-
         if self.series_table.empty:
             return []
         path = plots.out_path(out_dir, stem or "theta_speed")

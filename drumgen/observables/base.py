@@ -23,6 +23,8 @@ from typing import TYPE_CHECKING, Any, ClassVar, Protocol
 import numpy as np
 import pandas as pd
 
+from drumgen.scene.derived import inertia_factor
+
 try:  # the lead's error type; a local stand-in keeps this package importable alone
     from drumgen.core.errors import DrumgenError
 except ImportError:  # pragma: no cover - drumgen/core/errors.py exists in the repo
@@ -102,8 +104,6 @@ class Context:
     def from_scene(cls, scene: Scene, wall_types: Iterable[int] = ()) -> Context:
         """The context of a validated :class:`drumgen.scene.Scene` and a manifest's
         ``wall_types``."""
-        from drumgen.scene.derived import inertia_factor
-
         c = scene.contact
         return cls(
             drum_radius_m=float(scene.drum.radius),

@@ -32,6 +32,7 @@ import numpy as np
 import pandas as pd
 from scipy.spatial import cKDTree
 
+from drumgen.observables import plots
 from drumgen.observables.base import Context, DrumgenError, FrameData, Observable
 
 
@@ -222,8 +223,6 @@ class NormalForces(Observable):
                 "above_bins": self._outside[1]}
 
     def plot(self, out_dir: str, *, stem: str | None = None) -> list[str]:
-        from drumgen.observables import plots
-
         if self._total == 0:
             return []
         path = plots.out_path(out_dir, stem or "normal_forces")

@@ -36,6 +36,7 @@ import scipy.sparse as sp
 from scipy.ndimage import maximum_filter
 from scipy.sparse.linalg import spsolve
 
+from drumgen.observables import plots
 from drumgen.observables.base import Context, DrumgenError, FrameData, Observable
 
 #: Round-off floor of |ψ| for a cell, in units of |Ω| R_drum² (module docstring, step 4).
@@ -271,8 +272,6 @@ class Convection(Observable):
         }
 
     def plot(self, out_dir: str, *, stem: str | None = None) -> list[str]:
-        from drumgen.observables import plots
-
         if not self.fields or self.grid is None:
             return []
         ctx = self._require_ctx()

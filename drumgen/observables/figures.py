@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from drumgen.observables import plots
 from drumgen.observables.base import Context, FrameData, Observable
 
 SNAPSHOT_COLUMNS = ["atom_id", "grain", "x_m", "y_m", "radius_m", "speed_m_per_s"]
@@ -59,8 +60,6 @@ class Snapshot(Observable):
         return {} if fd is None else {"step": fd.step, "time_s": fd.time_s}
 
     def plot(self, out_dir: str, *, stem: str | None = None) -> list[str]:
-        from drumgen.observables import plots
-
         df = self.result if self.result is not None else self.conclude()
         if df.empty or self._kept is None:
             return []
@@ -106,8 +105,6 @@ class Traces(Observable):
                 "step_end": int(df["step"].max())}
 
     def plot(self, out_dir: str, *, stem: str | None = None) -> list[str]:
-        from drumgen.observables import plots
-
         df = self.result if self.result is not None else self.conclude()
         if df.empty:
             return []

@@ -35,10 +35,14 @@ from typing import Any
 
 import pandas as pd
 
+from drumgen import dumps
+from drumgen.core.atomic import atomic_path, write_text
 from drumgen.core.json_ready import json_ready
-from drumgen.observables import NAMES, REQUIRED_COLUMNS, compute
+from drumgen.observables import NAMES, REQUIRED_COLUMNS, compute, plots, segments
 from drumgen.observables.base import Context, DrumgenError, check_columns
 from drumgen.observables.steady import steady_mean
+from drumgen.scene import load_scene
+from drumgen.scene.derived import froude
 
 OBSERVABLES_CSV = "observables.csv"
 SUMMARY_JSON = "summary.json"
@@ -74,8 +78,6 @@ def _frames(paths: Sequence[Path], counter: dict[str, int], *, after: int | None
             ) -> Iterator[Any]:
     """The frames of the dumps in order; those at or before step ``after`` (recorded in a
     segment) are skipped and counted in ``counter["before"]``."""
-    from drumgen import dumps
-
     last = after
     for p in paths:
         traj = dumps.read(p, warn=False)
@@ -107,15 +109,11 @@ def _choose(names: Iterable[str] | None, all_: bool, scene_names: Sequence[str])
 
 
 def _write_csv(df: pd.DataFrame, path: Path) -> None:
-    from drumgen.core.atomic import atomic_path
-
     with atomic_path(path) as tmp:
         df.to_csv(tmp, index=False, float_format="%.10g")
 
 
 def _plot_series(table: pd.DataFrame, path: Path) -> bool:
-    from drumgen.observables import plots
-
     cols = [c for c in table.columns
             if c not in ("step", "time_s") and not c.startswith("n_")
             and pd.api.types.is_numeric_dtype(table[c]) and table[c].notna().any()]
@@ -138,8 +136,6 @@ def _prepare(run_dir: Path, names: Iterable[str] | None, all_: bool
              ) -> tuple[Any, dict[str, Any], Context, list[str], dict[str, str], list[Path]]:
     """(scene, manifest, context, the observables to run, those skipped with the reason, the
     dump paths) of ``run_dir``; the first dump must hold a complete frame."""
-    from drumgen.scene import load_scene
-
     scene = load_scene(run_dir / "scene.toml")
     manifest = _read_manifest(run_dir)
     ctx = Context.from_scene(scene, manifest["wall_types"])
@@ -149,7 +145,6 @@ def _prepare(run_dir: Path, names: Iterable[str] | None, all_: bool
     for p in dump_paths:
         if not p.is_file():
             raise DrumgenError(f"{run_dir / 'manifest.json'}: dump {p} listed but missing")
-    from drumgen import dumps
 
     first = dumps.read(dump_paths[0])
     try:
@@ -182,8 +177,6 @@ def record_segment(
     """Record the frames of ``run_dir``'s dumps after its last recorded segment as a new
     segment (:mod:`drumgen.observables.segments`), so that the dumps may be dropped and the run
     continued elsewhere; returns the segment's folder (None: no new frame)."""
-    from drumgen.observables import segments
-
     run_dir = Path(run_dir)
     _scene, _manifest, ctx, run_names, _skipped, dump_paths = _prepare(run_dir, names, all_)
     after = segments.last_step(run_dir)
@@ -214,9 +207,6 @@ def observe_run(
     (the ``observables.csv`` table, the summary dict). A run with recorded segments
     (:func:`record_segment`) is observed over the segments' frames, then the dumps' later
     ones."""
-    from drumgen.observables import segments
-    from drumgen.scene.derived import froude
-
     run_dir = Path(run_dir)
     scene, manifest, ctx, run_names, skipped, dump_paths = _prepare(run_dir, names, all_)
     carried, seg_infos = segments.load(run_dir, run_names)
@@ -303,7 +293,6 @@ def observe_run(
         "files": [*files, SUMMARY_JSON],
     }
     summary = json_ready(summary)
-    from drumgen.core.atomic import write_text
 
     write_text(run_dir / SUMMARY_JSON, json.dumps(summary, indent=2) + "\n")
     return table, summary

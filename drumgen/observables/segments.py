@@ -31,6 +31,9 @@ from typing import Any
 
 import pandas as pd
 
+from drumgen.core.atomic import atomic_dir, write_json
+from drumgen.core.version import __version__
+from drumgen.observables import make
 from drumgen.observables.base import DrumgenError, Observable
 
 SEGMENTS = "segments"
@@ -77,8 +80,6 @@ def load(run_dir: str | Path, names: Iterable[str]) -> tuple[dict[str, Any], lis
     rows (``"rows"``) or the list of window tables (``"windows"``); the segments' records).
     An observable that a segment did not record is an error (the segment was observed with
     other observables: observe it again from its dumps, or leave the observable out)."""
-    from drumgen.observables import make
-
     carried: dict[str, Any] = {}
     infos = []
     for seg in segment_dirs(run_dir):
@@ -107,9 +108,6 @@ def record(run_dir: str | Path, observables: Mapping[str, Observable], steps: tu
     """Write one segment of ``run_dir`` from ``observables`` after their pass over the
     segment's frames (unconcluded; ``"windows"`` observables are concluded here). Written to a
     temporary folder moved into place."""
-    from drumgen.core.atomic import atomic_dir, write_json
-    from drumgen.core.version import __version__
-
     first, last = int(steps[0]), int(steps[1])
     prev = last_step(run_dir)
     if prev is not None and first <= prev:

@@ -42,6 +42,7 @@ from scipy import stats
 from scipy.optimize import curve_fit
 
 from drumgen.observables.base import DrumgenError
+from drumgen.scene import load_scene
 
 #: Default spin-up: the first quarter of the recorded time span is discarded.
 SPINUP_FRACTION = 0.25
@@ -348,8 +349,6 @@ def theta_vs_omega(
 def runs_from_dirs(run_dirs: Iterable[str | Path]) -> pd.DataFrame:
     """The long table for :func:`theta_vs_omega` from run directories that ``observe`` has
     processed: Ω from ``DIR/scene.toml``, Θ(t) from ``DIR/observables.csv``."""
-    from drumgen.scene import load_scene
-
     parts = []
     for d in run_dirs:
         d = Path(d)

@@ -38,6 +38,7 @@ import numpy as np
 import pandas as pd
 from scipy.spatial import cKDTree
 
+from drumgen.observables import plots
 from drumgen.observables.base import Context, FrameData, Observable
 from drumgen.observables.theta import MIN_COM_FRACTION, frame_theta_rad
 
@@ -324,8 +325,6 @@ class SpaceTime(Observable):
                 table.to_numpy(float))
 
     def plot(self, out_dir: str, *, stem: str | None = None) -> list[str]:
-        from drumgen.observables import plots
-
         t, s, v = self.matrix()
         if v.size == 0:
             return []

@@ -42,8 +42,13 @@ from pathlib import Path
 from typing import Any
 
 from drumgen.core.errors import DrumgenError
+from drumgen.core.progress import Progress
 from drumgen.sweep import plan as sweep_plan
+from drumgen.sweep.carry import main_carry
+from drumgen.sweep.collect import FIT_JSON, SWEEP_CSV, collect
 from drumgen.sweep.plan import Plan
+from drumgen.sweep.slurm import write_array_job
+from drumgen.sweep.status import format_run_log, format_status, run_log, status
 
 #: Seconds between polls of the running points.
 POLL_S = 0.5
@@ -85,8 +90,6 @@ def execute(plan: Plan, jobs: int = 1, *, progress: bool = True) -> dict[str, st
     """Run the points of ``plan`` that are not complete, ``jobs`` at a time; returns each
     point's state afterwards (``done``, ``partial``, ``new``) by name. The points run in their
     own process groups, so a Ctrl-C reaches them once, forwarded by :func:`_stop`."""
-    from drumgen.core.progress import Progress
-
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
         raise DrumgenError(f"--jobs: {jobs!r} (allowed: an integer >= 1)")
     pts = plan.points
@@ -177,8 +180,6 @@ def _report(plan: Plan, states: dict[str, str]) -> int:
 
 
 def _collect(sweep_dir: Path) -> int:
-    from drumgen.sweep.collect import FIT_JSON, SWEEP_CSV, collect
-
     table, fit = collect(sweep_dir)
     n_ok = len(fit.get("points_used", []))
     if fit["status"] == "ok":
@@ -211,14 +212,12 @@ def run_sweep(args: argparse.Namespace) -> int:
         if not target:
             raise DrumgenError("sweep carry: give the sweep folder (drumgen sweep carry DIR "
                                "--to DEST)")
-        from drumgen.sweep.carry import main_carry
 
         return main_carry(target, getattr(args, "to", None))
     if scene == "status":
         target = getattr(args, "dir", None) or args.out or args.resume
         if not target:
             raise DrumgenError("sweep status: give the sweep folder (drumgen sweep status DIR)")
-        from drumgen.sweep.status import format_run_log, format_status, run_log, status
 
         as_json = getattr(args, "json", False)
         if getattr(args, "runs", False):
@@ -252,7 +251,6 @@ def run_sweep(args: argparse.Namespace) -> int:
     if getattr(args, "job", None):
         if args.job != "slurm":
             raise DrumgenError(f"--job: {args.job!r} (allowed: slurm)")
-        from drumgen.sweep.slurm import write_array_job
 
         path = write_array_job(plan)
         print(f"wrote {path}: submit from {plan.dir} with\n"

@@ -37,8 +37,14 @@ import shutil
 from pathlib import Path
 from typing import Any
 
+from drumgen.core.atomic import atomic_dir
 from drumgen.core.errors import DrumgenError
+from drumgen.engines import get_engine, rundir
+from drumgen.observables.run import record_segment
+from drumgen.observables.segments import SEGMENTS
 from drumgen.sweep import plan as sweep_plan
+from drumgen.sweep.collect import collect
+from drumgen.sweep.point import point_lock
 
 #: The files of a complete point that the results need.
 DONE_FILES = ("observables.csv", "summary.json", "manifest.json", "scene.toml",
@@ -52,8 +58,6 @@ FIGURES_DIR = "figures"
 
 
 def _restart_file(engine: str, point_dir: Path) -> str | None:
-    from drumgen.engines import get_engine
-
     mod = get_engine(engine)
     if engine == "lammps":
         try:
@@ -84,10 +88,6 @@ def _first(name: str, *dirs: Path | None) -> Path | None:
 def carry(sweep_dir: str | Path, dest: str | Path) -> dict[str, Any]:
     """Carry the sweep in ``sweep_dir`` to ``dest`` (module docstring). Returns per point its
     state and what was kept, and the files and bytes written."""
-    from drumgen.core.atomic import atomic_dir
-    from drumgen.sweep.collect import collect
-    from drumgen.sweep.point import point_lock
-
     plan = sweep_plan.load(sweep_dir)
     dest = Path(dest)
     if dest.resolve() == plan.dir.resolve():
@@ -148,9 +148,6 @@ def _carry_partial(plan: sweep_plan.Plan, p: dict[str, Any], before: Path | None
     """An unfinished point: record its dump's new frames, keep its manifest, scene, segments
     and newest restart file (from ``before``, the earlier carry, where the sweep folder has
     none)."""
-    from drumgen.observables.run import record_segment
-    from drumgen.observables.segments import SEGMENTS
-
     here = plan.point_dir(p)
     kept: list[str] = []
     if _has_frames(here):
@@ -176,8 +173,6 @@ def _carry_partial(plan: sweep_plan.Plan, p: dict[str, Any], before: Path | None
 
 def _has_frames(run_dir: Path) -> bool:
     """Whether the run directory lists dumps that exist and are not empty."""
-    from drumgen.engines import rundir
-
     try:
         manifest = rundir.read_manifest(run_dir)
     except DrumgenError:

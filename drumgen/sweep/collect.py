@@ -40,9 +40,16 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from drumgen.core.atomic import atomic_path, write_text
 from drumgen.core.errors import DrumgenError
 from drumgen.core.json_ready import json_ready
+from drumgen.observables import plots
+from drumgen.observables.run import observe_run
+from drumgen.observables.steady import fit_theta_omega, theta_vs_omega
+from drumgen.scene import load_scene
+from drumgen.scene.derived import froude as froude_of
 from drumgen.sweep import plan as sweep_plan
+from drumgen.sweep.point import needs_observe
 
 SWEEP_CSV = "sweep.csv"
 FIT_JSON = "fit.json"
@@ -101,13 +108,9 @@ def _num(v: Any) -> float:
 
 
 def _point_row(pt: dict[str, Any], observe: bool) -> tuple[dict[str, Any], pd.DataFrame | None]:
-    from drumgen.sweep.point import needs_observe
-
     d: Path = pt["dir"]
     manifest = _read_json(d / "manifest.json")
     if manifest is not None and manifest.get("completed") and observe and needs_observe(d):
-        from drumgen.observables.run import observe_run
-
         observe_run(d)
     summary = _read_json(d / "summary.json")
     omega = _num(_get(summary, "scene", "omega_rad_per_s"))
@@ -115,9 +118,6 @@ def _point_row(pt: dict[str, Any], observe: bool) -> tuple[dict[str, Any], pd.Da
     if not math.isfinite(omega) and pt.get("omega") is not None:
         omega, froude = float(pt["omega"]), float(pt["froude"])
     if not math.isfinite(omega) and (d / "scene.toml").is_file():
-        from drumgen.scene import load_scene
-        from drumgen.scene.derived import froude as froude_of
-
         scene = load_scene(d / "scene.toml")
         omega, froude = scene.drum.omega, froude_of(scene)
     if manifest is None:
@@ -186,9 +186,6 @@ def collect(
     plots: bool = True,
 ) -> tuple[pd.DataFrame, dict[str, Any]]:
     """Gather the points of ``sweep_dir`` (module docstring); returns (table, fit)."""
-    from drumgen.core.atomic import atomic_path, write_text
-    from drumgen.observables.steady import theta_vs_omega
-
     sweep_dir = Path(sweep_dir)
     if not sweep_dir.is_dir():
         raise DrumgenError(f"collect: {sweep_dir} is not a folder")
@@ -206,7 +203,6 @@ def collect(
         theta = theta.drop(columns=["omega_rad_per_s"]).rename(columns={"run": "point"})
     else:
         theta = pd.DataFrame(columns=["point", *THETA_COLS])
-        from drumgen.observables.steady import fit_theta_omega
 
         fit = fit_theta_omega([], [])
     if table.empty:
@@ -234,8 +230,6 @@ def collect(
 
 
 def _plots(table: pd.DataFrame, fit: dict[str, Any], out: Path) -> None:
-    from drumgen.observables import plots
-
     ok = table[np.isfinite(pd.to_numeric(table["theta_mean_deg"], errors="coerce"))]
     if ok.empty:
         return
@@ -251,7 +245,6 @@ def plot_summary(table: pd.DataFrame, path: str) -> None:
     the S-shape measure against the Froude number (log axis)."""
     import matplotlib.pyplot as plt
 
-    from drumgen.observables import plots
 
     fr = table["froude"].to_numpy(float)
     panels = [("theta_mean_deg", "Θ (deg)"), ("intermittency_cv", "CV of v̄"),
@@ -312,7 +305,6 @@ def plot_series(panels: list[dict[str, Any]], path: str) -> None:
     over the part it averages."""
     import matplotlib.pyplot as plt
 
-    from drumgen.observables import plots
 
     if not panels:
         return

@@ -34,7 +34,13 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from drumgen.core.atomic import atomic_dir, write_json, write_text
 from drumgen.core.errors import DrumgenError
+from drumgen.engines import get_engine
+from drumgen.engines.settle import start_state as _start_state
+from drumgen.scene import dump_toml, load_scene
+from drumgen.scene.derived import froude
+from drumgen.sweep import spec as sweep_spec
 
 PLAN = "sweep.json"
 BASE = "base.toml"
@@ -145,8 +151,6 @@ def run_order(plan: Plan) -> list[dict[str, Any]]:
 
 
 def _check_engine(engine: str, ranks: int) -> None:
-    from drumgen.engines import get_engine
-
     get_engine(engine)
     if isinstance(ranks, bool) or not isinstance(ranks, int) or ranks < 1:
         raise DrumgenError(f"--ranks: {ranks!r} (allowed: an integer >= 1)")
@@ -167,11 +171,6 @@ def create(
     ``--vary``), settle the base scene once (``start_state``, default
     :func:`drumgen.engines.settle.start_state`), write the scenes, starts and plan in a temporary
     folder and move it into place."""
-    from drumgen.core.atomic import atomic_dir, write_json, write_text
-    from drumgen.scene import dump_toml, load_scene
-    from drumgen.scene.derived import froude
-    from drumgen.sweep import spec as sweep_spec
-
     scene_path, out = Path(scene_path), Path(out)
     if (out / PLAN).exists():
         raise DrumgenError(f"--out: {out} already holds a sweep (continue it with "
@@ -185,8 +184,6 @@ def create(
     pts = sweep_spec.points(axes)
     scenes = [sweep_spec.point_scene(base, p, label=f"{SCENES}/{p.name}.toml") for p in pts]
     if start_state is None:
-        from drumgen.engines.settle import start_state as _start_state
-
         start_state = _start_state
     entries = []
     with atomic_dir(out) as tmp:

@@ -35,7 +35,14 @@ from pathlib import Path
 from types import ModuleType
 from typing import Any
 
+import drumgen.core.progress as progress_mod
+from drumgen.core.atomic import write_text
 from drumgen.core.errors import DrumgenError
+from drumgen.core.signals import interruptible
+from drumgen.engines import get_engine, rundir
+from drumgen.model.packing import Packing
+from drumgen.observables.run import observe_run
+from drumgen.scene import load_scene
 from drumgen.sweep import plan as sweep_plan
 
 
@@ -59,8 +66,6 @@ def progress_to_file(path: Path | None, modules: tuple[ModuleType, ...]) -> Iter
     if path is None:
         yield
         return
-    import drumgen.core.progress as progress_mod
-    from drumgen.core.atomic import write_text
 
     base = progress_mod.Progress
 
@@ -128,8 +133,6 @@ def run_point(
     """Run (or continue, or skip) point ``index`` of the sweep in ``sweep_dir`` (module
     docstring); returns the point's manifest. ``ranks`` overrides the plan's. The point runs
     under its lock (:func:`point_lock`)."""
-    from drumgen.engines import rundir
-
     plan = sweep_plan.load(sweep_dir)
     p = plan.point(index)
     out = plan.point_dir(p)
@@ -140,18 +143,12 @@ def run_point(
         with point_lock(plan, p):
             manifest = _run_locked(plan, p, out, ranks, progress_file)
     if observe and manifest.get("completed") and needs_observe(out):
-        from drumgen.observables.run import observe_run
-
         observe_run(out)
     return manifest
 
 
 def _run_locked(plan: sweep_plan.Plan, p: dict[str, Any], out: Path, ranks: int | None,
                 progress_file: bool) -> dict[str, Any]:
-    from drumgen.engines import get_engine, rundir
-    from drumgen.model.packing import Packing
-    from drumgen.scene import load_scene
-
     state = sweep_plan.point_state(plan, p)  # again, under the lock
     if state == sweep_plan.DONE:
         return rundir.read_manifest(out)
@@ -178,8 +175,6 @@ def _run_locked(plan: sweep_plan.Plan, p: dict[str, Any], out: Path, ranks: int 
 def needs_observe(run_dir: Path) -> bool:
     """True if ``observables.csv`` or ``summary.json`` is missing or older than the manifest
     (and the dumps are there to observe)."""
-    from drumgen.engines import rundir
-
     manifest_path = run_dir / "manifest.json"
     manifest = rundir.read_manifest(run_dir)
     dumps = [run_dir / str(d) for d in manifest.get("dumps") or []]
@@ -200,7 +195,6 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--ranks", type=int, default=None, help="override the plan's ranks")
     ap.add_argument("--no-observe", action="store_true")
     args = ap.parse_args(argv)
-    from drumgen.core.signals import interruptible
 
     interruptible()  # stop cleanly on SIGINT/SIGTERM even when started in the background
     try:

@@ -18,7 +18,9 @@ import hashlib
 import math
 from pathlib import Path
 
+from drumgen.core.atomic import write_text
 from drumgen.sweep.plan import Plan
+from drumgen.templating import render
 
 TEMPLATE = "slurm/sweep_array.sh.j2"
 SCRIPT = "sweep_array.slurm"
@@ -41,8 +43,6 @@ def time_limit_minutes(plan: Plan) -> int:
 
 def render_array_job(plan: Plan, *, templates: Path | None = None) -> str:
     """The array job script's text for ``plan``."""
-    from drumgen.templating import render
-
     sha = hashlib.sha256((plan.dir / "sweep.json").read_bytes()).hexdigest()
     ctx = {
         "scene_name": plan.data["scene_name"], "n_points": len(plan.points),
@@ -57,8 +57,6 @@ def render_array_job(plan: Plan, *, templates: Path | None = None) -> str:
 
 def write_array_job(plan: Plan, *, templates: Path | None = None) -> Path:
     """Write ``DIR/sweep_array.slurm`` (executable) and return its path."""
-    from drumgen.core.atomic import write_text
-
     path = plan.dir / SCRIPT
     write_text(path, render_array_job(plan, templates=templates))
     path.chmod(0o755)

@@ -33,6 +33,7 @@ import numpy as np
 
 from drumgen.core.atomic import write_text
 from drumgen.core.errors import DrumgenError, EngineError
+from drumgen.core.progress import Progress
 from drumgen.engines import rundir
 from drumgen.engines._deck import Deck
 from drumgen.engines.lammps.deck import (
@@ -45,8 +46,11 @@ from drumgen.engines.lammps.deck import (
     render_deck,
 )
 from drumgen.engines.lammps.log import LammpsOutput, OutputParser
+from drumgen.engines.watch import EngineMonitor, Watch
+from drumgen.model.effects import check_time_step
 from drumgen.model.packing import Packing, unsettled_start
 from drumgen.scene import Scene
+from drumgen.templating import render as render_template
 
 ENGINE = "lammps"
 LOG_FILE = "log.lammps"
@@ -124,8 +128,6 @@ def execute(deck: Deck, *, entry: str | None = None, ranks: int = 1, log: str = 
     """Run LAMMPS on ``deck`` (working directory = the deck folder) and stream its output.
     ``monitor`` (a :class:`drumgen.engines.watch.EngineMonitor`) sees every line and stops LAMMPS at
     its first violation. Returns (parsed output, exit code, wall seconds)."""
-    from drumgen.core.progress import Progress
-
     cmd = command(entry or deck.entry.name, ranks=ranks, log=log)
     parser = OutputParser(deck.commands())
     t0 = time.perf_counter()
@@ -199,8 +201,6 @@ def render(scene: Scene, out: Path, *, scene_path: Path | None = None,
 
 
 def _guard(scene: Scene, packing: Packing, allow_unstable: bool) -> None:
-    from drumgen.model.effects import check_time_step
-
     _report, warning = check_time_step(scene, packing, allow_unstable=allow_unstable)
     if warning:
         _warn(warning)
@@ -338,7 +338,6 @@ def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int =
             wall_types=list(packing.wall_types))
     manifest["completed"] = False
     rundir.write_manifest(out, manifest)
-    from drumgen.engines.watch import EngineMonitor, Watch
 
     # A fresh run's energy budget starts at the packing (step 0) and adds the wall's work frame
     # by frame. A resumed run's starts at its first frame, the restart's state (Watch.rebase):
@@ -452,8 +451,6 @@ def write_job(scene: Scene, scene_path: Path | None, out: Path, scheduler: str =
               packing: Packing | None = None) -> Path:
     """Render the deck into ``out`` and a batch job script (``job.slurm``) that runs it on
     ``ranks`` MPI ranks; returns the script's path."""
-    from drumgen.templating import render as render_template
-
     if scheduler != "slurm":
         raise DrumgenError(f"--job: unknown scheduler {scheduler!r} (allowed: slurm)")
     if not isinstance(ranks, int) or ranks < 1:

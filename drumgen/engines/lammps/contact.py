@@ -41,8 +41,10 @@ import numpy as np
 
 from drumgen.core.errors import DrumgenError
 from drumgen.engines.contact import Fidelity
+from drumgen.model.effects import _contact_pairs, active_effects
 from drumgen.model.packing import n_grain_types, radius_levels, wall_type
 from drumgen.scene import derived
+from reference_impl.laws import LammpsParams, LinearParams
 
 if TYPE_CHECKING:
     from drumgen.model.packing import Packing
@@ -113,8 +115,6 @@ def hertz_k(youngs: float, r_eff: float) -> float:
 
 
 def _check_expressible(scene: Scene) -> None:
-    from drumgen.model.effects import active_effects
-
     law = scene.contact.law
     if law == "liggghts":
         raise LawNotExpressible(
@@ -139,8 +139,6 @@ def _check_expressible(scene: Scene) -> None:
 
 def _terms(scene: Scene, params: ContactParams, *, wall: bool) -> dict[str, Any]:
     """eta, x_t, mu of one contact kind from the active effects."""
-    from drumgen.model.effects import active_effects
-
     eff = active_effects(scene)
     damping = "normal_damping" in eff
     friction = ("wall_tangential_force" if wall else "tangential_force") in eff
@@ -254,8 +252,6 @@ def lammps_params(coeffs: dict[str, Any], type_i: np.ndarray, type_j: np.ndarray
     """:class:`reference_impl.laws.LammpsParams` (or ``LinearParams`` for hooke) with per-contact
     arrays: the deck's coefficients for contacts between atom types ``type_i`` and ``type_j``, or,
     with ``type_j=None``, for smooth-wall contacts of grains of ``type_i``."""
-    from reference_impl.laws import LammpsParams, LinearParams
-
     type_i = np.asarray(type_i, dtype=np.int64)
     if type_j is None:
         walls = coeffs["walls"]
@@ -309,8 +305,6 @@ def reference_tables(coeffs: dict[str, Any]) -> tuple[dict[tuple[int, int], Any]
 def _near_pairs(packing: Packing, gap: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Grain-grain pairs (i, j, overlap) of different clumps with surface gap < ``gap`` (m);
     overlap ξ = R_i + R_j - d (negative for a gap). Cell list, O(N)."""
-    from drumgen.model.effects import _contact_pairs
-
     g = np.flatnonzero(packing.grain_mask)
     if g.size < 2:
         return np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0)
@@ -345,7 +339,6 @@ def fidelity(scene: Scene, packing: Packing) -> list[Fidelity]:
         return [Fidelity("law", "not_expressible", None,
                          "LIGGGHTS's law (sqrt(R* xi) dashpots, contact radius R - xi/2 in v_t) "
                          "has no LAMMPS granular equivalent")]
-    from drumgen.model.effects import active_effects
 
     coeffs = coefficients(scene, packing)
     eff = active_effects(scene)

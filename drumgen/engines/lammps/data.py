@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from drumgen.core.atomic import atomic_path
+from drumgen.model.effects import active_effects
 from drumgen.model.packing import CLUMP_BONDS, Packing, rest_shape
 from drumgen.scene import Scene
 
@@ -53,8 +54,6 @@ def bond_table(scene: Scene, packing: Packing) -> BondTable:
     """Bonds of every clump with their damping γ_b = γ_Sp m_i / 2 (N s/m): m_i is the corner mass
     on edges and, on spokes, the corner or middle mass as ``grains.spoke_damping_mass`` says;
     γ_b = 0 without bond damping. Bond types are the distinct γ_b values in order of appearance."""
-    from drumgen.model.effects import active_effects
-
     assert scene.bonds is not None
     damped = "bond_damping" in active_effects(scene)
     gamma_sp = scene.bonds.gamma_sp if damped else 0.0

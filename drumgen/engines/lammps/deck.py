@@ -18,11 +18,13 @@ from typing import Any
 import numpy as np
 
 from drumgen.core.atomic import write_json, write_text
+from drumgen.core.errors import DrumgenError
 from drumgen.engines._deck import Deck
 from drumgen.engines.contact import Fidelity, fidelity_table
 from drumgen.engines.lammps import contact as catalogue
 from drumgen.engines.lammps.data import EXTRAS_SECTION, BondTable, bond_table, write_data
-from drumgen.model.effects import active_effects
+from drumgen.model.clumps import rigid_damping_factors
+from drumgen.model.effects import _contact_pairs, active_effects
 from drumgen.model.packing import Packing, n_grain_types, wall_type
 from drumgen.scene import ALWAYS_COLUMNS, EXTRA_COLUMNS, OBSERVABLE_COLUMNS, Scene, derived
 from drumgen.templating import render as render_template
@@ -67,8 +69,6 @@ def dump_columns(scene: Scene) -> list[str]:
     want = _required_columns(list(scene.outputs.observables)) | set(scene.outputs.columns)
     unknown = want - set(EXTRA_COLUMNS) - set(ALWAYS_COLUMNS) - {"mol"}
     if unknown:
-        from drumgen.core.errors import DrumgenError
-
         raise DrumgenError(f"outputs: dump columns {sorted(unknown)} have no LAMMPS dump keyword "
                            f"(allowed: {', '.join(EXTRA_COLUMNS)})")
     return base + [c for c in EXTRA_COLUMNS if c in want]
@@ -117,8 +117,6 @@ def rigid_coefficients(scene: Scene, coeffs: dict[str, Any]) -> dict[str, Any]:
     middle-middle and wall pairs (every clump has the same sphere/body mass ratios, L/r being
     fixed); corner-middle pairs of two grains of different size are approximate
     (:func:`rigid_fidelity` measures it)."""
-    from drumgen.model.clumps import rigid_damping_factors
-
     factors = rigid_damping_factors(scene, coeffs["n_types"])
     pairs = [replace(p, eta=p.eta * float(factors[p.i - 1, p.j - 1]),
                      note=f"{p.note}; rigid bodies: eta x {float(factors[p.i - 1, p.j - 1]):.6g} "
@@ -131,8 +129,6 @@ def rigid_meff_ratio(scene: Scene, packing: Packing, i: np.ndarray, j: np.ndarra
                      ) -> np.ndarray:
     """Per contact (atom indices ``i``, ``j`` of the packing): the deck's dashpot mass
     factor x m_eff(bodies) over the scene's m_eff(spheres) (1 = exact)."""
-    from drumgen.model.clumps import rigid_damping_factors
-
     nt = n_grain_types(scene) + (1 if wall_type(scene) else 0)
     factors = rigid_damping_factors(scene, nt)
     grain = packing.grain_mask
@@ -185,8 +181,6 @@ def _rigid_inertia_deviation(packing: Packing, k_scene: float, k_engine: float) 
 
 
 def _rigid_dashpot(scene: Scene, packing: Packing) -> Fidelity:
-    from drumgen.model.effects import _contact_pairs
-
     g = packing.grain_mask
     r_c = float(packing.radius[packing.type == 1].mean()) if (packing.type == 1).any() else 0.0
     pairs = _contact_pairs(packing.x, packing.y, packing.radius, r_c) if packing.n > 1 else (

@@ -33,6 +33,7 @@ import numpy as np
 
 from drumgen.core.atomic import write_json, write_text
 from drumgen.core.errors import DrumgenError, EngineError
+from drumgen.core.progress import Progress
 from drumgen.engines import rundir
 from drumgen.engines._deck import Deck
 from drumgen.engines.contact import fidelity_table
@@ -40,7 +41,10 @@ from drumgen.engines.liggghts import contact as catalogue
 from drumgen.engines.liggghts import data as liggghts_data
 from drumgen.engines.liggghts import mesh as liggghts_mesh
 from drumgen.engines.liggghts.log import LogState, parse_version
+from drumgen.engines.watch import EngineMonitor, Watch, stop_process
 from drumgen.model import clumps as liggghts_clumps
+from drumgen.model import effects as physics
+from drumgen.model.effects import check_time_step
 from drumgen.model.packing import Packing, unsettled_start
 from drumgen.scene import Scene
 from drumgen.templating import render as render_template
@@ -169,8 +173,6 @@ def deck_context(scene: Scene, packing: Packing, *, steps: int | None = None,
     """The template context for ``scene`` on ``packing`` and the side data the renderer
     writes (layout, mesh spec, bond table). ``steps`` overrides the run length (0 = a single
     force evaluation), ``extra_columns`` adds dump columns, ``dump_every`` the dump interval."""
-    from drumgen.model import effects as physics
-
     eff = physics.active_effects(scene)
     coeffs = catalogue.coefficients(scene, packing)
     n_steps = scene.run.n_steps if steps is None else steps
@@ -304,8 +306,6 @@ def execute(deck_dir: Path, *, ranks: int = 1, total_steps: int | None = None,
     LIGGGHTS 3.8.0 sometimes prints freed memory after an ERROR line). ``monitor`` (a
     :class:`drumgen.engines.watch.EngineMonitor`) sees every line and stops LIGGGHTS at its first
     violation."""
-    from drumgen.core.progress import Progress
-
     cmd = [*launcher(ranks), binary(), "-in", ENTRY, "-echo", "screen", "-log", LOG_FILE]
     deck_dir = Path(deck_dir)
     state = LogState()
@@ -328,8 +328,6 @@ def execute(deck_dir: Path, *, ranks: int = 1, total_steps: int | None = None,
                 proc.kill()
                 break
             if monitor is not None and monitor.feed(line) is not None:
-                from drumgen.engines.watch import stop_process
-
                 stop_process(proc)
                 break
         rc = proc.wait()
@@ -361,8 +359,6 @@ def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int =
     """Render and run the deck in the run directory ``out``; return the manifest. Raises
     :class:`EngineError` on a LIGGGHTS ERROR (after writing the manifest); a run without the
     completion marker returns a manifest with ``completed = false``."""
-    from drumgen.model.effects import check_time_step
-
     if resume:
         raise EngineError("--resume: the liggghts engine does not write restart files; start "
                           "a new run")
@@ -382,7 +378,6 @@ def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int =
         wall_types=wall_types, dt_crit_s=report.dt_crit, fidelity=FIDELITY_FILE,
         log=LOG_FILE)
     rundir.write_manifest(out, manifest)
-    from drumgen.engines.watch import EngineMonitor, Watch
 
     monitor = EngineMonitor(Watch(scene, packing, guard=report, spring_rest="start"),
                             out / DUMP_FILE)

@@ -39,7 +39,9 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from drumgen.engines.contact import Fidelity
+from drumgen.engines.liggghts.mesh import mesh_spec
 from drumgen.model import effects as physics
+from drumgen.model.clumps import clump_model, mean_clump_masses, rigid_damping_factors
 from drumgen.model.packing import n_grain_types, radius_levels
 from drumgen.scene import derived
 
@@ -277,13 +279,10 @@ def pair_coefficients(scene: Scene, packing: Packing) -> dict[str, np.ndarray]:
                 out["gamman"][i, j] = p.gamma_n
                 out["gammat"][i, j] = p.gamma_s
             out["coefficientFriction"][i, j] = p.mu
-    if scene.grains.model == "clumps":
-        from drumgen.model.clumps import clump_model, rigid_damping_factors
-
-        if clump_model(scene) == "rigid":
-            factors = rigid_damping_factors(scene, nt)
-            out["gamman"] = out["gamman"] * factors
-            out["gammat"] = out["gammat"] * factors
+    if scene.grains.model == "clumps" and clump_model(scene) == "rigid":
+        factors = rigid_damping_factors(scene, nt)
+        out["gamman"] = out["gamman"] * factors
+        out["gammat"] = out["gammat"] * factors
     return out
 
 
@@ -418,13 +417,10 @@ def fidelity(scene: Scene, packing: Packing) -> list[Fidelity]:
 
 
 def _mass_detail(scene: Scene) -> str:
-    if scene.grains.model == "clumps":
-        from drumgen.model.clumps import clump_model
-
-        if clump_model(scene) == "rigid":
-            return ("sphere masses from the data file; fix rigid sums them into body masses and "
-                    "inertia (3D slab: each sphere's own 0.4 m r^2 included, also for the disc "
-                    "rule)")
+    if scene.grains.model == "clumps" and clump_model(scene) == "rigid":
+        return ("sphere masses from the data file; fix rigid sums them into body masses and "
+                "inertia (3D slab: each sphere's own 0.4 m r^2 included, also for the disc "
+                "rule)")
     if scene.grains.shape_2d == "sphere":
         return ("3D slab (all z = 0): m = 4/3 pi r^3 rho from the data file, I = 0.4 m r^2 "
                 "(nve/sphere)")
@@ -458,8 +454,6 @@ def _wall_rows(scene: Scene, packing: Packing, eff: Any, ov: Overlaps, xi_ref: f
             rows.append(Fidelity("wall_velocity", "exact", None,
                                  "mesh surface_ang_vel: Omega x (contact point)"))
     if wall == "smooth" and style == "mesh":
-        from drumgen.engines.liggghts.mesh import mesh_spec
-
         spec = mesh_spec(scene, median_overlap(scene, packing), packing)
         rows.append(Fidelity(
             "wall_geometry", "approximate", spec.max_deviation / spec.reference_overlap,
@@ -483,8 +477,6 @@ def _wall_rows(scene: Scene, packing: Packing, eff: Any, ov: Overlaps, xi_ref: f
 
 
 def _clump_rows(scene: Scene, packing: Packing) -> list[Fidelity]:
-    from drumgen.model.clumps import clump_model, mean_clump_masses
-
     if clump_model(scene) == "rigid":
         g = packing.grain_mask & (packing.mol > 0)
         mols, inverse = np.unique(packing.mol[g], return_inverse=True)
