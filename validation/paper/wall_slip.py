@@ -49,8 +49,8 @@ SHELL_RADII = 4.0
 #: a frame's shell "turns with the drum" when its ratio is at least this: within 10 % of
 #: rigid rotation, a convention (not a physical threshold), printed in the table's column name
 STUCK_RATIO = 0.9
-#: the table's columns, written as a header even when no point is complete yet (a carried
-#: sweep's first chunks), so that the next chunk reads the table back
+#: the table's columns, written as a header even when no point is complete yet, so that the
+#: next collection reads the table back
 COLUMNS = ("point", "froude", "omega_rad_per_s", "shell_turn_ratio", "shell_turn_ratio_sd",
            "shell_turn_ratio_median", f"shell_stuck_fraction_ge{STUCK_RATIO:g}",
            "bed_turn_ratio", "frames", "step_first", "step_last",
