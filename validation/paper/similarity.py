@@ -17,7 +17,9 @@ for it (remove its folder to start it again).
 
 ``commit`` copies each finished run's small files (no dumps: the sweep's table and plan, the
 point's observables, summary, manifest, scene, avalanches and figures, and the wall-slip table
-of ``wall_slip.py``) into ``validation/paper/similarity/runs/<name>/``; ``table`` builds
+of ``wall_slip.py``) into ``validation/paper/similarity/runs/<name>/``, and keeps a stopped
+run's resumable state there (``drumgen sweep carry``), from which ``run`` continues on a
+machine without the run folder; ``table`` builds
 ``validation/paper/similarity/runs.csv`` from those committed files alone, one row per
 committed run (:data:`TABLE_COLUMNS`).
 
@@ -137,6 +139,10 @@ def run_one(run: LabelledRun, ref_froude: float) -> int:
     """Create or resume the run's sweep, then collect it; the sweep's exit code."""
     out = runs_root() / run.name
     log = runs_root() / f"{run.name}.log"
+    kept = COMMITTED / run.name
+    if not (out / "sweep.json").is_file() and (kept / "sweep.json").is_file() \
+            and not _finished(kept):
+        shutil.copytree(kept, out)  # continue from the committed resumable state
     if (out / "sweep.json").is_file():
         cmd = [drumgen(), "sweep", "--resume", str(out), "--jobs", "1"]
     else:
@@ -154,18 +160,29 @@ def run_one(run: LabelledRun, ref_froude: float) -> int:
     return rc
 
 
-def commit_run(run: LabelledRun) -> bool:
-    """Copy a finished run's small files into ``COMMITTED/<name>`` (after its wall-slip table
-    is written there); False if the run has no finished point."""
+def _finished(folder: Path) -> bool:
+    """Whether the one-point sweep in ``folder`` has a finished, observed point."""
+    plan = json.loads((folder / "sweep.json").read_text())
+    (point,) = plan["points"]
+    return (folder / point["dir"] / "summary.json").is_file()
+
+
+def commit_run(run: LabelledRun) -> str | None:
+    """Commit a run into ``COMMITTED/<name>``: a finished run's small files (after its
+    wall-slip table is written there), or an unfinished (stopped) run's resumable state
+    (``drumgen sweep carry``: restart file and the frames run so far), from which ``run``
+    continues where the run folder is gone. "finished", "resumable" or None (not started)."""
     src = runs_root() / run.name
     plan_file = src / "sweep.json"
     if not plan_file.is_file():
-        return False
+        return None
     plan = json.loads(plan_file.read_text())
     (point,) = plan["points"]
     pdir = src / point["dir"]
     if not (pdir / "summary.json").is_file():
-        return False
+        subprocess.check_call([drumgen(), "sweep", "carry", str(src), "--to",
+                               str(COMMITTED / run.name)], stdout=subprocess.DEVNULL)
+        return "resumable"
     dest = COMMITTED / run.name
     keep = dest / "wall_slip.csv"
     kept = keep.read_bytes() if keep.is_file() else None
@@ -182,7 +199,7 @@ def commit_run(run: LabelledRun) -> bool:
     for name in POINT_FILES:
         if (pdir / name).is_file():
             shutil.copy2(pdir / name, dest / "points" / point["name"] / name)
-    return True
+    return "finished"
 
 
 def _steady(summary: dict[str, Any], column: str, key: str = "mean") -> float:
@@ -200,7 +217,7 @@ def table_rows(runs: list[LabelledRun]) -> list[dict[str, Any]]:
     rows = []
     for run in runs:
         dest = COMMITTED / run.name
-        if not (dest / "sweep.csv").is_file():
+        if not (dest / "sweep.json").is_file() or not _finished(dest):
             continue
         sweep = pd.read_csv(dest / "sweep.csv").iloc[0]
         (pdir,) = sorted((dest / "points").iterdir())
@@ -268,7 +285,8 @@ def main(argv: list[str]) -> int:
             print(f"{r.name}: --vary {vary_spec(r, ref)}")
         return 0
     if args.verb == "commit":
-        done = [r.name for r in chosen if commit_run(r)]
+        states = {r.name: commit_run(r) for r in chosen}
+        done = [f"{n} ({st})" for n, st in states.items() if st]
         print(f"{COMMITTED}: {len(done)} runs committed ({', '.join(done) or 'none'})")
         return 0
     if args.verb == "table":
