@@ -202,6 +202,7 @@ def similarity_context() -> dict[str, Any]:
         ref = next((r for r in exp["rows"] if r["name"] == exp["planned"][0].name), None)
         exp["reference"] = ref
         for row in exp["rows"]:
+            row["is_reference"] = row is ref
             if ref is None or row is ref:
                 row["delta"] = row["delta_hw"] = math.nan
                 row["agrees"] = None
