@@ -125,9 +125,10 @@ def liggghts_reference_forces(scene: Scene, packing: Packing) -> ReferenceForces
                           omega=scene.drum.omega if "drum_rotation" in eff else 0.0,
                           convention="liggghts_primitive")
     bonds = None
-    if scene.grains.model == "clumps" and clump_model(scene) == "rigid":
-        raise DrumgenError("tier 1 (liggghts): rigid clumps have no reference counterpart "
-                           "in a single force evaluation")
+    if scene.grains.model == "clumps":
+        if clump_model(scene) == "rigid":
+            raise DrumgenError("tier 1 (liggghts): rigid clumps have no reference counterpart "
+                               "in a single force evaluation")
         table = bond_table(scene, packing)
         bi, bj = bond_indices(packing, table.rows)
         rest = table.rest_lengths[table.rows[:, 2] - 1]
