@@ -41,6 +41,7 @@ from drumgen import dumps
 from drumgen.cli import main
 from drumgen.crossval.runs import with_updates
 from drumgen.engines import lammps, rundir
+from drumgen.engines.settle import start_state
 from drumgen.scene import Scene
 
 pytestmark = pytest.mark.lammps
@@ -73,6 +74,8 @@ def _runs(scene: Scene, root: Path, packing=None, *, cli: bool) -> dict[str, Pat
     split = _template(root, "split", f"{restart}run {CHECKPOINT} upto\nrun {STEPS} upto\n")
     cut = _template(root, "cut", f"{restart}run {CUT} upto\nquit\n")
     out = {k: root / k for k in ("full", "split", "resumed")}
+    if packing is None:  # the engine is handed its start state, as the CLI does
+        packing = start_state(scene)
     lammps.run(scene, out["full"], progress=False, packing=packing)
     assert lammps.run(scene, out["split"], progress=False, packing=packing,
                       templates=split)["completed"]
