@@ -28,6 +28,7 @@ from typing import Any
 
 from drumgen.core.atomic import write_json, write_text
 from drumgen.core.errors import DrumgenError
+from drumgen.core.version import __version__
 from drumgen.scene import Scene
 
 REQUIRED_KEYS = (
@@ -73,7 +74,6 @@ def base_manifest(scene: Scene, engine: str, engine_version: str, **extra: Any) 
     """The manifest fields known before a run starts (completed = false until it ends)."""
     import numpy
 
-    from drumgen.core.version import __version__
 
     return {
         "run_id": new_run_id(),

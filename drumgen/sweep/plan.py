@@ -36,7 +36,13 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from drumgen.core.atomic import write_json, write_text
 from drumgen.core.errors import DrumgenError
+from drumgen.engines import get_engine
+from drumgen.engines.settle import start_state as _start_state
+from drumgen.scene import dump_toml, load_scene
+from drumgen.scene.derived import froude
+from drumgen.sweep import spec as sweep_spec
 
 PLAN = "sweep.json"
 BASE = "base.toml"
@@ -176,8 +182,6 @@ def run_order(plan: Plan) -> list[dict[str, Any]]:
 
 
 def _check_engine(engine: str, ranks: int) -> None:
-    from drumgen.engines import get_engine
-
     get_engine(engine)
     if isinstance(ranks, bool) or not isinstance(ranks, int) or ranks < 1:
         raise DrumgenError(f"--ranks: {ranks!r} (allowed: an integer >= 1)")
@@ -198,11 +202,7 @@ def create(
     ``--vary``), settle the base scene once (``start_state``, default
     :func:`drumgen.engines.settle.start_state`), write the scenes, starts and plan in a folder
     beside them under the sweep folder's lock and move them into place, the plan last."""
-    from drumgen.core.atomic import write_json, write_text
     from drumgen.lifecycle import lock
-    from drumgen.scene import dump_toml, load_scene
-    from drumgen.scene.derived import froude
-    from drumgen.sweep import spec as sweep_spec
 
     scene_path, out = Path(scene_path), Path(out)
     _check_out(out)
@@ -214,8 +214,6 @@ def create(
     scenes = [sweep_spec.point_scene(base, p, label=f"{SCENES}/{p.name}.toml") for p in pts]
     sweep_spec.check_changes(base_scene, axes, pts, [sc for _d, sc in scenes])
     if start_state is None:
-        from drumgen.engines.settle import start_state as _start_state
-
         start_state = _start_state
     entries = []
     out.mkdir(parents=True, exist_ok=True)
