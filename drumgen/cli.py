@@ -1,7 +1,7 @@
 """The ``drumgen`` command. Thin: every verb calls the library.
 
 Exit codes: 0 success; 1 a comparison or check failed; 2 bad input (one line on stderr,
-``error: ...``, no traceback) or a verb that is not built yet.
+``error: ...``, no traceback).
 """
 
 from __future__ import annotations

@@ -11,8 +11,6 @@ import importlib
 import json
 from pathlib import Path
 
-from drumgen.core.errors import NotBuiltError
-
 BENCHES = {
     "throughput": "drumgen.bench.throughput",
     "accuracy": "drumgen.bench.accuracy",
@@ -23,12 +21,7 @@ BENCHES = {
 
 def run_bench(what: str, out: Path, *, full: bool = False) -> int:
     """Run benchmark ``what``; returns the CLI exit code (0, or 1 when a check in it failed)."""
-    try:
-        module = importlib.import_module(BENCHES[what])
-    except ModuleNotFoundError as exc:
-        if exc.name == BENCHES[what]:
-            raise NotBuiltError(f"drumgen bench {what}: not built yet") from None
-        raise
+    module = importlib.import_module(BENCHES[what])
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     result = module.run(out) if what == "dumps" else module.run(out, full=full)

@@ -22,7 +22,3 @@ class EngineError(DrumgenError):
 
 class DtGuardError(DrumgenError):
     """The time step exceeds the critical time step of an active effect."""
-
-
-class NotBuiltError(DrumgenError):
-    """A verb or feature whose implementation has not landed yet."""

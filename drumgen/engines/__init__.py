@@ -24,11 +24,4 @@ def get_engine(name: str) -> ModuleType:
     """The engine module ``name`` (one of :data:`ENGINES`)."""
     if name not in ENGINES:
         raise DrumgenError(f"--engine: unknown engine {name!r} (allowed: {', '.join(ENGINES)})")
-    try:
-        return importlib.import_module(f"drumgen.engines.{name}")
-    except ModuleNotFoundError as exc:
-        if exc.name == f"drumgen.engines.{name}":
-            from drumgen.core.errors import NotBuiltError
-
-            raise NotBuiltError(f"engine {name!r}: not built yet") from None
-        raise
+    return importlib.import_module(f"drumgen.engines.{name}")

@@ -23,15 +23,8 @@ from typing import TYPE_CHECKING, Any, ClassVar, Protocol
 import numpy as np
 import pandas as pd
 
+from drumgen.core.errors import DrumgenError
 from drumgen.scene.derived import inertia_factor
-
-try:  # the lead's error type; a local stand-in keeps this package importable alone
-    from drumgen.core.errors import DrumgenError
-except ImportError:  # pragma: no cover - drumgen/core/errors.py exists in the repo
-
-    class DrumgenError(ValueError):  # type: ignore[no-redef]
-        """A user-facing error with a one-line message."""
-
 
 if TYPE_CHECKING:
     from drumgen.scene import Scene

@@ -45,6 +45,7 @@ from drumgen.engines.watch import EngineMonitor, Watch, stop_process
 from drumgen.model import clumps as liggghts_clumps
 from drumgen.model import effects as physics
 from drumgen.model.effects import check_time_step
+from drumgen.model.outputs import dump_columns
 from drumgen.model.packing import Packing, unsettled_start
 from drumgen.scene import Scene
 from drumgen.templating import render as render_template
@@ -157,13 +158,6 @@ def thermo_every(scene: Scene, steps: int) -> int:
 
 
 def _dump_columns(scene: Scene, extra: tuple[str, ...]) -> list[str]:
-    try:
-        from drumgen.model.outputs import dump_columns
-    except ImportError:  # pragma: no cover - the lead's module; fallback keeps decks working
-        from drumgen.scene import ALWAYS_COLUMNS
-
-        base = list(ALWAYS_COLUMNS) + (["mol"] if scene.grains.model == "clumps" else [])
-        return base + [c for c in (*scene.outputs.columns, *extra) if c not in base]
     return dump_columns(scene, extra)
 
 

@@ -85,7 +85,6 @@ def test_preset_deck_runs_clean(case: str, tmp_path: Path) -> None:
 @pytest.mark.parametrize("name", ["small", "poeschel1995-spheres", "poeschel1995-clumps"])
 def test_preset_from_the_settled_state(name: str, tmp_path: Path) -> None:
     """The preset itself (settled by LAMMPS, cached; minutes the first time) for 300 steps."""
-    pytest.importorskip("drumgen.engines.lammps", reason="the LAMMPS settler is not built yet")
     from drumgen.engines.settle import start_state
     from drumgen.scene import load_scene, scene_from_dict
     from drumgen.scene.presets import preset_path
@@ -196,7 +195,6 @@ def test_forces_agree_with_the_reference_liggghts_law(tmp_path: Path) -> None:
 def test_forces_on_the_settled_small_bed(tmp_path: Path) -> None:
     """Tier 1 on the shared settled state of the `small` preset (LAMMPS settles it; cached),
     read as the `liggghts` law (the very same deck as the paper scene's)."""
-    pytest.importorskip("drumgen.engines.lammps", reason="the LAMMPS settler is not built yet")
     from drumgen.crossval.liggghts_forces import liggghts_tier1
     from drumgen.engines.settle import start_state
     from drumgen.scene import load_scene
@@ -475,7 +473,8 @@ def test_drag_within_ten_percent_of_lammps(tmp_path: Path) -> None:
     the bed's rotation rates after half a turn agree within 10 % (different wall conventions and
     damping laws: a statistical, not a step-by-step, agreement). Measured: 0.629 and 0.633
     Omega. The small drum keeps the primitive wall's r/R_drum speed deficit at 4 %."""
-    lammps = pytest.importorskip("drumgen.engines.lammps", reason="LAMMPS engine not built yet")
+    from drumgen.engines import lammps
+
     scene = _drag_scene(200)
     packing = packing_of(scene)
     rates = {}
