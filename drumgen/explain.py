@@ -122,7 +122,7 @@ def _stiffness(scene: Scene) -> str:
 
 
 def _regime_name(fr: float) -> str:
-    """Flow regime by Froude number (Mellmann 2001, bounds approximate; PHYSICS.md)."""
+    """Flow regime by Froude number (Mellmann 2001, bounds approximate; docs/physics.md)."""
     if not math.isfinite(fr):
         return "(no gravity)"
     for bound, name in ((1e-4, "slumping"), (1e-2, "rolling"), (0.1, "cascading"),

@@ -1,6 +1,6 @@
 """Throughput of the generated LAMMPS deck: particle-steps per second of a settled, rotating bed
-of ``n`` grains on 1 and 2 MPI ranks (issue 6's target: 2 ranks ≥ 1.8 × 1 rank; ENGINES.md
-measured 1.89× with ``fix balance``).
+of ``n`` grains on 1 and 2 MPI ranks (the target: 2 ranks ≥ 1.8 × 1 rank; measured 1.89× with
+``fix balance`` on a 2-core machine, docs/engines.md).
 
 The scene is the ``poeschel1995-spheres`` preset (2400 grains, 160 R̄ drum) with the drum radius
 scaled by √(n/2400) to keep its filling; its settled state is the shared, cached start state

@@ -157,7 +157,7 @@ def eval_slip(expect_zero: bool) -> Callable[..., tuple[str, bool, dict]]:
     convention (:func:`fig.wall_slip`). Below the limit the slip relaxes to 0 (≤ 1e-9 of the
     wall speed |Ω| R_drum: what is left is the grain's residual rolling swing, ~1e-12 of it
     after LAMMPS's setup kick, ~1e-15 otherwise); above it the false steady slip stays
-    (≥ 1e-6 of the wall speed; ENGINES.md measured 7e-6 m/s = 1.5e-4 of it at 1.1 x)."""
+    (≥ 1e-6 of the wall speed; measured 7e-6 m/s = 1.5e-4 of it at 1.1 x, docs/physics.md)."""
 
     def ev(scene: Any, s: fig.Series, info: dict[str, Any]) -> tuple[str, bool, dict]:
         conv = "liggghts_primitive" if info["engine"] == "liggghts" else "surface"

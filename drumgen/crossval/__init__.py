@@ -1,4 +1,4 @@
-"""Cross-validation of the engines against the reference (DESIGN.md, four tiers), composed by
+"""Cross-validation of the engines against the reference in four tiers, composed by
 ``drumgen compare`` (:mod:`drumgen.crossval.compare`):
 
 - :mod:`~drumgen.crossval.checks`: one check (tier, name, engines, metric, value, tolerance,

@@ -28,7 +28,7 @@ from drumgen.core.json_ready import json_ready
 PASSED, FAILED, UNDERPOWERED = "passed", "failed", "underpowered"
 STATUSES = (PASSED, FAILED, UNDERPOWERED)
 
-#: Keys every check in comparison.json has (issue 9).
+#: Keys every check in comparison.json has.
 REQUIRED_KEYS = ("tier", "name", "engines", "metric", "value", "tolerance", "tolerance_source",
                  "status", "passed")
 

@@ -1,4 +1,4 @@
-"""Cross-validation of clump scenes (issue 12), for the ``drumgen compare`` harness.
+"""Cross-validation of clump scenes, for the ``drumgen compare`` harness.
 
 - :func:`applicable_tiers` / :func:`inapplicable_tiers`: which of the four tiers apply to a
   clump scene in an engine, and why.
@@ -68,7 +68,7 @@ from reference_impl.system import FREE, PRESCRIBED, Particles, System
 from reference_impl.walls import RigidRotation, SmoothDrum
 
 #: Tier 3: the largest allowed |Δx| between the reference and LAMMPS over the run, in mean
-#: corner radii (issue 12: 1e-12 R; the spheres model reaches 4.5e-16 R after 1000 steps).
+#: corner radii (1e-12 R, as for spheres; the spheres model reaches 4.5e-16 R after 1000 steps).
 TIER3_TOLERANCE_R = 1e-12
 
 #: Tier 3 of rigid grains: LAMMPS's fix rigid/small and LIGGGHTS's fix rigid keep each body's
@@ -80,9 +80,9 @@ TIER3_TOLERANCE_R = 1e-12
 #: per step).
 TIER3_RIGID_TOLERANCE_R = 1e-11
 
-TIER1_SOURCE = ("issue 6 bound: per grain 8 eps sum|F_term| (a few roundings per term in both "
+TIER1_SOURCE = ("round-off bound: per grain 8 eps sum|F_term| (a few roundings per term in both "
                 "codes plus a different summation order)")
-TIER3_SOURCE = ("issue 12: |dx| <= 1e-12 R over the run (both codes compute the same "
+TIER3_SOURCE = ("round-off bound: |dx| <= 1e-12 R over the run (both codes compute the same "
                 "operations; what differs is the summation order of contacts and bonds)")
 TIER3_RIGID_SOURCE = ("rigid grains: 10x the measured 1.6e-12 R (LAMMPS) and 1.8e-12 R "
                       "(LIGGGHTS) over 1000 steps (the engines keep body offsets in the "

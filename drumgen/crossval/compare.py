@@ -3,7 +3,7 @@ cross-validate the engines on one scene and write the report.
 
 Every engine starts from the same state (the scene's settled packing, :func:`drumgen.engines.settle.
 start_state`) and is compared with the reference running that engine's own law
-(:func:`drumgen.crossval.runs.baseline_scene`), tier by tier (``../shared/DESIGN.md``):
+(:func:`drumgen.crossval.runs.baseline_scene`), tier by tier:
 
 1. forces (:mod:`drumgen.crossval.tier1`), 2. analytic few-body cases
 (:mod:`drumgen.crossval.tier2`), 3. short trajectories (:mod:`drumgen.crossval.tier3`),

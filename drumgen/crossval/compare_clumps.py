@@ -1,4 +1,4 @@
-"""``drumgen compare`` for clump scenes (``grains.model = "clumps"``, issue 12).
+"""``drumgen compare`` for clump scenes (``grains.model = "clumps"``).
 
 :func:`drumgen.crossval.compare.run_compare` hands a clump scene to :func:`run_compare_clumps`,
 which runs
@@ -59,7 +59,7 @@ from drumgen.engines.settle import start_state
 from drumgen.model.packing import Packing
 from drumgen.scene import Scene
 
-#: Tier 3's length (steps), as for spheres (issue 9: the first 1000 steps), and its dump interval.
+#: Tier 3's length (steps), as for spheres (the first 1000 steps), and its dump interval.
 TIER3_STEPS = 1000
 TIER3_EVERY = 10
 #: The fraction of R at which the tier-3 report's horizon is read (as for spheres).

@@ -7,7 +7,7 @@ The reference runs the engine's own law with the deck's very coefficients (for L
 for frozen wall spheres, the region's zero wall velocity at setup), through
 :class:`reference_impl.system.System`; the engine runs its deck with ``run 0``.
 
-The bound (issue 6): per grain
+The bound: per grain
 
     |ΔF| ≤ 8 ε Σ|F_term|,   |Δτ| ≤ 8 ε Σ|τ_term|,
 
@@ -45,10 +45,10 @@ from reference_impl.walls import RigidRotation, SmoothDrum
 
 EPS = float(np.finfo(float).eps)
 
-#: The per-grain bound factor of issue 6: |ΔF| ≤ BOUND_FACTOR ε Σ|F_term|.
+#: The per-grain bound factor: |ΔF| ≤ BOUND_FACTOR ε Σ|F_term|.
 BOUND_FACTOR = 8.0
 
-#: Speeds of the random state (m/s): log-uniform between these (issue 6).
+#: Speeds of the random state (m/s): log-uniform between these.
 SPEED_RANGE = (1e-3, 1e-1)
 
 #: Least fraction of contacts in each Coulomb branch (sliding, viscous) for a meaningful check.

@@ -8,7 +8,7 @@ reference (the engine's own law, the deck's very coefficients) against each deck
    transition speed μ F_n / (γ_t m_eff)), with approaching and separating normal velocities and
    spins.
 
-Bound (issue 6): per grain |ΔF| ≤ 8 ε Σ|F_term| and |Δτ| ≤ 8 ε Σ|τ_term|
+Bound: per grain |ΔF| ≤ 8 ε Σ|F_term| and |Δτ| ≤ 8 ε Σ|τ_term|
 (:mod:`drumgen.crossval.forces`). LIGGGHTS runs with the primitive wall. The per-grain ratios
 |ΔF| / (ε Σ|F_term|) are kept for the report's histograms.
 """
@@ -40,7 +40,7 @@ from drumgen.model.effects import active_effects
 from drumgen.model.packing import Packing, make_packing
 from drumgen.scene import Scene, derived, scene_from_dict
 
-TOL_SOURCE = ("issue 6 bound: per grain 8 eps sum|F_term| (a few roundings per term in both "
+TOL_SOURCE = ("round-off bound: per grain 8 eps sum|F_term| (a few roundings per term in both "
               "codes plus a different summation order)")
 
 #: Factor between a hand-made contact's tangential speed and the transition speed.
@@ -267,7 +267,7 @@ def checks_of(res: ForceResult) -> list[Check]:
             1, f"coverage, {res.state}", ("reference", res.engine),
             "shortfall of the smaller Coulomb branch below 20 % of the contacts",
             max(0.0, 0.2 - frac), 0.0,
-            "issue 6: each Coulomb branch holds >= 20 % of the tangential contacts",
+            "coverage: each Coulomb branch holds >= 20 % of the tangential contacts",
             sliding=c.sliding, viscous=c.viscous))
     return out
 

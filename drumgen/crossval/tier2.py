@@ -464,7 +464,7 @@ def case_checks(case: str, engine: str, got: dict[str, np.ndarray],
         out.append(bound_check(
             2, "restitution: parameter set", (engine,),
             "distance of e_ODE outside (0.2, 0.9)", max(0.0, 0.2 - lo, hi - 0.9), 0.0,
-            "issue 9: the parameter set must give 0.2 < e < 0.9", e_min=lo, e_max=hi))
+            "tier 2's parameter set must give 0.2 < e < 0.9", e_min=lo, e_max=hi))
     return out
 
 

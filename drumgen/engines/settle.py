@@ -17,7 +17,7 @@ from drumgen.engines import get_engine
 from drumgen.model.packing import Packing, make_packing, wall_type
 from drumgen.scene import Scene
 
-#: The engine that settles by default (the cheapest; ENGINES.md throughput).
+#: The engine that settles by default (the cheapest; throughput in docs/engines.md).
 DEFAULT_SETTLER = "lammps"
 
 

@@ -554,7 +554,7 @@ class Watch:
                time_s: float | None = None) -> None:
         """Take the state at ``step`` as the energy budget's start: a run resumed from a
         restart file whose earlier states are not at hand (its dump was dropped, e.g. carried
-        to another session: :mod:`drumgen.sweep.carry`). Its kinetic, elastic and potential
+        to another machine: :mod:`drumgen.sweep.carry`). Its kinetic, elastic and potential
         energies replace the start state's, and the wall's work counts from this state on."""
         a = self._align(arrays)
         if isinstance(a, str):

@@ -4,7 +4,7 @@ This is the one place where a scene becomes physics. The reference engine and bo
 generators read :func:`active_effects`, so "simulate only the effects a scene calls for" has a
 single source of truth; :func:`critical_time_step` is the dt guard every run applies.
 
-Critical time step (ENGINES.md, "Time step"): for every active effect a rate — a damping rate
+Critical time step (docs/physics.md, "Time step and stability"): for every active effect a rate — a damping rate
 λ (1/s) for dashpots, an angular frequency ω (rad/s) for springs — and the integrator's own
 stability interval c (λ·dt ≤ c_damping, ω·dt ≤ c_spring, computed by
 :func:`reference_impl.integrators.stability_limit` from the integrator's coefficients):
@@ -32,7 +32,8 @@ if TYPE_CHECKING:
     from drumgen.model.packing import Packing
 
 #: Above this fraction of dt_crit a run warns (a step that close to the limit is stable but
-#: inaccurate: the dt scans of ENGINES.md show percent-level errors above half the limit).
+#: inaccurate: a dt scan on a settled bed shows percent-level errors above half the limit,
+#: docs/physics.md).
 WARN_FRACTION = 0.5
 
 

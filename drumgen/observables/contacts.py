@@ -11,7 +11,7 @@ scene's contact law and parameters (``Context``), with n = (r_i − r_j)/|r_i �
 v_n = (v_i − v_j)·n, m_eff = m_i m_j/(m_i + m_j) (sphere masses):
 
 * normal force: F_n = Y ξ^{3/2} − γ_N m_eff v_n (laws ``paper``, ``lammps``, ``liggghts``: the
-  paper's eq. 3 with PHYSICS.md's signed-dashpot reading, which the engines' coefficients
+  paper's eq. 3 with the dashpot read with its sign (docs/physics.md), which the engines' coefficients
   are mapped to reproduce; the per-pair differences of the engine laws are those the contact
   catalogue states) or F_n = Y ξ − γ_N m_eff v_n (``linear``, the clumps' eq. 12); clamped at
   0 when the scene's ``normal_force_floor`` is ``zero``.

@@ -280,8 +280,9 @@ def observe_run(
                   "froude": froude(scene), "contact_law": scene.contact.law},
         "n_frames": len(table),
         "frames_dropped": counter["dropped"],
-        # frames recorded in segments of earlier sessions (drumgen.observables.segments), and
-        # the dumps' frames at or before the last of them (a resume repeats those steps)
+        # frames recorded in segments before their dumps were dropped
+        # (drumgen.observables.segments), and the dumps' frames at or before the last of them
+        # (a resume repeats those steps)
         "segments": seg_infos,
         "frames_skipped_as_recorded": counter["before"],
         "dumps_truncated": counter["truncated"],

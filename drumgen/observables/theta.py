@@ -2,7 +2,7 @@
 
 The paper (eq. 13): Θ = arctan((x_cc − x_cmp)/(y_cc − y_cmp)), cc the drum centre, cmp the
 centre of mass of the grains. With drumgen's sense convention (Ω > 0 counter-clockwise,
-PHYSICS.md) we use
+docs/physics.md) we use
 
     Θ = −sign(Ω) · atan2(x_cc − x_cm, y_cc − y_cm)
 
@@ -27,7 +27,7 @@ import numpy as np
 
 from drumgen.observables.base import FrameData, Observable
 
-#: Default NaN threshold: |r_cm| < 0.02 R_drum ("within a few percent", PHYSICS.md).
+#: Default NaN threshold: |r_cm| < 0.02 R_drum ("within a few percent", docs/physics.md).
 MIN_COM_FRACTION = 0.02
 
 

@@ -2,7 +2,7 @@
 Froude number, hydrostatic overlap. Pure functions of a :class:`~drumgen.scene.Scene`; SI units.
 
 These are what ``drumgen scene explain`` prints so a user sees which regime a scene is in
-(PHYSICS.md: the paper's units are ambiguous, so the regime must be visible).
+(the paper's units are ambiguous, docs/physics.md, so the regime must be visible).
 """
 
 from __future__ import annotations

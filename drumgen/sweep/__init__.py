@@ -96,8 +96,8 @@ def execute(plan: Plan, jobs: int = 1, *, progress: bool = True) -> dict[str, st
     todo = sweep_plan.run_order(plan)
     total = sum(int(p["steps"]) for p in pts)
     finished = total - sum(int(p["steps"]) for p in todo)
-    # steps the unfinished points ran in earlier sessions: counted from the start, so the bar's
-    # rate and time left are this session's (a resumed point's progress file starts there)
+    # steps the unfinished points ran before this resume: counted from the start, so the bar's
+    # rate and time left are this resume's (a resumed point's progress file starts there)
     before = {p["index"]: min(sweep_plan.steps_run(plan, p), int(p["steps"])) for p in todo}
     skipped = len(pts) - len(todo)
     if skipped:

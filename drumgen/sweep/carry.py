@@ -1,8 +1,8 @@
 """``drumgen sweep carry DIR --to DEST``: a sweep's small, resumable state, to continue it on
-another machine or in another session after its dumps are gone.
+another machine or later, after its dumps are gone.
 
-A sweep of the paper's size takes tens of hours; a session (or a cluster allocation whose
-scratch is purged) ends long before. ``carry`` keeps what continuing needs and what the results
+A sweep of the paper's size takes tens of hours; a machine's availability (or a cluster
+allocation whose scratch is purged) often ends long before. ``carry`` keeps what continuing needs and what the results
 need, and nothing of size:
 
 1. every point that is not complete and has frames in its dump gets those frames recorded as a
@@ -19,7 +19,7 @@ need, and nothing of size:
    * not started: nothing.
 
    A file that ``DIR`` no longer has but ``DEST`` holds from an earlier carry (a point
-   completed in an earlier session, restored without its figures) is kept, and so are the
+   completed before an earlier carry, restored without its figures) is kept, and so are the
    files at ``DEST``'s top that carry does not write (e.g. a diagnostic's table).
 3. ``DEST`` is collected (:func:`drumgen.sweep.collect.collect`: ``sweep.csv``, ``fit.json``,
    plots; unfinished points are listed ``incomplete`` or ``pending``), and the figures of the

@@ -144,7 +144,7 @@ def steps_run(plan: Plan, p: dict[str, Any]) -> int:
 def run_order(plan: Plan) -> list[dict[str, Any]]:
     """The points not complete, in the order a run takes them: the interrupted ones first,
     the furthest along (largest fraction of their planned steps) first, then the points never
-    started in plan order. So a sweep resumed session after session finishes points one by
+    started in plan order. So a sweep resumed again and again finishes points one by
     one instead of starting new ones beside half-done ones."""
     todo = [p for p in plan.points if point_state(plan, p) != DONE]
     return sorted(todo, key=lambda p: -steps_run(plan, p) / max(int(p["steps"]), 1))

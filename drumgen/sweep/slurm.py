@@ -27,8 +27,8 @@ SCRIPT = "sweep_array.slurm"
 
 #: Particle-steps per second per rank assumed for the time limit. LAMMPS: its own job rate
 #: (drumgen.engines.lammps.JOB_RATE_PER_RANK, a third of the 6.4e6 measured on one core);
-#: LIGGGHTS: a third of the 8.9e6 measured serially (ENGINES.md); reference (numpy, serial): an
-#: assumed 2e5, a lower bound of what the tests here see.
+#: LIGGGHTS: a third of the 8.9e6 measured serially (docs/engines.md); reference (numpy,
+#: serial): an assumed 2e5, a lower bound of what the tests here see.
 RATE_PER_RANK = {"lammps": 2.0e6, "liggghts": 3.0e6, "reference": 2.0e5}
 #: Extra factor on the estimate (observe after the run, slower nodes).
 SAFETY = 1.5

@@ -56,8 +56,8 @@ ENGINE = "lammps"
 LOG_FILE = "log.lammps"
 JOB_FILE = "job.slurm"
 
-#: Particle-steps per second per rank assumed for a Slurm job's time limit (ENGINES.md measured
-#: 6.4e6 on one core; a third of that leaves room for slower nodes and output).
+#: Particle-steps per second per rank assumed for a Slurm job's time limit (6.4e6 measured on
+#: one core, docs/engines.md; a third of that leaves room for slower nodes and output).
 JOB_RATE_PER_RANK = 2.0e6
 
 
@@ -259,7 +259,7 @@ def truncate_dump(path: Path, step: int, *, block: int = TRUNCATE_BLOCK) -> None
     A run's dump holds its frames in step order (every resume cut it so), so the frames to cut
     are the file's last ones: the file is read backwards, ``block`` bytes at a time, until a
     frame before ``step``. Memory stays at one block and the time at the frames cut, whatever
-    the dump's size (a paper-size run's dump grows by ≈ 1 GB per session)."""
+    the dump's size (a paper-size run's dump reaches gigabytes)."""
     if not path.exists():
         return
     size = path.stat().st_size
@@ -342,7 +342,7 @@ def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int =
     # A fresh run's energy budget starts at the packing (step 0) and adds the wall's work frame
     # by frame. A resumed run's starts at its first frame, the restart's state (Watch.rebase):
     # the frames before it were checked by the runs that wrote them, and the dump may not hold
-    # them anyway (a run carried to another session keeps only the frames since its restart
+    # them anyway (a run carried to another machine keeps only the frames since its restart
     # file). The watch reads the dump from where it ends after the truncation above.
     dump_size = (out / DUMP_FILE).stat().st_size if resume and (out / DUMP_FILE).is_file() else 0
     monitor = EngineMonitor(Watch(scene, packing), out / DUMP_FILE,

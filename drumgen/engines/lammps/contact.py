@@ -1,7 +1,7 @@
 """The contact-law catalogue for LAMMPS: the coefficients that express a scene's law in
 ``pair_style granular`` / ``fix wall/gran/region granular`` and how faithful they are.
 
-LAMMPS computes (ENGINES.md, checked to 1e-16; :func:`reference_impl.laws.lammps`)::
+LAMMPS computes (docs/engines.md, checked to 1e-16; :func:`reference_impl.laws.lammps`)::
 
     pair_coeff i j hertz K eta damping mass_velocity tangential linear_nohistory x_t mu \
         [limit_damping]

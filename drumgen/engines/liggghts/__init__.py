@@ -69,7 +69,7 @@ INT_COLUMNS = frozenset({"id", "type", "mol"})
 #: Columns of the force-evaluation dump (tier-1 cross-validation).
 FORCE_COLUMNS = ("vx", "vy", "vz", "omegaz", "fx", "fy", "fz", "tqz")
 
-#: Smallest periodic z half-width of a mesh deck (m): ENGINES.md, a narrower box can trip
+#: Smallest periodic z half-width of a mesh deck (m): a narrower box can trip (docs/engines.md)
 #: ``assertion failed (region_neighbor_list_I.h:165)``.
 MESH_MIN_HALF_Z = 0.01
 

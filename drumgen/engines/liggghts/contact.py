@@ -2,7 +2,7 @@
 ``pair_style gran model hertz/stiffness|hooke/stiffness tangential no_history`` and the
 fidelity of that mapping for the scene's law, evaluated on the actual packing.
 
-What LIGGGHTS computes (ENGINES.md, checked to 1e-15; ``reference_impl.laws.liggghts``), with
+What LIGGGHTS computes (docs/engines.md, checked to 1e-15; ``reference_impl.laws.liggghts``), with
 s = √(R* ξ), R* = R_i R_j/(R_i + R_j) for a pair and R* = R_i for a primitive or mesh wall,
 m_eff = m_i m_j/(m_i + m_j) (m_i for a wall), contact radius c = R − ξ/2:
 

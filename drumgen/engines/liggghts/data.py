@@ -1,7 +1,7 @@
 """The LIGGGHTS data file, written by Python from the shared packing at full precision.
 
 LIGGGHTS derives each atom's mass from the data file's density column, and the rule depends
-on the atom style and the dimension (ENGINES.md, measured here):
+on the atom style and the dimension (measured with LIGGGHTS 3.8.0, docs/engines.md):
 
 - ``atom_style granular``, ``dimension 2``: m = ρ π r² (an areal density);
 - ``atom_style granular``, ``dimension 3``: m = ρ 4/3 π r³;

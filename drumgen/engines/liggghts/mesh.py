@@ -36,7 +36,7 @@ if TYPE_CHECKING:
 #: Chord sag allowed, as a fraction of the median overlap.
 SAG_FRACTION = 0.01
 
-#: Fewest segments (ENGINES.md: at least 360).
+#: Fewest segments (at least 360, docs/engines.md).
 MIN_SEGMENTS = 360
 
 #: Smallest triangle angle (degrees): LIGGGHTS warns below 0.5°.
