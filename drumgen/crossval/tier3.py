@@ -32,8 +32,8 @@ BOUND = 1e-12
 HORIZON_STEPS = 100_000
 HORIZON_EVERY = 250
 HORIZON_FRACTION = 0.01
-TOL_SOURCE = ("round-off bound: 1e-12 R_mean; the same operations in float64 up to the summation order "
-              "(tier 1: a few ulp per evaluation)")
+TOL_SOURCE = ("round-off bound: 1e-12 R_mean; the same operations in float64 up to the "
+              "summation order (tier 1: a few ulp per evaluation)")
 
 
 @dataclass

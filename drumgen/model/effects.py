@@ -4,12 +4,12 @@ This is the one place where a scene becomes physics. The reference engine and bo
 generators read :func:`active_effects`, so "simulate only the effects a scene calls for" has a
 single source of truth; :func:`critical_time_step` is the dt guard every run applies.
 
-Critical time step (docs/physics.md, "Time step and stability"): for every active effect a rate — a damping rate
-λ (1/s) for dashpots, an angular frequency ω (rad/s) for springs — and the integrator's own
-stability interval c (λ·dt ≤ c_damping, ω·dt ≤ c_spring, computed by
-:func:`reference_impl.integrators.stability_limit` from the integrator's coefficients):
-dt_crit = min over effects of c / rate, with the binding effect named. Rates of a whole packing
-are the largest eigenvalues of the assembled, mass-normalised damping and stiffness matrices
+Critical time step (docs/physics.md, "Time step and stability"): for every active effect a rate — a
+damping rate λ (1/s) for dashpots, an angular frequency ω (rad/s) for springs — and the integrator's
+own stability interval c (λ·dt ≤ c_damping, ω·dt ≤ c_spring, computed by
+:func:`reference_impl.integrators.stability_limit` from the integrator's coefficients): dt_crit =
+min over effects of c / rate, with the binding effect named. Rates of a whole packing are the
+largest eigenvalues of the assembled, mass-normalised damping and stiffness matrices
 (power iteration); without a packing, the pair rate times the largest coordination number
 (a Gershgorin bound).
 """

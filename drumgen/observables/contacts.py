@@ -11,10 +11,10 @@ scene's contact law and parameters (``Context``), with n = (r_i − r_j)/|r_i �
 v_n = (v_i − v_j)·n, m_eff = m_i m_j/(m_i + m_j) (sphere masses):
 
 * normal force: F_n = Y ξ^{3/2} − γ_N m_eff v_n (laws ``paper``, ``lammps``, ``liggghts``: the
-  paper's eq. 3 with the dashpot read with its sign (docs/physics.md), which the engines' coefficients
-  are mapped to reproduce; the per-pair differences of the engine laws are those the contact
-  catalogue states) or F_n = Y ξ − γ_N m_eff v_n (``linear``, the clumps' eq. 12); clamped at
-  0 when the scene's ``normal_force_floor`` is ``zero``.
+  paper's eq. 3 with the dashpot read with its sign (docs/physics.md), which the engines'
+  coefficients are mapped to reproduce; the per-pair differences of the engine laws are those the
+  contact catalogue states) or F_n = Y ξ − γ_N m_eff v_n (``linear``, the clumps' eq. 12); clamped
+  at 0 when the scene's ``normal_force_floor`` is ``zero``.
 * tangential slip velocity: v_t = (v_i − v_j)·t − (a_i ω_i + a_j ω_j), t = ẑ × n, with arm
   a = R (``paper``) or a = R − ξ/2 (``lammps``, ``liggghts``).
 * a contact *slides* when the viscous shear force would exceed the Coulomb cap:

@@ -2,8 +2,9 @@
 
 A long run (a sweep point of hours, :mod:`drumgen.sweep.carry`) may be continued on another
 machine, from its restart file alone: the dumps written before are gone (they are too large to
-keep), and the resumed run's dump holds only the frames after the restart. Before the dumps are dropped, :func:`record` observes the frames they hold and keeps
-what the observables need of them, small, in ``RUN/segments/<first>-<last>/``:
+keep), and the resumed run's dump holds only the frames after the restart. Before the dumps
+are dropped, :func:`record` observes the frames they hold and keeps what the observables need
+of them, small, in ``RUN/segments/<first>-<last>/``:
 
 * ``segment.json``: the segment's first and last step, its frame count, each observable's
   carry mode, the drumgen version;

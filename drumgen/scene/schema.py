@@ -257,11 +257,11 @@ def _need_size(mean: float | None, sd: float, trunc: float, what: str) -> None:
 class Contact(_Strict):
     """The grain-grain contact law. ``law``: ``paper`` (Hertz + normal dashpot + viscous shear
     capped by Coulomb, as docs/physics.md reads the paper), ``lammps`` / ``liggghts`` (the
-    engines' own laws, so the reference can run exactly what an engine runs), ``linear`` (the clumps' law
-    Y ξ + γ_N m_eff v_n, no tangential force). ``normal_force_floor``: ``none`` (the paper:
-    attractive normal forces allowed) or ``zero`` (clamped at 0). ``radius_levels``: snap radii
-    to N levels (one atom type per level, exact per-type-pair coefficients in the engines);
-    0 = off."""
+    engines' own laws, so the reference can run exactly what an engine runs), ``linear`` (the
+    clumps' law Y ξ + γ_N m_eff v_n, no tangential force). ``normal_force_floor``: ``none`` (the
+    paper: attractive normal forces allowed) or ``zero`` (clamped at 0). ``radius_levels``: snap
+    radii to N levels (one atom type per level, exact per-type-pair coefficients in the
+    engines); 0 = off."""
 
     law: Literal["paper", "lammps", "liggghts", "linear"] = "paper"
     youngs: PositiveFloat

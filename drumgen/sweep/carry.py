@@ -1,9 +1,9 @@
 """``drumgen sweep carry DIR --to DEST``: a sweep's small, resumable state, to continue it on
 another machine or later, after its dumps are gone.
 
-A sweep of the paper's size takes tens of hours; a machine's availability (or a cluster
-allocation whose scratch is purged) often ends long before. ``carry`` keeps what continuing needs and what the results
-need, and nothing of size:
+A sweep of the paper's size takes tens of hours; a machine's availability (or a cluster allocation
+whose scratch is purged) often ends long before. ``carry`` keeps what continuing needs and what the
+results need, and nothing of size:
 
 1. every point that is not complete and has frames in its dump gets those frames recorded as a
    segment (:func:`drumgen.observables.run.record_segment`: the rows its observables need),

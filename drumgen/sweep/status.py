@@ -7,12 +7,12 @@ particle-steps per second per point (Σ particles × steps run / Σ wall seconds
 that ran; each point runs on the plan's ranks), and the time left for ``--jobs`` points at a
 time (default: as many as are running now, at least 1), at that rate and at the rate of each
 point's latest run (its manifest's last ``runs`` entry: the machine's load now rather than
-averaged over every start and resume; None when no manifest lists its runs). Running points count the
-steps of their progress file (``logs/NAME.progress``), their wall seconds only once they stop. A
-partial point that stopped on a failure, not an interruption (its manifest's ``failure``, e.g.
-the watch's), is listed with it under the table (``stopped`` in the JSON): resuming it starts
-again from its last restart file. ``--runs`` lists every recorded run instead (:func:`run_log`:
-the steps and rate of each start or resume). Reads only: safe beside a running
+averaged over every start and resume; None when no manifest lists its runs). Running points
+count the steps of their progress file (``logs/NAME.progress``), their wall seconds only once
+they stop. A partial point that stopped on a failure, not an interruption (its manifest's
+``failure``, e.g. the watch's), is listed with it under the table (``stopped`` in the JSON):
+resuming it starts again from its last restart file. ``--runs`` lists every recorded run instead
+(:func:`run_log`: the steps and rate of each start or resume). Reads only: safe beside a running
 sweep.
 
 The time left is the finish time of the points left when each point's remaining
