@@ -1,7 +1,7 @@
 """Throughput of the reference engine on a settled-like bed in the drum.
 
 :func:`throughput` (particle-steps per second) runs the spheres model of the paper (mapped to the
-``lammps`` law, as in ENGINES.md: K = Y/sqrt(R_eff) of the mean radius, eta = gamma_N,
+``lammps`` law, as in docs/engines.md: K = Y/sqrt(R_eff) of the mean radius, eta = gamma_N,
 x_t = gamma_S/gamma_N, mu; gravity; smooth drum turning at ``omega``) on a bed made once by
 :func:`settled_bed` (a triangular lattice in the lower part of the drum, settled under gravity by
 the reference itself) and cached as ``.npz`` in ``cache_dir``.

@@ -1,10 +1,10 @@
-"""Damped springs between spheres of one clump (the paper's nonspherical grains, issue 12).
+"""Damped springs between spheres of one clump (the paper's nonspherical grains).
 
 Per bond b = (i, j) with rest length C (m), spring constant alpha (N/m) and dashpot gamma_b (kg/s):
 
     F_i = [alpha (C - r) - gamma_b (r̂ · (v_i - v_j))] r̂,   F_j = -F_i,   r̂ = (r_i - r_j)/r
 
-(a dissipative dashpot; the paper's ``+ gamma_Sp m_i/2 |v_rel|`` read with sign as in PHYSICS.md;
+(a dissipative dashpot; the paper's ``+ gamma_Sp m_i/2 |v_rel|`` read with sign, docs/physics.md;
 gamma_b = gamma_Sp m/2 with the mass the scene chose). This is LAMMPS's
 ``bond_style bpm/spring smooth no break no`` with ``bond_coeff t alpha 1.0 gamma_b``, computed in
 its order: fbond = alpha (r0 - r) - gamma_b (del·dv) / r, then f_i = del fbond / r.

@@ -11,7 +11,8 @@ force side does not know which integrator calls it.
     f, τ = forces(x, v_{1/2}, ω_{1/2})                    (dashpots see the half-step velocities)
     v += dtf/m f;  ω += dtf/(k m R^2) τ                     (final_integrate)
 
-Second order for position-only forces; first order once forces depend on velocity (PHYSICS.md).
+Second order for position-only forces; first order once forces depend on velocity
+(docs/physics.md).
 ``init`` evaluates the forces once with ``setup=True`` (LAMMPS's setup: region velocity 0).
 
 **Gear predictor-corrector** with q stored values for translation (second-order ODE r'' = f/m,

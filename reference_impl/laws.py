@@ -43,7 +43,7 @@ Coulomb cap μ|F_n| then uses the clamped value, so an unloaded contact has no f
 Formulas for the engine laws follow the engines' source (LAMMPS 22 Jul 2025 ``granular_model.cpp``,
 ``gran_sub_mod_{normal,damping,tangential}.cpp``; LIGGGHTS-PUBLIC 3.8
 ``normal_model_hertz_stiffness.h``, ``tangential_model_no_history.h``) and were checked against the
-engines to round-off (``../shared/ENGINES.md``; ``tests/reference_impl/test_lammps_agreement.py``).
+engines to round-off (``docs/engines.md``; ``tests/reference_impl/test_lammps_agreement.py``).
 Operations are ordered as the engines order them where that is cheap (e.g. LAMMPS's
 ``F = (K a) ξ`` with ``a = sqrt(ξ R_eff)``), so forces agree to the last bits.
 """
@@ -135,7 +135,7 @@ class _Params:
 
 @dataclass(frozen=True)
 class PaperParams(_Params):
-    """The paper's sphere law (Pöschel & Buchholtz 1995, eqs. 2-8, as read in PHYSICS.md).
+    """The paper's sphere law (Pöschel & Buchholtz 1995, eqs. 2-8, as read in docs/physics.md).
 
     ``Y`` (N/m^1.5) Hertz prefactor, ``gamma_n`` (1/s) normal dashpot per unit effective mass,
     ``gamma_s`` (1/s) shear damping per unit effective mass, ``mu`` Coulomb coefficient.
@@ -213,7 +213,7 @@ class LiggghtsParams(_Params):
 
 @dataclass(frozen=True)
 class LinearParams(_Params):
-    """The paper's clump contact law (eq. 12, as read in PHYSICS.md): F_n = Y ξ + gamma_n m_eff v_n.
+    """The paper's clump contact law (eq. 12, docs/physics.md): F_n = Y ξ + gamma_n m_eff v_n.
 
     ``Y`` (N/m), ``gamma_n`` (1/s). No tangential force at all, no torque. LAMMPS:
     ``hooke Y gamma_n damping mass_velocity tangential linear_nohistory 0 0``.
@@ -332,7 +332,7 @@ def paper(
     wall: bool = False,
     powers: bool = False,
 ) -> ContactForces:
-    """The paper's sphere law (Pöschel & Buchholtz 1995, eqs. 2-8; reading of PHYSICS.md).
+    """The paper's sphere law (Pöschel & Buchholtz 1995, eqs. 2-8; reading of docs/physics.md).
 
     F_n = Y ξ^{3/2} + gamma_n m_eff v_n,   v_n = -(v_ij · n) (approach positive; dissipative),
     F_t = -sign(v_t) min(gamma_s m_eff |v_t|, mu |F_n|),   v_t = v_ij · t - (R_i ω_i + R_j ω_j),

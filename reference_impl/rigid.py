@@ -1,4 +1,4 @@
-"""Rigid five-sphere grains: the comparison variant of the clumps (issue 12).
+"""Rigid five-sphere grains: the comparison variant of the clumps.
 
 Each molecule (``Particles.mol`` > 0) of FREE particles is one rigid body. Body mass and moment
 of inertia (about z through the centre of mass) follow from its spheres:

@@ -15,8 +15,9 @@ The state is whatever the integrator carries between steps: (x, v, f) for veloci
 force is that of the half-step velocity, so it is part of the state; plus ω and τ for
 ``"tangential"``), the Nordsieck vector(s) for Gear. :func:`stability_limit` returns the largest
 z such that the spectral radius stays <= 1 + ``tol`` on (0, z], found by a scan and a bisection.
-A test checks the numbers of ENGINES.md (Verlet 2.0 / 2.0; Gear-4 0.545 / 1.41; Gear-5 0.300 on
-damping; Gear-6 0.164 on damping, 0.25 (c0 = 3/16) and 0.33 (c0 = 3/20) on the spring).
+A test checks the table of docs/physics.md (Verlet 2.0 / 2.0; Gear-4 0.545 / 1.41; Gear-5 0.300
+on damping; Gear-6 0.164 on damping and, with c0 = 3/16, 0.313 on the spring; with c0 = 3/20
+the spring grows slowly at every ω dt).
 """
 
 from __future__ import annotations

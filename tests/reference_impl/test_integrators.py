@@ -156,7 +156,7 @@ def test_gear_rotation_forms_converge(form, q_rot, record_property):
 @pytest.mark.parametrize(
     ("method", "opts", "kind", "expected", "tol"),
     [
-        # ENGINES.md's table (3 digits quoted there; the computation is to 1e-12)
+        # the table of docs/physics.md (3 digits quoted there; the computation is to 1e-12)
         ("verlet", {}, "damping", 2.0, 1e-9),
         ("verlet", {}, "spring", 2.0, 1e-9),
         ("gear-4", {}, "damping", 0.545, 1e-3),
@@ -165,15 +165,16 @@ def test_gear_rotation_forms_converge(form, q_rot, record_property):
         ("gear-6", {}, "damping", 0.164, 1e-3),
     ],
 )
-def test_stability_limits_match_engines_md(method, opts, kind, expected, tol):
+def test_stability_limits_match_the_docs_table(method, opts, kind, expected, tol):
     assert stability_limit(method, kind, **opts) == pytest.approx(expected, abs=tol)
 
 
-def test_gear6_spring_limit_lies_in_engines_md_range():
-    """ENGINES.md quotes 0.25 (c0 = 3/16) - 0.33 (c0 = 3/20). From the step code: with c0 = 3/16
-    the spectral radius stays <= 1 up to 0.313; with c0 = 3/20 it exceeds 1 slightly at every
-    ω dt (growth 1e-6 per step at 0.25), and a 1e-6-per-step criterion gives 0.248 - so both
-    values lie in the quoted range, with the attribution reversed (reported to the lead)."""
+def test_gear6_spring_limit_lies_in_the_quoted_range():
+    """The Gear-6 spring limit is sometimes quoted as 0.25 (c0 = 3/16) - 0.33 (c0 = 3/20). From
+    the step code: with c0 = 3/16 the spectral radius stays <= 1 up to 0.313; with c0 = 3/20 it
+    exceeds 1 slightly at every ω dt (growth 1e-6 per step at 0.25), and a 1e-6-per-step
+    criterion gives 0.248 - so both values lie in the quoted range, with the attribution
+    reversed (docs/physics.md gives the step code's figures)."""
     strict = stability_limit("gear-6", "spring")
     assert 0.25 <= strict <= 0.33
     assert strict == pytest.approx(0.313, abs=1e-3)
