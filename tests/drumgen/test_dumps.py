@@ -316,7 +316,7 @@ def test_liggghts_quirks() -> None:
     with _read(DATA / "liggghts_discs.dump") as traj:
         assert traj.natoms.tolist() == [6, 6, 6, 7, 7]
         frame = traj[-1]
-        # LIGGGHTS granular 'set density' in 2D gives m = rho pi r^2 (ENGINES.md); printed
+        # LIGGGHTS granular 'set density' in 2D gives m = rho pi r^2 (docs/engines.md); printed
         # with 17 digits, computed here in float64: a few ulp apart
         np.testing.assert_allclose(frame["mass"], 2500 * np.pi * frame["radius"] ** 2,
                                    rtol=1e-15)
@@ -326,7 +326,7 @@ def test_liggghts_quirks() -> None:
 def test_lammps_disc_mass_rule() -> None:
     with _read(DATA / "lammps_sorted_17g.dump") as traj:
         frame = traj[0]
-        # set density/disc gives m = rho pi r^2 (ENGINES.md); float64 round-off apart
+        # set density/disc gives m = rho pi r^2 (docs/engines.md); float64 round-off apart
         np.testing.assert_allclose(frame["mass"], 2500 * np.pi * frame["radius"] ** 2,
                                    rtol=1e-15)
         assert np.any(frame["tqz"] == 0)  # at rest at step 0 ...

@@ -84,8 +84,8 @@ def test_max_coordination() -> None:
     assert physics.max_coordination(10.0, 1.0) == 34  # floor(pi / asin(1/11))
 
 
-def test_tangential_pair_rate_matches_engines_md(small_dict) -> None:  # type: ignore[no-untyped-def]
-    """ENGINES.md: lambda_t = gamma_s (1 + m R^2 / I) = 3.5 gamma_s for sphere inertia."""
+def test_tangential_pair_rate_matches_the_docs(small_dict) -> None:  # type: ignore[no-untyped-def]
+    """docs/physics.md: lambda_t = gamma_s (1 + m R^2 / I) = 3.5 gamma_s for sphere inertia."""
     scene = scene_from_dict(small_dict)
     rates = {r.effect: r for r in physics.pair_rates(scene)}
     z = physics.max_coordination(1.2e-3, 0.8e-3)
@@ -110,7 +110,7 @@ def test_dense_bed_rates_between_pair_rate_and_bound(small_dict) -> None:  # typ
     bed = physics.reference_bed(scene)
     dense = {r.effect: r.value for r in physics.packing_rates(scene, bed, contact_gap=1e-9)}
     bound = {r.effect: r.value for r in physics.pair_rates(scene)}
-    pair_t = 3.5 * 3e4  # one pair: gamma_s (1 + m R^2/I), sphere inertia (ENGINES.md)
+    pair_t = 3.5 * 3e4  # one pair: gamma_s (1 + m R^2/I), sphere inertia (docs/physics.md)
     assert pair_t < dense["tangential_force"] <= bound["wall_tangential_force"]
     assert 1.5e4 < dense["normal_damping"] <= bound["normal_damping"]
 
@@ -152,7 +152,7 @@ def test_gear6_needs_a_smaller_step_than_verlet(small_dict) -> None:  # type: ig
     g6 = physics.critical_time_step(scene, integrator="gear6")
     # Both are bound by the tangential dashpot coupled to rotation; the ratio of the dt limits
     # is then exactly the ratio of the integrators' stability intervals on that test problem
-    # (Gear-6 translation + Gear-4 rotation: 0.327 vs Verlet's 2.0; damping alone, ENGINES.md's
+    # (Gear-6 translation + Gear-4 rotation: 0.327 vs Verlet's 2.0; damping alone, docs/physics.md's
     # 0.164, would give 12x).
     assert v.binding.effect == g6.binding.effect == "wall_tangential_force"
     ratio = physics.stability_interval("verlet", "tangential") / physics.stability_interval(

@@ -181,7 +181,7 @@ def test_interrupted_point_continues_through_the_engine_resume(cache, small_dict
     assert m["completed"] is False
     assert sweep_plan.point_state(plan, p0) == sweep_plan.PARTIAL
     assert sweep_plan.point_state(plan, plan.points[1]) == sweep_plan.NEW
-    # the interrupted session's cost is kept: its wall time, and its steps up to the dump's
+    # the interrupted run's cost is kept: its wall time, and its steps up to the dump's
     # last complete frame (frames every 2500 steps; the point was at >= 7500 when stopped)
     assert m["wall_s"] > 0
     assert 2 * 2500 <= m["steps"] < p0["steps"]
@@ -192,7 +192,7 @@ def test_interrupted_point_continues_through_the_engine_resume(cache, small_dict
     m = json.loads((plan.point_dir(p0) / "manifest.json").read_text())
     assert m["completed"] is True
     assert m["started"] == started  # continued, not restarted
-    assert m["wall_s"] > wall_interrupted  # both sessions' wall time
+    assert m["wall_s"] > wall_interrupted  # both runs' wall time
     assert len(m["resumed_from"]) == 1
     assert 0 < m["resumed_from"][0] < p0["steps"]
     with dumps.read(plan.point_dir(p0) / m["dumps"][0]) as traj:

@@ -1,4 +1,4 @@
-"""``drumgen sweep carry``: a sweep interrupted in one "session" continues in another from the
+"""``drumgen sweep carry``: a sweep interrupted in one place continues in another from the
 carried folder alone (no dumps), with the real LAMMPS: the interrupted point resumes from its
 restart file, its final observation joins the carried segment, and no frame is lost or counted
 twice. The settle cache is a temporary folder (``DRUMGEN_CACHE``)."""
@@ -100,9 +100,9 @@ def test_a_carried_sweep_continues_elsewhere(small_dict: dict, tmp_path: Path) -
     assert list(table["status"]) == ["incomplete", "done"]
     carried_rows = pd.read_csv(seg / "theta.rows.csv.gz")
 
-    # session 2: only the carried folder exists
+    # elsewhere: only the carried folder exists
     shutil.rmtree(work)
-    work2 = tmp_path / "session2"
+    work2 = tmp_path / "elsewhere"
     shutil.copytree(dest, work2)
     for f in FIGURES:  # a restored point may lack its figures; the next carry keeps them
         (work2 / p1["dir"] / f).unlink(missing_ok=True)
@@ -110,9 +110,9 @@ def test_a_carried_sweep_continues_elsewhere(small_dict: dict, tmp_path: Path) -
     m = json.loads((work2 / p0["dir"] / "manifest.json").read_text())
     assert m["completed"] is True
     assert len(m["resumed_from"]) == 1
-    assert m["wall_s"] > m0["wall_s"]  # both sessions' wall time, carried in the manifest
+    assert m["wall_s"] > m0["wall_s"]  # both runs' wall time, carried in the manifest
     obs = pd.read_csv(work2 / p0["dir"] / "observables.csv")
-    # every frame of the point exactly once: the carried ones, then the new session's
+    # every frame of the point exactly once: the carried ones, then the resumed run's
     assert list(obs["step"]) == list(range(0, p0["steps"] + 1, DUMP_EVERY))
     n = len(carried_rows)
     assert n >= 4
@@ -140,11 +140,11 @@ def test_a_carried_sweep_continues_elsewhere(small_dict: dict, tmp_path: Path) -
 @pytest.mark.usefixtures("_cache")
 def test_a_carried_sweep_carried_again_resumes_in_the_same_folder(small_dict: dict,
                                                                   tmp_path: Path) -> None:
-    """A session that runs the carried sweep in chunks (run, interrupt, carry, resume in the
-    same folder): the second resume finds a dump that starts at the first resume's restart, not
-    at step 0. The watch's energy budget must start at this resume's restart state (it once
-    started at the packing, without the wall's work since: a bound below zero stopped the
-    point), and the frames before it are not read again."""
+    """A carried sweep run part by part (run, interrupt, carry, resume in the same folder): the
+    second resume finds a dump that starts at the first resume's restart, not at step 0. The
+    watch's energy budget must start at this resume's restart state (it once started at the
+    packing, without the wall's work since: a bound below zero stopped the point), and the
+    frames before it are not read again."""
     scene = tmp_path / "tiny.toml"
     scene.write_text(dump_toml(tiny_scene(small_dict, 0.4)))  # 200 000 steps: a few s
     work = tmp_path / "session1"

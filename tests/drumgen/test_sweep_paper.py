@@ -1,6 +1,6 @@
 """The committed reproduction tables regenerate: ``drumgen sweep collect`` on the per-point
 files committed under validation/paper/<mode>/<model>/points/ (observables.csv, summary.json,
-manifest.json only: no scenes or dumps; for a sweep still carried across sessions also its plan
+manifest.json only: no scenes or dumps; for a carried sweep not yet finished also its plan
 and the unfinished points' manifests and scenes) reproduces the committed sweep.csv and
 fit.json, and compare_models.py reproduces claims.json from those."""
 
@@ -128,7 +128,7 @@ def _load(script: str):  # type: ignore[no-untyped-def]
 def test_collect_on_committed_tables_reproduces_committed_numbers(model_dir: Path,
                                                                   tmp_path: Path) -> None:
     work = tmp_path / model_dir.name
-    carried = (model_dir / "scenes").is_dir()  # a sweep carried across sessions (unfinished)
+    carried = (model_dir / "scenes").is_dir()  # a carried sweep (unfinished)
     # a carried sweep planned but not started has no point folders yet; a collected one has
     points = sorted((model_dir / "points").iterdir()) if (model_dir / "points").is_dir() else []
     assert points or carried

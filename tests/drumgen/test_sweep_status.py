@@ -54,7 +54,7 @@ def test_states_steps_and_time_left(plan: sweep_plan.Plan) -> None:
     assert status(plan.dir)["jobs"] == 1  # none running: at least one slot
 
     # a point whose lock is held is running; its progress file counts, its manifest's wall
-    # time (this session's not known yet) does not change the rate
+    # time (this run's not known yet) does not change the rate
     plan.progress_path(p1).write_text(f"{s1 - 10} {s1}\n")
     with point_lock(plan, p1):
         st = status(plan.dir, jobs=2)
@@ -74,7 +74,7 @@ def test_time_left_at_the_latest_runs_rate(plan: sweep_plan.Plan, capsys) -> Non
     _manifest(plan, 0, 4 * h, 12.0, done=False)  # no runs recorded: not in the latest rate
     assert status(plan.dir)["rate_latest_particle_steps_per_s_per_point"] is None
     _manifest(plan, 1, 2 * h, 9.0, done=False, runs=[
-        {"from_step": 0, "to_step": h, "wall_s": 6.0},  # a slower session, then a faster
+        {"from_step": 0, "to_step": h, "wall_s": 6.0},  # a slower run, then a faster
         {"from_step": h, "to_step": 2 * h, "wall_s": 3.0}])
     st = status(plan.dir, jobs=1)
     latest = n * h / 3.0

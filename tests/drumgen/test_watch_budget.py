@@ -1,4 +1,4 @@
-"""The runtime watch's energy budget and tolerance (issue 11, hard cases).
+"""The runtime watch's energy budget and tolerance (hard cases).
 
 Budget: E_kin(0) + the initial elastic energy (contacts, contacts inside a deformable clump,
 clump springs ½ α (r − C)²) + potential energy released + wall work. A clump started with a

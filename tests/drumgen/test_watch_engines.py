@@ -23,7 +23,7 @@ N_STEPS = 20000
 @pytest.fixture
 def unstable_scene(small_dict, write_scene):  # type: ignore[no-untyped-def]
     """30 grains of the `small` preset falling onto the wall with dt = 1e-4 s: normal damping
-    on a bed needs dt < ~4e-5 s with velocity Verlet (ENGINES.md), so the bed explodes."""
+    on a bed needs dt < ~4e-5 s with velocity Verlet (docs/physics.md), so the bed explodes."""
     d = small_dict
     d.pop("settle")
     d["name"] = "unstable"

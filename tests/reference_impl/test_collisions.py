@@ -23,7 +23,7 @@ from reference_impl.system import Particles, System
 C_HERTZ = 2 * math.sqrt(math.pi) * math.gamma(7 / 5) / math.gamma(9 / 10)
 R = 1e-3
 RHO = 2500.0
-M = 4 / 3 * math.pi * R**3 * RHO  # sphere mass (the paper's reading, PHYSICS.md)
+M = 4 / 3 * math.pi * R**3 * RHO  # sphere mass (the paper's reading, docs/physics.md)
 M_EFF = M / 2
 Y = 1e4  # N/m^1.5, the paper's Y read in SI
 
@@ -124,11 +124,11 @@ def test_hertz_impact_verlet_convergence_order():
     _, t_c = hertz_closed_form(V_IMPACT)
     errs = [_x_error("verlet", k, t_c) for k in KS]
     order = np.polyfit(np.log(1.0 / np.array(KS)), np.log(errs), 1)[0]
-    assert order == pytest.approx(2.0, abs=0.3)  # issue 5: Verlet 2 ± 0.3 (measured 2.03)
+    assert order == pytest.approx(2.0, abs=0.3)  # Verlet 2 ± 0.3 (measured 2.03)
 
 
 def test_hertz_impact_gear_order_is_reported(record_property):
-    """Gear-6 on a contact: the ξ^{3/2} onset caps the order (PHYSICS.md: 2.2-2.7; measured
+    """Gear-6 on a contact: the ξ^{3/2} onset caps the order (docs/physics.md: 2.2-2.7; measured
     here 2.56); reported, not asserted, beyond convergence."""
     _, t_c = hertz_closed_form(V_IMPACT)
     errs = [_x_error("gear", k, t_c) for k in KS]
@@ -183,7 +183,7 @@ def test_restitution_against_solve_ivp(v):
     _, t_c = hertz_closed_form(v)
     e1 = _restitution(v, t_c / 400.3)
     e2 = _restitution(v, t_c / 800.6)
-    # Verlet with a dashpot is first order (PHYSICS.md): the error halves with dt, so
+    # Verlet with a dashpot is first order (docs/physics.md): the error halves with dt, so
     # |e(dt/2) - e_ode| ≈ |e(dt) - e(dt/2)|; allow twice that a-posteriori estimate
     est = abs(e1 - e2)
     assert abs(e2 - e_ode) <= 2 * est + 1e-12

@@ -89,7 +89,7 @@ def test_verlet_conserves_energy_over_1e5_steps():
     assert e_ref > 0.5 * float(np.sum(system.mass)) * G * R_DRUM  # a sensible reference
     e = _drift(sim, 100_000, 100)
     de = np.abs(e - e0)
-    assert de.max() / e_ref <= 1e-3  # issue 5's bound
+    assert de.max() / e_ref <= 1e-3  # the reference's energy-drift bound
     half = de.size // 2
     assert de[half:].max() <= 2 * de[:half].max()  # no secular growth
     ke, _ = system.kinetic_energy(sim.state)

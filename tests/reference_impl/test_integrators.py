@@ -94,7 +94,7 @@ GEAR_SETS = [
 @pytest.mark.parametrize("anharmonic", [False, True], ids=["harmonic", "anharmonic"])
 @pytest.mark.parametrize(("label", "q", "make"), GEAR_SETS, ids=[g[0] for g in GEAR_SETS])
 def test_gear_global_order(label, q, make, anharmonic, record_property):
-    """Measured order >= q - 1.3 (issue 5; measured here: 4.0, 5.0, 4.9-5.1, 5.8-6.3)."""
+    """Measured order >= q - 1.3 (measured here: 4.0, 5.0, 4.9-5.1, 5.8-6.3)."""
     order, _errs = _order(make, anharmonic, [28, 40, 56, 80, 113, 160])
     record_property("order", order)
     print(f"{label} {'anharmonic' if anharmonic else 'harmonic'}: order {order:.2f}")
@@ -104,7 +104,7 @@ def test_gear_global_order(label, q, make, anharmonic, record_property):
 @pytest.mark.parametrize("anharmonic", [False, True], ids=["harmonic", "anharmonic"])
 def test_verlet_is_second_order(anharmonic):
     order, _ = _order(VelocityVerlet, anharmonic, [10, 14, 20, 28, 40, 56, 80])
-    assert order == pytest.approx(2.0, abs=0.3)  # issue 5: Verlet 2 ± 0.3
+    assert order == pytest.approx(2.0, abs=0.3)  # Verlet 2 ± 0.3
 
 
 class SpinDown:

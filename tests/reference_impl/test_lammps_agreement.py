@@ -2,7 +2,7 @@
 
 Tier 1: one force evaluation (``run 0``) on a random packing in a rotating drum with gravity and
 friction: forces and torques agree to round-off. Tier 3: 1000 velocity-Verlet steps agree
-step by step to 1e-12 R (the goal set in issue 5), which needs LAMMPS's order of operations.
+step by step to 1e-12 R, which needs LAMMPS's order of operations.
 """
 
 from __future__ import annotations
@@ -195,6 +195,6 @@ def test_trajectory_agrees_with_lammps_1000_steps(tmp_path):
     st = sim.state
     moved = np.abs(st.x - x).max()
     assert moved > 1e-6  # the grains moved: the comparison is not of a static state
-    # issue 5's goal: step-by-step agreement to 1e-12 R over 1000 steps
+    # step-by-step agreement to 1e-12 R over 1000 steps
     assert np.abs(st.x - lm["x"]).max() <= 1e-12 * radius.min()
     assert np.abs(st.W - lm["omega"]).max() <= 1e-9 * np.abs(lm["omega"]).max()

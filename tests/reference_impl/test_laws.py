@@ -292,7 +292,7 @@ def test_effective_mass_with_an_immovable_partner():
 
 def test_per_type_pair_coefficients_make_lammps_exact_with_radius_levels():
     """One K = Y / sqrt(R_eff) per pair of radius levels: the lammps law equals the paper's
-    Y ξ^{3/2} (ENGINES.md: 'exact with radius levels'); checks the per-type-pair tables."""
+    Y ξ^{3/2} (docs/engines.md: 'exact with radius levels'); checks the per-type-pair tables."""
     rng = np.random.default_rng(7)
     parts = _random_packing(rng)
     levels = np.array([0.96e-3, 1.0e-3, 1.04e-3])

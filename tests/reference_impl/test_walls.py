@@ -42,7 +42,7 @@ def test_liggghts_primitive_uses_the_grain_centre():
     wc = SmoothDrum(R, OMEGA, convention="liggghts_primitive").contacts(x, y, r)
     rc = R - r[0] + 2e-5
     assert wc.v_wall[0, 0] == pytest.approx(OMEGA * rc, rel=1e-14)
-    # slower than the exact wall by r/R (ENGINES.md: 1.25 % at r/R = 1/80)
+    # slower than the exact wall by r/R (docs/engines.md: 1.25 % at r/R = 1/80)
     assert 1 - wc.v_wall[0, 0] / (OMEGA * R) == pytest.approx((r[0] - 2e-5) / R, rel=1e-9)
 
 

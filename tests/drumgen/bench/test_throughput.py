@@ -44,7 +44,7 @@ def test_table_rows_and_ratios(result) -> None:  # type: ignore[no-untyped-def]
 
 def test_gear6_is_charged_its_smaller_step(result) -> None:  # type: ignore[no-untyped-def]
     """Cost per simulated second uses each method's own dt_crit: Gear-6's is smaller than
-    Verlet's (its tangential limit, PHYSICS.md), so a simulated second costs more steps."""
+    Verlet's (its tangential limit, docs/physics.md), so a simulated second costs more steps."""
     out, _ = result
     df = pd.read_csv(out / "throughput.csv").set_index("method")
     assert df.loc["reference-gear6", "dt_crit_s"] < df.loc["reference-verlet", "dt_crit_s"]

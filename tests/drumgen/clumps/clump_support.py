@@ -1,6 +1,6 @@
 """Shared scenes and the linear analysis of one clump (no tests here).
 
-The eigen-analysis is written out here from the model's definition (issue 12), independently
+The eigen-analysis is written out here from the model's definition, independently
 of :func:`drumgen.model.effects._clump_rates`: one grain's 10 degrees of freedom (x, y of its five
 spheres), the mass matrix M, the stiffness K and damping C of its 8 springs (and optionally of
 its 4 corner-middle contacts in compression), the continuous modes s of M ẍ + C ẋ + K x = 0,

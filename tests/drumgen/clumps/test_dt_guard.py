@@ -1,6 +1,6 @@
 """The dt guard's per-grain modes (:func:`drumgen.model.effects._clump_rates`) against a real
 perturbation of one grain in the reference: stable just below the guard's limit, unstable not
-far above it; the springs alone (the guard before issue 12) would have allowed an unstable dt.
+far above it; a guard on the springs alone would have allowed an unstable dt.
 
 Measure of growth: the largest |r − C| over the grain's 8 bonds (internal: rigid motion does
 not count), relative to its value at the start (a random displacement of 1e-6 L, at rest).
@@ -68,7 +68,7 @@ def _bonds_limit(scene) -> float:  # type: ignore[no-untyped-def]
 def test_damped_grain_is_stable_below_the_guard_and_not_far_above() -> None:
     """The preset's grain (springs, dashpots, contacts): at 0.97 dt_crit every seed decays; at
     1.25 dt_crit it blows up (measured: stable to 1.1, unstable from 1.2). The springs' own
-    limit 2/ω_springs (the guard before issue 12, 2.43e-5 s) lies above the blow-up."""
+    limit 2/ω_springs (a guard on the springs alone, 2.43e-5 s) lies above the blow-up."""
     scene = cs.one_grain()
     dt_crit = _bonds_limit(scene)
     pk = cs.rest_packing(scene)

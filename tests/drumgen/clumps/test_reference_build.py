@@ -67,8 +67,8 @@ def test_rigid_grains_have_neither() -> None:
 
 def test_rest_lengths_ignore_a_deformed_start_state() -> None:
     """A settled start state is deformed; the springs' rest lengths come from the rest shape,
-    so the squeezed grain is pushed back (before issue 12 the reference took them from the
-    packing: a squeezed start would have been its own rest shape)."""
+    so the squeezed grain is pushed back (rest lengths taken from the packing would make a
+    squeezed start its own rest shape)."""
     scene = cs.one_grain(gamma_n=0.0, gamma_sp=0.0, youngs=1e-12)
     pk = _squeezed(scene)
     f = _forces(reference.build_system(scene, pk, track_energy=False))

@@ -38,7 +38,7 @@ def test_bad_status_and_tier_are_refused() -> None:
 def test_comparison_json_schema(tmp_path: Path) -> None:
     """Every check has tier, name, engines, metric, value, tolerance, tolerance_source, status,
     passed; NaN becomes null; validate() accepts it and catches a forged ``passed``."""
-    checks = [C.bound_check(1, "forces", ("reference", "lammps"), "m", 0.5, 8.0, "issue 6"),
+    checks = [C.bound_check(1, "forces", ("reference", "lammps"), "m", 0.5, 8.0, "round-off bound"),
               C.failed_check(3, "trajectory", ("reference", "liggghts"), "m", "run failed"),
               C.Check(4, "theta", ("reference", "lammps"), "t", 1.0, 3.0, "w", C.UNDERPOWERED)]
     path = tmp_path / "comparison.json"

@@ -43,7 +43,7 @@ def test_segment_count_is_the_smallest_with_the_sag(radius: float, sag: float) -
 
 
 def test_paper_drum_needs_1300_to_2000_segments() -> None:
-    """The issue's figure: median overlap 2.5e-5 m (ENGINES.md, settled bed), sag 1 % of it."""
+    """The paper's drum: median overlap 2.5e-5 m (settled bed, docs/engines.md), sag 1 % of it."""
     n = liggghts_mesh.segment_count(0.08, liggghts_mesh.SAG_FRACTION * 2.5e-5)
     assert 1200 <= n <= 2000
 
@@ -106,7 +106,7 @@ def test_density_column_gives_the_scene_masses(dimension: int, style: str) -> No
 
 def test_volume_rules_match_liggghts_measurements() -> None:
     r = np.array([1e-3])
-    # measured in LIGGGHTS 3.8.0 (ENGINES.md): granular 2D rho pi r^2, otherwise 4/3 pi r^3
+    # measured in LIGGGHTS 3.8.0 (docs/engines.md): granular 2D rho pi r^2, otherwise 4/3 pi r^3
     assert liggghts_data.liggghts_volume(r, 2, "granular")[0] == pytest.approx(math.pi * 1e-6,
                                                                                rel=EPS)
     for dim, style in ((3, "granular"), (2, "hybrid granular molecular")):

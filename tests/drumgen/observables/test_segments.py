@@ -1,6 +1,6 @@
 """Observing a run in segments (drumgen.observables.segments): a run whose first frames were
-recorded as a segment and whose dump then holds only the later frames (a resumed run in a
-new session, repeating a few steps after its restart) gives the same observables as one pass
+recorded as a segment and whose dump then holds only the later frames (a run resumed
+elsewhere, repeating a few steps after its restart) gives the same observables as one pass
 over all the frames, for every observable that carries its rows."""
 
 from __future__ import annotations
@@ -70,7 +70,7 @@ def runs(tmp_path: Path, synth):  # type: ignore[no-untyped-def]
     split = _run_dir(tmp_path / "split", frames[:SPLIT])
     seg = record_segment(split)
     assert seg is not None
-    # the resumed session: its dump repeats frames SPLIT-REPEAT .. SPLIT-1 with other values
+    # the resumed run: its dump repeats frames SPLIT-REPEAT .. SPLIT-1 with other values
     # (the steps after the restart run again, not bitwise), then the later frames
     redo = _frames(synth, scene, seed=99)[SPLIT - REPEAT:SPLIT]
     dumps.write(split / "dump.lammpstrj", [*redo, *frames[SPLIT:]])
