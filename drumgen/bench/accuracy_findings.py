@@ -33,7 +33,7 @@ FIT_CRIT_FRACTION = 0.5
 FLOORS = {"impact_position": 1e-15, "impact_extrema": 1e-12, "restitution": 1e-12,
           "drum_window": 1e-15, "energy_balance": 1e-12}
 
-#: The issue's check: Verlet's order on impact_position over dt ≤ t_c/40 is 2 ± 0.3.
+#: The study's check: Verlet's order on impact_position over dt ≤ t_c/40 is 2 ± 0.3.
 VERLET_ORDER, VERLET_ORDER_TOL = 2.0, 0.3
 
 #: LAMMPS's Verlet and the reference's run the same arithmetic up to the Hertz prefactor's

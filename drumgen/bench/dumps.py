@@ -86,7 +86,7 @@ def _time_mdanalysis(path: Path) -> tuple[float, int, np.ndarray]:
     return dt, n, last
 
 
-#: The issue's target: ours >= 5x MDAnalysis's LAMMPSDUMP ingest rate, float64 kept.
+#: The target: ours >= 5x MDAnalysis's LAMMPSDUMP ingest rate, float64 kept.
 TARGET_RATIO = 5.0
 #: float32 rounding of MDAnalysis's positions: 2**-24 of the box size, rounded up.
 AGREEMENT = 1e-7

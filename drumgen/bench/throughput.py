@@ -33,7 +33,7 @@ from drumgen.scene.presets import preset_text
 #: bed with ~2 contacts per grain (the reference's bench measured this at 0.16 s for 2400).
 SETTLE_S = 0.16
 
-#: 2400 is the paper's sphere count (the issue's ratio goal is stated there).
+#: 2400 is the paper's sphere count (the ratio targets are stated there).
 SIZES = (2400, 10000, 20000)
 
 #: Particle-steps per measurement: ~10 s at 6e6 particle-steps/s.

@@ -19,8 +19,8 @@ REQUIRED = ("method", "measure", "dt", "dt_over_dt_crit", "dt_over_t_contact", "
 
 
 def test_verlet_is_second_order_on_the_impact(tmp_path):
-    """The issue's check on a tiny study: Verlet's fitted order on impact_position over the
-    points with dt <= t_c/40 is 2 ± 0.3 (the tolerance of the issue)."""
+    """The study's check on a tiny study: Verlet's fitted order on impact_position over the
+    points with dt <= t_c/40 is 2 ± 0.3."""
     cfg = accuracy.StudyConfig(size="tiny", measures=("impact_position",), methods=("verlet",),
                                points=13, phases=4, drum=None, workers=1, cost_steps=5)
     res = accuracy.run_study(tmp_path, cfg, progress=False)

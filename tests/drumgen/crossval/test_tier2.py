@@ -27,7 +27,7 @@ def params(scene):  # type: ignore[no-untyped-def]
 
 def test_parameter_set_gives_restitution_between_0_2_and_0_9(scene, params) -> None:  # type: ignore[no-untyped-def]
     """The dashpot gives e = 0.6 at the middle speed, and 0.2 < e < 0.9 over the two decades
-    of speeds (the issue's requirement), from the independent 1D ODE."""
+    of speeds (tier 2's requirement), from the independent 1D ODE."""
     v = params.speeds
     assert v[-1] / v[0] == pytest.approx(100.0)
     es = [T._e_paper(params.youngs, params.gamma_e, params.m_eff, s) for s in v]
