@@ -3,7 +3,7 @@
 # Run from tests/data/dumps:  sh decks/record.sh
 # Needs the project's LAMMPS (pip, 22 Jul 2025 update 4) and Debian's LIGGGHTS 3.8.0.
 set -eu
-LMP=${LMP:-/work/main/.venv/bin/lmp}
+LMP=${LMP:-../../../.venv/bin/lmp}
 "$LMP" -in decks/lammps_discs.in -log none > /dev/null
 "$LMP" -in decks/lammps_delete_insert.in -log none > /dev/null
 stdbuf -oL liggghts -in decks/liggghts_discs.in -log none > /dev/null
