@@ -1,8 +1,8 @@
 """The ``drumgen`` command. Thin: every verb calls the library.
 
 Exit codes: 0 success; 1 a comparison or check failed; 2 bad input (one line on stderr,
-``error: ...``, no traceback) or a verb that is not built yet; 75 a run or sweep stopped by
-SIGINT, SIGTERM or SIGHUP (resumable: :data:`drumgen.lifecycle.INTERRUPTED_EXIT`).
+``error: ...``, no traceback); 75 a run or sweep stopped by SIGINT, SIGTERM or SIGHUP
+(resumable: :data:`drumgen.lifecycle.INTERRUPTED_EXIT`).
 """
 
 from __future__ import annotations
