@@ -249,10 +249,11 @@ def _tangent_stiffness(law: str, youngs: float, xi: float) -> float:
     return youngs if law == "linear" else 1.5 * youngs * math.sqrt(xi)
 
 
-def pair_rates(scene: Scene) -> list[Rate]:
-    """Rates of each active effect for the worst single pair (smallest grain against itself),
-    times the largest coordination number (Gershgorin bound on the assembled matrices)."""
-    eff = active_effects(scene)
+def pair_rates(scene: Scene, *, effects: Effects | None = None) -> list[Rate]:
+    """Rates of each active effect (``effects``, default the scene's) for the worst single pair
+    (smallest grain against itself), times the largest coordination number (Gershgorin bound on
+    the assembled matrices)."""
+    eff = active_effects(scene) if effects is None else effects
     r_min, r_max = _radius_range(scene)
     m_min = derived.mass(scene, r_min)
     z = max_coordination(r_max, r_min)
@@ -409,7 +410,8 @@ def _verlet_limit(m_dof: np.ndarray, k_mat: np.ndarray, c_mat: np.ndarray,
 # --------------------------------------------------------------------------------------
 
 
-def packing_rates(scene: Scene, packing: Packing, *, contact_gap: float = 0.0) -> list[Rate]:
+def packing_rates(scene: Scene, packing: Packing, *, contact_gap: float = 0.0,
+                  effects: Effects | None = None) -> list[Rate]:
     """Rates from the assembled, mass-normalised matrices of an actual packing.
 
     Contacts are pairs with overlap > −``contact_gap`` (grains of one clump excluded: their
@@ -421,7 +423,7 @@ def packing_rates(scene: Scene, packing: Packing, *, contact_gap: float = 0.0) -
     power iteration (:func:`_power_iteration`)."""
     from scipy.sparse import coo_matrix
 
-    eff = active_effects(scene)
+    eff = active_effects(scene) if effects is None else effects
     g = packing.grain_mask
     x, y, r, m = packing.x, packing.y, packing.radius, packing.mass
     n = packing.n
@@ -451,7 +453,7 @@ def packing_rates(scene: Scene, packing: Packing, *, contact_gap: float = 0.0) -
     if pairs.size == 0 and wall_rows.size == 0:
         # a packing whose grains do not touch yet (a fresh lattice): rate it as the dense bed
         # it will settle into
-        return packing_rates(scene, reference_bed(scene))
+        return packing_rates(scene, reference_bed(scene), effects=eff)
     law = c.law
 
     def stiffness(youngs: float, xi: np.ndarray, me: np.ndarray) -> np.ndarray:
@@ -654,13 +656,17 @@ class TimeStepReport:
 
 
 def critical_time_step(scene: Scene, packing: Packing | None = None,
-                       integrator: str | None = None) -> TimeStepReport:
+                       integrator: str | None = None, *,
+                       effects: Effects | None = None) -> TimeStepReport:
     """dt_crit of the scene for ``integrator`` (default: the scene's own), from the packing's
-    assembled matrices if given, else from pair rates × coordination."""
+    assembled matrices if given, else from pair rates × coordination; ``effects``: the scene's
+    active effects (computed if not given)."""
     method = integrator or integrator_key(scene)
-    rates = packing_rates(scene, packing) if packing is not None else pair_rates(scene)
+    eff = active_effects(scene) if effects is None else effects
+    rates = (packing_rates(scene, packing, effects=eff) if packing is not None
+             else pair_rates(scene, effects=eff))
     limits = []
-    rotation = active_effects(scene).has("rotation")
+    rotation = eff.has("rotation")
     for rate in rates:
         kind = rate.kind
         if rotation and rate.effect in ("tangential_force", "wall_tangential_force"):
@@ -676,7 +682,15 @@ def check_time_step(scene: Scene, packing: Packing | None = None, *,
                     allow_unstable: bool = False) -> tuple[TimeStepReport, str | None]:
     """Apply the dt guard: raise :class:`DtGuardError` when run.dt > dt_crit (unless
     ``allow_unstable``); return the report and a warning text when dt > WARN_FRACTION·dt_crit."""
-    report = critical_time_step(scene, packing)
+    return time_step_verdict(scene, critical_time_step(scene, packing),
+                             allow_unstable=allow_unstable)
+
+
+def time_step_verdict(scene: Scene, report: TimeStepReport, *, allow_unstable: bool = False
+                      ) -> tuple[TimeStepReport, str | None]:
+    """The guard's verdict on ``run.dt`` given its ``report``: raise :class:`DtGuardError`
+    when run.dt > dt_crit (unless ``allow_unstable``); the report and a warning text when
+    dt > WARN_FRACTION·dt_crit."""
     dt = scene.run.dt
     b = report.binding
     if dt > b.dt_crit and not allow_unstable:

@@ -26,3 +26,11 @@ def dump_columns(scene: Scene, extra: tuple[str, ...] = ()) -> list[str]:
     if unknown:
         raise ValueError(f"unknown dump columns {sorted(unknown)}")
     return [c for c in CANONICAL_ORDER if c in wanted]
+
+
+def thermo_every(scene: Scene, steps: int, most: int) -> int:
+    """Steps between thermo rows: ``outputs.thermo_every``, or about 100 rows over ``steps``
+    steps (between 1 and ``most``)."""
+    if scene.outputs.thermo_every is not None:
+        return scene.outputs.thermo_every
+    return max(1, min(most, steps // 100))
