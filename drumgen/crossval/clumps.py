@@ -58,6 +58,7 @@ from drumgen.engines.reference import build_integrator, build_system
 from drumgen.model.clumps import bond_table, clump_model
 from drumgen.model.effects import active_effects
 from drumgen.model.packing import Packing
+from drumgen.model.resolve import omega_from_period
 from drumgen.scene import Scene, derived
 from reference_impl import laws as L
 from reference_impl.bonds import Bonds
@@ -481,8 +482,7 @@ def liggghts_bonds_system(scene: Scene, packing: Packing) -> Any:
     prescribed = None
     if wall.any():
         idx = np.flatnonzero(wall)
-        omega_w = math.copysign(2.0 * math.pi / (2.0 * math.pi / abs(om)), om) if om else 0.0
-        prescribed = RigidRotation(index=idx, x0=x[idx], omega=omega_w)
+        prescribed = RigidRotation(index=idx, x0=x[idx], omega=omega_from_period(om))
     table = bond_table(scene, packing)
     pos = {int(a): k for k, a in enumerate(packing.id)}
     bi = np.array([pos[int(a)] for a in table.rows[:, 0]])

@@ -35,6 +35,7 @@ from drumgen.engines.lammps.contact import coefficients, lammps_params, referenc
 from drumgen.engines.lammps.data import bond_table
 from drumgen.model.effects import active_effects
 from drumgen.model.packing import Packing, rest_shape
+from drumgen.model.resolve import omega_from_period
 from drumgen.scene import Scene, derived
 from reference_impl import laws as L
 from reference_impl.bonds import Bonds
@@ -239,9 +240,8 @@ def lammps_reference_forces(scene: Scene, packing: Packing) -> ReferenceForces:
     if wall.any():
         idx = np.flatnonzero(wall)
         # LAMMPS's fix move rotate turns at 2π/period with the deck's period 2π/|Ω|
-        period = 2.0 * math.pi / abs(scene.drum.omega) if scene.drum.omega != 0.0 else math.inf
-        omega_w = math.copysign(2.0 * math.pi / period, scene.drum.omega)
-        prescribed = RigidRotation(index=idx, x0=x[idx], omega=omega_w)
+        prescribed = RigidRotation(index=idx, x0=x[idx],
+                                   omega=omega_from_period(scene.drum.omega))
     bonds = None
     table = None
     if scene.grains.model == "clumps":

@@ -12,7 +12,6 @@ The reference's wall is the primitive cylinder's convention (``SmoothDrum(conven
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -31,6 +30,7 @@ from drumgen.engines.liggghts import force_evaluation
 from drumgen.engines.liggghts.contact import n_types, normal_model, pair_coefficients, wall_type
 from drumgen.model.clumps import bond_table, clump_model
 from drumgen.model.effects import active_effects
+from drumgen.model.resolve import omega_from_period
 from drumgen.scene import derived
 from reference_impl import laws as L
 from reference_impl.bonds import Bonds
@@ -104,8 +104,7 @@ def reference_particles(scene: Scene, packing: Packing, *, rotation: bool) -> tu
     if wall.any():
         idx = np.flatnonzero(wall)
         om = scene.drum.omega if "drum_rotation" in eff else 0.0
-        omega_w = math.copysign(2.0 * math.pi / (2.0 * math.pi / abs(om)), om) if om else 0.0
-        prescribed = RigidRotation(index=idx, x0=x[idx], omega=omega_w)
+        prescribed = RigidRotation(index=idx, x0=x[idx], omega=omega_from_period(om))
     return parts, prescribed
 
 

@@ -49,6 +49,7 @@ from drumgen.model.packing import (
     unsettled_start,
     wall_type,
 )
+from drumgen.model.resolve import omega_from_period
 from drumgen.scene import Scene, derived
 from reference_impl import laws
 from reference_impl.bonds import Bonds
@@ -188,11 +189,8 @@ def build_system(scene: Scene, packing: Packing, *, track_energy: bool = True,
     prescribed = []
     if wall_mask.any():
         idx = np.flatnonzero(wall_mask)
-        omega = scene.drum.omega
-        if omega != 0.0:
-            omega = math.copysign(2.0 * math.pi / (2.0 * math.pi / abs(omega)), omega)
         prescribed.append(RigidRotation(idx, np.column_stack([packing.x[idx], packing.y[idx]]),
-                                        omega=omega))
+                                        omega=omega_from_period(scene.drum.omega)))
     if fixed_grains.any():
         # explicit fixed grains are held in place: a rigid "rotation" at zero rate
         idx = np.flatnonzero(fixed_grains)

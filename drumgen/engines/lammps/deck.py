@@ -26,6 +26,7 @@ from drumgen.engines.lammps.data import EXTRAS_SECTION, BondTable, bond_table, w
 from drumgen.model.clumps import rigid_damping_factors
 from drumgen.model.effects import _contact_pairs, active_effects
 from drumgen.model.packing import Packing, n_grain_types, wall_type
+from drumgen.model.resolve import drum_rotation
 from drumgen.scene import ALWAYS_COLUMNS, EXTRA_COLUMNS, OBSERVABLE_COLUMNS, Scene, derived
 from drumgen.templating import render as render_template
 
@@ -221,6 +222,7 @@ def context(scene: Scene, packing: Packing, *, phase: str = "run", resume: bool 
         n_steps = scene.run.n_steps
     rotating = "drum_rotation" in eff and not settle
     omega = scene.drum.omega
+    turn = drum_rotation(omega)
     r_bar = scene.grains.mean_radius()
     skin = scene.run.skin if scene.run.skin is not None else 0.2 * r_bar
     grain = packing.grain_mask
@@ -275,7 +277,7 @@ def context(scene: Scene, packing: Packing, *, phase: str = "run", resume: bool 
         "omega": omega,
         "drum_radius": scene.drum.radius,
         "rotate_axis": 1 if omega > 0 else -1,
-        "rotate_period": 2.0 * math.pi / abs(omega) if omega != 0 else 0.0,
+        "rotate_period": turn.period if turn is not None else 0.0,
         "gravity": scene.gravity if "gravity" in eff else 0.0,
         "dt": dt,
         "rotation": "rotation" in eff,

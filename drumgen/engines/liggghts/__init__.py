@@ -46,6 +46,7 @@ from drumgen.model import clumps as liggghts_clumps
 from drumgen.model import effects as physics
 from drumgen.model.effects import check_time_step
 from drumgen.model.packing import Packing, unsettled_start
+from drumgen.model.resolve import drum_rotation
 from drumgen.scene import Scene
 from drumgen.templating import render as render_template
 
@@ -193,9 +194,10 @@ def deck_context(scene: Scene, packing: Packing, *, steps: int | None = None,
     elif scene.drum.wall == "rough":
         wall["kind"] = "rough"
         wall["count"] = int((~packing.grain_mask).sum())
-        if scene.drum.omega != 0.0:
-            wall["axis"] = 1 if scene.drum.omega > 0 else -1
-            wall["period"] = 2.0 * math.pi / abs(scene.drum.omega)
+        turn = drum_rotation(scene.drum.omega)
+        if turn is not None:
+            wall["axis"] = 1 if turn.omega > 0 else -1
+            wall["period"] = turn.period
     if not eff.has("drum_rotation"):
         wall["omega"] = 0.0
     box = _box(scene, packing, mesh)

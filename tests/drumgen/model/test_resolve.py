@@ -38,7 +38,8 @@ def test_model_of_the_small_preset(small_dict: dict) -> None:
     else:
         assert model.types.wall_type == model.types.grain_types + 1
     if model.has("drum_rotation"):
-        assert model.rotation is not None and model.rotation.omega == scene.drum.omega
+        assert model.rotation is not None
+        assert model.rotation.omega == scene.drum.omega
     with pytest.raises(dataclasses.FrozenInstanceError):
         model.skin = 1.0  # type: ignore[misc]
 
