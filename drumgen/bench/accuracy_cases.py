@@ -35,6 +35,7 @@ from drumgen import dumps
 from drumgen.engines import lammps
 from drumgen.model.effects import stability_interval
 from drumgen.model.packing import make_packing
+from drumgen.model.resolve import SKIN_FRACTION
 from drumgen.scene import derived, scene_from_dict
 from reference_impl.integrators import hermite_coefficients, make_integrator
 from reference_impl.laws import PaperParams
@@ -213,7 +214,7 @@ def run_reference(task: ImpactTask) -> dict[str, Any]:
                       inertia_factor=0.4)
     law = PaperParams(Y=case.youngs, gamma_n=case.gamma_n, gamma_s=0.0, mu=0.0,
                       floor=case.floor)
-    system = System(parts, contact=law, skin=0.2 * case.radius)
+    system = System(parts, contact=law, skin=SKIN_FRACTION * case.radius)
     method = "verlet" if task.method == "verlet" else f"gear-{task.method[-1]}"
     sim = Simulation(system, make_integrator(method, dt))
     left, right = np.arange(0, n, 2), np.arange(1, n, 2)

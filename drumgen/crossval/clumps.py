@@ -59,6 +59,7 @@ from drumgen.model.clumps import bond_table, clump_model
 from drumgen.model.effects import active_effects
 from drumgen.model.packing import Packing
 from drumgen.model.resolve import omega_from_period
+from drumgen.model.resolve import skin as neighbour_skin
 from drumgen.scene import Scene, derived
 from reference_impl import laws as L
 from reference_impl.bonds import Bonds
@@ -288,7 +289,7 @@ def liggghts_rigid_reference_forces(scene: Scene, packing: Packing) -> Reference
     mass = np.where(~packing.grain_mask, np.inf, packing.mass)
     gravity = (0.0, -scene.gravity) if "gravity" in eff else None
     system = System(parts, contact=pair_table, gravity=gravity, prescribed=prescribed,
-                    skin=0.2 * scene.grains.mean_radius(), rotation=False,
+                    skin=neighbour_skin(scene), rotation=False,
                     exclude_same_mol=True, order=("pair", "bonds", "wall", "gravity"))
     rigid = RigidClumpSystem(system, meff="bodies")
     st = rigid.initial_state()
@@ -492,7 +493,7 @@ def liggghts_bonds_system(scene: Scene, packing: Packing) -> Any:
     gravity = (0.0, -scene.gravity) if "gravity" in eff else None
     return System(parts, contact=pair_table, wall=drum, wall_contact=wall_table,
                   gravity=gravity, bonds=bonds, prescribed=prescribed,
-                  skin=0.2 * scene.grains.mean_radius(), rotation=rotation,
+                  skin=neighbour_skin(scene), rotation=rotation,
                   order=("pair", "bonds", "wall", "gravity"), track_energy=False)
 
 

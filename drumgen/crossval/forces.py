@@ -36,6 +36,7 @@ from drumgen.engines.lammps.data import bond_table
 from drumgen.model.effects import active_effects
 from drumgen.model.packing import Packing, rest_shape
 from drumgen.model.resolve import omega_from_period
+from drumgen.model.resolve import skin as neighbour_skin
 from drumgen.scene import Scene, derived
 from reference_impl import laws as L
 from reference_impl.bonds import Bonds
@@ -207,7 +208,7 @@ def setup_evaluation(scene: Scene, parts: Any, pair_table: dict, wall_table: dic
     without rotation)."""
     system = System(parts, contact=pair_table, wall=drum, wall_contact=wall_table,
                     gravity=gravity, bonds=bonds, prescribed=prescribed,
-                    skin=0.2 * scene.grains.mean_radius(), rotation=rotation,
+                    skin=neighbour_skin(scene), rotation=rotation,
                     order=("pair", "bonds", "wall", "gravity"))
     st = system.initial_state()
     system.compute_forces(st, scene.run.dt, setup=True)

@@ -28,6 +28,7 @@ from drumgen.core.errors import DrumgenError
 from drumgen.engines.reference import _law_params
 from drumgen.model import effects as physics
 from drumgen.model.packing import Packing
+from drumgen.model.resolve import skin as neighbour_skin
 from drumgen.scene import Scene, derived
 from reference_impl.system import FREE, Particles, System
 from reference_impl.walls import SmoothDrum
@@ -66,7 +67,7 @@ def ode_system(scene: Scene, packing: Packing) -> Any:
         wall = SmoothDrum(scene.drum.radius, omega=omega, convention=conv)
     gravity = (0.0, -scene.gravity) if eff.has("gravity") else None
     return System(parts, contact=grain, wall=wall, wall_contact=wall_params if wall else None,
-                  gravity=gravity, skin=0.2 * scene.grains.mean_radius(), rotation=rot)
+                  gravity=gravity, skin=neighbour_skin(scene), rotation=rot)
 
 
 @dataclass(frozen=True)

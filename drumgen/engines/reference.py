@@ -50,6 +50,7 @@ from drumgen.model.packing import (
     wall_type,
 )
 from drumgen.model.resolve import omega_from_period
+from drumgen.model.resolve import skin as neighbour_skin
 from drumgen.scene import Scene, derived
 from reference_impl import laws
 from reference_impl.bonds import Bonds
@@ -200,9 +201,9 @@ def build_system(scene: Scene, packing: Packing, *, track_energy: bool = True,
     if eff.has("bonds") and not rigid:
         bonds = _bonds(scene, packing, eff)
     gravity = (0.0, -scene.gravity) if eff.has("gravity") else None
-    skin = scene.run.skin if scene.run.skin is not None else 0.2 * scene.grains.mean_radius()
     system = System(parts, contact=grain, wall=wall, wall_contact=wall_params if wall else None,
-                    gravity=gravity, bonds=bonds, prescribed=prescribed or None, skin=skin,
+                    gravity=gravity, bonds=bonds, prescribed=prescribed or None,
+                    skin=neighbour_skin(scene),
                     rotation=rot, exclude_same_mol=rigid, track_energy=track_energy)
     if rigid:
         if scene.run.integrator != "verlet":

@@ -27,6 +27,7 @@ from drumgen.model.clumps import rigid_damping_factors
 from drumgen.model.effects import _contact_pairs, active_effects
 from drumgen.model.packing import Packing, n_grain_types, wall_type
 from drumgen.model.resolve import drum_rotation
+from drumgen.model.resolve import skin as neighbour_skin
 from drumgen.scene import ALWAYS_COLUMNS, EXTRA_COLUMNS, OBSERVABLE_COLUMNS, Scene, derived
 from drumgen.templating import render as render_template
 
@@ -223,8 +224,7 @@ def context(scene: Scene, packing: Packing, *, phase: str = "run", resume: bool 
     rotating = "drum_rotation" in eff and not settle
     omega = scene.drum.omega
     turn = drum_rotation(omega)
-    r_bar = scene.grains.mean_radius()
-    skin = scene.run.skin if scene.run.skin is not None else 0.2 * r_bar
+    skin = neighbour_skin(scene)
     grain = packing.grain_mask
     fixed_ids = [int(i) for i in packing.id[grain & packing.fixed]]
     comm_cutoff = None

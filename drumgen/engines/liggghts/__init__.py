@@ -47,6 +47,7 @@ from drumgen.model import effects as physics
 from drumgen.model.effects import check_time_step
 from drumgen.model.packing import Packing, unsettled_start
 from drumgen.model.resolve import drum_rotation
+from drumgen.model.resolve import skin as neighbour_skin
 from drumgen.scene import Scene
 from drumgen.templating import render as render_template
 
@@ -132,14 +133,10 @@ def atom_style(scene: Scene) -> str:
     return "granular" if scene.grains.model == "spheres" else "hybrid granular molecular"
 
 
-def _skin(scene: Scene) -> float:
-    return scene.run.skin if scene.run.skin is not None else 0.2 * scene.grains.mean_radius()
-
-
 def _box(scene: Scene, packing: Packing, mesh: liggghts_mesh.MeshSpec | None) -> np.ndarray:
     box = np.array(packing.box, dtype=float)
     r_max = float(packing.radius.max())
-    half_z = max(abs(box[2, 0]), abs(box[2, 1]), 2.0 * r_max + _skin(scene))
+    half_z = max(abs(box[2, 0]), abs(box[2, 1]), 2.0 * r_max + neighbour_skin(scene))
     if mesh is not None:
         # the polygon's vertices lie R + s/2 from the axis: keep them inside the box
         half = max(abs(box[0, 0]), abs(box[0, 1]), mesh.vertex_radius * (1.0 + 1e-6))
@@ -225,7 +222,7 @@ def deck_context(scene: Scene, packing: Packing, *, steps: int | None = None,
                     "xi_ref": coeffs["xi_ref"], "properties": props},
         "bonds": None if bonds is None else {"include": BONDS_FILE},
         "rigid": variant == "rigid",
-        "skin": _skin(scene),
+        "skin": neighbour_skin(scene),
         "wall": wall,
         "gravity": scene.gravity if eff.has("gravity") else None,
         "rotation": eff.has("rotation") and variant != "rigid",
