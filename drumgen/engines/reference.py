@@ -49,7 +49,7 @@ from drumgen.model.packing import (
     unsettled_start,
     wall_type,
 )
-from drumgen.model.resolve import omega_from_period
+from drumgen.model.resolve import omega_from_period, settling_stage
 from drumgen.model.resolve import skin as neighbour_skin
 from drumgen.scene import Scene, derived
 from reference_impl import laws
@@ -466,16 +466,15 @@ def settle(scene: Scene, packing: Packing, out_path: Path, *, progress: bool = T
     """Settle ``packing`` under gravity with the drum at rest (the reference as settler; the
     default settler is LAMMPS). Stops at ``settle.duration`` or when the mean kinetic energy per
     grain falls below ``settle.ke_per_grain``; writes the settled state as a packing dump."""
-    assert scene.settle is not None
-    still = scene.model_copy(update={"drum": scene.drum.model_copy(update={"omega": 0.0})})
-    dt = scene.settle.dt or scene.run.dt
+    stage = settling_stage(scene)
+    assert stage is not None
+    still, dt, n_max = stage.scene, stage.dt, stage.steps
     system = build_system(still, packing, track_energy=False)
     sim = Simulation(system, build_integrator(still, dt))
-    n_max = max(1, round(scene.settle.duration / dt))
     every = max(1, min(1000, n_max))
     grains = packing.grain_mask
     n_grains = max(1, int(grains.sum()))
-    threshold = scene.settle.ke_per_grain
+    threshold = stage.ke_per_grain
     bar = Progress(n_max, f"settle {scene.name} (reference)", enabled=progress)
     old = signal.getsignal(signal.SIGINT)
     try:

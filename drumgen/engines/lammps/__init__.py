@@ -49,6 +49,7 @@ from drumgen.engines.lammps.log import LammpsOutput, OutputParser
 from drumgen.engines.watch import EngineMonitor, Watch
 from drumgen.model.effects import check_time_step
 from drumgen.model.packing import Packing, unsettled_start
+from drumgen.model.resolve import settling_stage
 from drumgen.scene import Scene
 from drumgen.templating import render as render_template
 
@@ -403,7 +404,9 @@ def settle(scene: Scene, packing: Packing, out_path: Path, *, ranks: int = 1,
     if scene.settle is None:
         packing.write(out_path)
         return out_path
-    dt = scene.settle.dt or scene.run.dt
+    stage = settling_stage(scene)
+    assert stage is not None
+    dt = stage.dt
     settle_scene = scene.model_copy(update={"run": scene.run.model_copy(update={"dt": dt})})
     _guard(settle_scene, packing, False)
     out_path.parent.mkdir(parents=True, exist_ok=True)

@@ -26,7 +26,7 @@ from drumgen.engines.lammps.data import EXTRAS_SECTION, BondTable, bond_table, w
 from drumgen.model.clumps import rigid_damping_factors
 from drumgen.model.effects import _contact_pairs, active_effects
 from drumgen.model.packing import Packing, n_grain_types, wall_type
-from drumgen.model.resolve import drum_rotation
+from drumgen.model.resolve import drum_rotation, settling_stage
 from drumgen.model.resolve import skin as neighbour_skin
 from drumgen.scene import ALWAYS_COLUMNS, EXTRA_COLUMNS, OBSERVABLE_COLUMNS, Scene, derived
 from drumgen.templating import render as render_template
@@ -215,9 +215,9 @@ def context(scene: Scene, packing: Packing, *, phase: str = "run", resume: bool 
     wt = wall_type(scene)
     settle = phase == "settle"
     if settle:
-        assert scene.settle is not None
-        dt = scene.settle.dt or scene.run.dt
-        n_steps = max(1, round(scene.settle.duration / dt))
+        stage = settling_stage(scene)
+        assert stage is not None
+        dt, n_steps = stage.dt, stage.steps
     else:
         dt = scene.run.dt
         n_steps = scene.run.n_steps
