@@ -18,17 +18,17 @@ from typing import Any
 import numpy as np
 
 from drumgen.core.atomic import write_json, write_text
-from drumgen.core.errors import DrumgenError
 from drumgen.engines._deck import Deck
 from drumgen.engines.contact import Fidelity, fidelity_table
 from drumgen.engines.lammps import contact as catalogue
 from drumgen.engines.lammps.data import EXTRAS_SECTION, BondTable, bond_table, write_data
 from drumgen.model.clumps import rigid_damping_factors
 from drumgen.model.effects import _contact_pairs, active_effects
+from drumgen.model.outputs import dump_columns, thermo_every
 from drumgen.model.packing import Packing, n_grain_types, wall_type
 from drumgen.model.resolve import drum_rotation, settling_stage
 from drumgen.model.resolve import skin as neighbour_skin
-from drumgen.scene import ALWAYS_COLUMNS, EXTRA_COLUMNS, OBSERVABLE_COLUMNS, Scene, derived
+from drumgen.scene import Scene, derived
 from drumgen.templating import render as render_template
 
 ENTRY = "in.drum"
@@ -52,34 +52,6 @@ BALANCE_EVERY = 1000
 
 #: Largest thermo interval (steps) when the scene does not set one: progress at least this often.
 MAX_THERMO_EVERY = 5000
-
-
-def _required_columns(names: list[str]) -> set[str]:
-    """Dump columns the scene's observables need (``drumgen.scene.OBSERVABLE_COLUMNS``)."""
-    out: set[str] = set()
-    for n in names:
-        out |= set(OBSERVABLE_COLUMNS[n])
-    return out
-
-
-def dump_columns(scene: Scene) -> list[str]:
-    """``id type [mol] radius mass x y z`` + the observables' columns + ``outputs.columns``, in
-    the order of :data:`drumgen.scene.EXTRA_COLUMNS`."""
-    base = list(ALWAYS_COLUMNS)
-    if scene.grains.model == "clumps":
-        base.insert(2, "mol")
-    want = _required_columns(list(scene.outputs.observables)) | set(scene.outputs.columns)
-    unknown = want - set(EXTRA_COLUMNS) - set(ALWAYS_COLUMNS) - {"mol"}
-    if unknown:
-        raise DrumgenError(f"outputs: dump columns {sorted(unknown)} have no LAMMPS dump keyword "
-                           f"(allowed: {', '.join(EXTRA_COLUMNS)})")
-    return base + [c for c in EXTRA_COLUMNS if c in want]
-
-
-def _thermo_every(scene: Scene, n_steps: int) -> int:
-    if scene.outputs.thermo_every is not None:
-        return scene.outputs.thermo_every
-    return max(1, min(MAX_THERMO_EVERY, n_steps // 100))
 
 
 def _law_summary(scene: Scene, coeffs: dict[str, Any]) -> str:
@@ -287,7 +259,7 @@ def context(scene: Scene, packing: Packing, *, phase: str = "run", resume: bool 
                          else "2/5 m r^2 (sphere)"),
         "balance": scene.engines.lammps.balance,
         "balance_every": BALANCE_EVERY,
-        "thermo_every": _thermo_every(scene, n_steps),
+        "thermo_every": thermo_every(scene, n_steps, MAX_THERMO_EVERY),
         "dump_file": None if settle else DUMP_FILE,
         "dump_every": scene.outputs.dump_every,
         "dump_columns": dump_columns(scene),

@@ -45,6 +45,7 @@ from drumgen.engines.watch import EngineMonitor, Watch, stop_process
 from drumgen.model import clumps as liggghts_clumps
 from drumgen.model import effects as physics
 from drumgen.model.effects import check_time_step
+from drumgen.model.outputs import dump_columns, thermo_every
 from drumgen.model.packing import Packing, unsettled_start
 from drumgen.model.resolve import drum_rotation
 from drumgen.model.resolve import skin as neighbour_skin
@@ -147,22 +148,8 @@ def _box(scene: Scene, packing: Packing, mesh: liggghts_mesh.MeshSpec | None) ->
     return box
 
 
-def thermo_every(scene: Scene, steps: int) -> int:
-    """``outputs.thermo_every``, or about 100 thermo rows per run (between 1 and 10000 steps)."""
-    if scene.outputs.thermo_every is not None:
-        return scene.outputs.thermo_every
-    return max(1, min(10000, steps // 100))
-
-
-def _dump_columns(scene: Scene, extra: tuple[str, ...]) -> list[str]:
-    try:
-        from drumgen.model.outputs import dump_columns
-    except ImportError:  # pragma: no cover - the lead's module; fallback keeps decks working
-        from drumgen.scene import ALWAYS_COLUMNS
-
-        base = list(ALWAYS_COLUMNS) + (["mol"] if scene.grains.model == "clumps" else [])
-        return base + [c for c in (*scene.outputs.columns, *extra) if c not in base]
-    return dump_columns(scene, extra)
+#: Most steps between thermo rows of a deck.
+MAX_THERMO_EVERY = 10000
 
 
 def deck_context(scene: Scene, packing: Packing, *, steps: int | None = None,
@@ -207,7 +194,7 @@ def deck_context(scene: Scene, packing: Packing, *, steps: int | None = None,
     frozen = [int(i) for i in packing.id[packing.fixed & packing.grain_mask]]
     props = [{"name": name, "fix_id": f"coeff_{name}", "rows": coeffs["properties"][name]}
              for name in catalogue.PROPERTIES]
-    columns = _dump_columns(scene, extra_columns)
+    columns = dump_columns(scene, extra_columns)
     ctx = {
         "scene_name": scene.name,
         "sha": scene.sha256(),
@@ -227,7 +214,7 @@ def deck_context(scene: Scene, packing: Packing, *, steps: int | None = None,
         "gravity": scene.gravity if eff.has("gravity") else None,
         "rotation": eff.has("rotation") and variant != "rigid",
         "dt": scene.run.dt,
-        "thermo_every": thermo_every(scene, max(n_steps, 1)),
+        "thermo_every": thermo_every(scene, max(n_steps, 1), MAX_THERMO_EVERY),
         "dump_every": dump_every or scene.outputs.dump_every,
         "dump_file": DUMP_FILE,
         "columns": columns,
