@@ -1,8 +1,13 @@
-"""Shared fixtures: preset scenes as dicts, a writer of scene files."""
+"""Shared fixtures: preset scenes as dicts, a writer of scene files.
+
+The tests folder goes on ``sys.path`` so that test modules import the shared builders as
+``helpers.<module>`` (``--import-mode=importlib`` adds no folder to ``sys.path`` itself).
+"""
 
 from __future__ import annotations
 
 import copy
+import sys
 import tomllib
 from pathlib import Path
 
@@ -10,6 +15,10 @@ import pytest
 
 from drumgen.scene import dump_toml
 from drumgen.scene.presets import preset_text
+
+TESTS = Path(__file__).resolve().parent
+if str(TESTS) not in sys.path:
+    sys.path.insert(0, str(TESTS))
 
 
 @pytest.fixture

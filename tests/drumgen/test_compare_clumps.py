@@ -63,7 +63,7 @@ steps = 1000
 integrator = "verlet"
 
 [settle]
-# 0.4 s: after 0.2 s such a bed still crashes (tests/drumgen/clumps/clump_support.FALL_STEPS)
+# 0.4 s: after 0.2 s such a bed still crashes (tests/helpers/clumps.FALL_STEPS)
 duration = 0.4
 ke_per_grain = 1e-12
 """
@@ -262,10 +262,8 @@ def test_only_inapplicable_tiers_exit_2(extra: list[str], message: str, springs:
 def test_applicability_rows() -> None:
     """Tier 4 is listed as not run for every deck engine (with what crossval.clumps says of it
     in principle); the reference has no rows (it is the baseline)."""
-    import sys
 
-    sys.path.insert(0, str(Path(__file__).resolve().parent / "clumps"))
-    import clump_support as cs
+    from helpers import clumps as cs
 
     from drumgen.crossval.compare_clumps import TIER4_NOT_RUN, applicability
 

@@ -15,14 +15,11 @@ at ω dt = 1.3 (stable, but its kinetic energy after the contact differs from be
 from __future__ import annotations
 
 import math
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
-
-sys.path.insert(0, str(Path(__file__).resolve().parent / "clumps"))
-import clump_support as cs
+from helpers import clumps as cs
 
 from drumgen import dumps
 from drumgen.core.errors import DrumgenError

@@ -8,15 +8,12 @@ in LAMMPS with the drum at rest (grains on the ring and on each other, spokes co
 
 from __future__ import annotations
 
-import sys
 from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pytest
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import clump_support as cs
+from helpers import clumps as cs
 
 from drumgen.crossval import clumps as C
 from drumgen.crossval.forces import BOUND_FACTOR, compare, lammps_forces

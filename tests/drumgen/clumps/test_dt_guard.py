@@ -9,14 +9,10 @@ not count), relative to its value at the start (a random displacement of 1e-6 L,
 from __future__ import annotations
 
 import math
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import clump_support as cs
+from helpers import clumps as cs
 
 from drumgen.core.errors import DrumgenError
 from drumgen.engines import reference

@@ -9,14 +9,11 @@ the ring and on each other, spokes compressed).
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import clump_support as cs
+from helpers import clumps as cs
 
 from drumgen.crossval import clumps as C
 from drumgen.crossval.runs import frames

@@ -13,15 +13,12 @@ The packing: 30 rigid clumps of the preset fallen for 0.2 s in LAMMPS with the d
 
 from __future__ import annotations
 
-import sys
 from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pytest
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import clump_support as cs
+from helpers import clumps as cs
 
 from drumgen.crossval import clumps as C
 from drumgen.crossval.forces import BOUND_FACTOR, compare

@@ -6,14 +6,10 @@ through several sphere pairs counts once, spheres of one clump never), grain cou
 from __future__ import annotations
 
 import math
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import clump_support as cs
+from helpers import clumps as cs
 
 from drumgen import dumps
 from drumgen.model.packing import make_packing

@@ -6,13 +6,9 @@ neither; the rough wall's spheres meet grains with the wall's own contact law.""
 from __future__ import annotations
 
 import copy
-import sys
-from pathlib import Path
 
 import numpy as np
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import clump_support as cs
+from helpers import clumps as cs
 
 from drumgen.engines import reference
 

@@ -11,14 +11,11 @@ itself (a rigid body's spheres are recomputed from its centre and orientation ev
 from __future__ import annotations
 
 import math
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import clump_support as cs
+from helpers import clumps as cs
 
 from drumgen import dumps
 from drumgen.model.packing import Packing

@@ -28,14 +28,11 @@ setup (round-off only). Hence three checks:
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import clump_support as cs
+from helpers import clumps as cs
 
 from drumgen import dumps
 from drumgen.cli import main

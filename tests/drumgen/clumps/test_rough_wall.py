@@ -10,14 +10,11 @@ bouncing and rocking in the drum's bottom for many periods, and its angle is noi
 from __future__ import annotations
 
 import math
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import clump_support as cs
+from helpers import clumps as cs
 
 from drumgen import dumps
 from drumgen.model.packing import Packing

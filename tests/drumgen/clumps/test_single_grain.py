@@ -5,7 +5,7 @@ compression half feels the four corner-middle contacts (Y and γ_N m_eff added a
 Measurement: the grain starts at its rest shape with random sphere velocities without
 rigid-body motion (displacements of about 1e-7 L follow); the state (x − x_rest, dt v,
 dt² f/M) is projected on the left eigenvectors of one velocity-Verlet step's map
-(:func:`clump_support.discrete_modes`); each projection is a pure exponential μ^n of its
+(:func:`helpers.clumps.discrete_modes`); each projection is a pure exponential μ^n of its
 mode, and the fit of log|z| and of its phase gives s = σ + iω (damping rate, angular
 frequency). The continuous eigen-analysis of M ẍ + C ẋ + K x = 0 differs from the step's own
 eigenvalues by the integrator's error at this dt (first order: the dashpots see the half-step
@@ -15,14 +15,11 @@ velocity), which the tests print and bound.
 from __future__ import annotations
 
 import math
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import clump_support as cs
+from helpers import clumps as cs
 
 from drumgen.engines import reference
 

@@ -5,18 +5,15 @@ must fail."""
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers.lammps_scenes import ROUGH, scene_of
 
 from drumgen.crossval import forces as F
 from drumgen.engines import lammps
 from drumgen.model.packing import Packing, make_packing
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "engines"))
-from test_lammps_support import ROUGH, scene_of
 
 pytestmark = pytest.mark.lammps
 

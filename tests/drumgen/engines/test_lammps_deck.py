@@ -6,11 +6,11 @@ from __future__ import annotations
 import json
 import math
 import re
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers.lammps_scenes import NO_FRICTION, ROUGH, preset_dict, scene_of
 
 from drumgen.core.errors import DrumgenError, SceneError
 from drumgen.engines import lammps
@@ -21,9 +21,6 @@ from drumgen.engines.lammps.log import OutputParser
 from drumgen.model.packing import make_packing
 from drumgen.scene import scene_from_dict
 from drumgen.templating import DeckValueError, num, word
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from test_lammps_support import NO_FRICTION, ROUGH, preset_dict, scene_of
 
 
 def _render(scene, tmp_path: Path, name: str = "deck") -> Deck:  # type: ignore[no-untyped-def]

@@ -15,16 +15,13 @@ from __future__ import annotations
 
 import difflib
 import os
-import sys
 from pathlib import Path
 
 import pytest
+from helpers.lammps_scenes import GOLDEN, GOLDEN_CASES, golden_scene, packing_of, scene_of
 
 from drumgen.engines import lammps
 from drumgen.engines.lammps.deck import render_deck
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from test_lammps_support import GOLDEN, GOLDEN_CASES, golden_scene, packing_of, scene_of
 
 REGEN = os.environ.get("DRUMGEN_REGEN_GOLDEN") == "1"
 COMPARED = ("in.drum", "contact.in", "bonds.in", "in.settle", "job.slurm")

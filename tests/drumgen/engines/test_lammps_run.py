@@ -6,19 +6,16 @@ from __future__ import annotations
 
 import json
 import math
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers.lammps_scenes import scene_of
 
 from drumgen import dumps
 from drumgen.core.errors import EngineError
 from drumgen.engines import lammps, rundir
 from drumgen.model.packing import Packing, make_packing
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from test_lammps_support import scene_of
 
 pytestmark = pytest.mark.lammps
 

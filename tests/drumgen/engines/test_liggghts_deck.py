@@ -4,23 +4,20 @@ template can override, the job script, the one-line errors of the runner's preco
 from __future__ import annotations
 
 import json
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
-
-from drumgen.core.errors import DrumgenError, EngineError
-from drumgen.engines import liggghts
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from test_liggghts_support import (
+from helpers.liggghts_scenes import (
     explicit_scene,
     packing_of,
     scene_of,
     small_clumps,
     with_clump_model,
 )
+
+from drumgen.core.errors import DrumgenError, EngineError
+from drumgen.engines import liggghts
 
 
 def _deck(scene, tmp_path: Path, name: str = "deck") -> str:  # type: ignore[no-untyped-def]

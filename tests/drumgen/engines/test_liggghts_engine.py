@@ -5,18 +5,11 @@ from __future__ import annotations
 
 import json
 import math
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
-
-from drumgen import dumps
-from drumgen.core.errors import EngineError
-from drumgen.engines import liggghts, rundir
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from test_liggghts_support import (
+from helpers.liggghts_scenes import (
     compressed_packing,
     explicit_scene,
     needs_liggghts,
@@ -25,6 +18,10 @@ from test_liggghts_support import (
     small_clumps,
     with_clump_model,
 )
+
+from drumgen import dumps
+from drumgen.core.errors import EngineError
+from drumgen.engines import liggghts, rundir
 
 pytestmark = needs_liggghts
 

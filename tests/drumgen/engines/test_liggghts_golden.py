@@ -16,11 +16,9 @@ import sys
 from pathlib import Path
 
 import pytest
+from helpers.liggghts_scenes import GOLDEN_CASES, packing_of
 
 from drumgen.engines import liggghts
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from test_liggghts_support import GOLDEN_CASES, packing_of
 
 GOLDEN = Path(__file__).resolve().parents[2] / "data" / "golden" / "liggghts"
 REGEN = os.environ.get("DRUMGEN_REGEN_GOLDEN") == "1"

@@ -4,26 +4,23 @@ parser and the contact catalogue's coefficients and fidelity (no binary needed).
 from __future__ import annotations
 
 import math
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
-
-from drumgen.engines.liggghts import contact as cat
-from drumgen.engines.liggghts import data as liggghts_data
-from drumgen.engines.liggghts import mesh as liggghts_mesh
-from drumgen.engines.liggghts.log import parse_text, parse_version
-from drumgen.model.packing import radius_levels
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from test_liggghts_support import (
+from helpers.liggghts_scenes import (
     compressed_packing,
     packing_of,
     scene_of,
     small_clumps,
     with_clump_model,
 )
+
+from drumgen.engines.liggghts import contact as cat
+from drumgen.engines.liggghts import data as liggghts_data
+from drumgen.engines.liggghts import mesh as liggghts_mesh
+from drumgen.engines.liggghts.log import parse_text, parse_version
+from drumgen.model.packing import radius_levels
 
 EPS = np.finfo(float).eps
 

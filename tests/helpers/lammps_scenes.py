@@ -17,7 +17,7 @@ from drumgen.model.packing import Packing, make_packing
 from drumgen.scene import Scene, scene_from_dict
 from drumgen.scene.presets import preset_text
 
-GOLDEN = Path(__file__).resolve().parents[2] / "data" / "golden" / "lammps"
+GOLDEN = Path(__file__).resolve().parents[1] / "data" / "golden" / "lammps"
 
 
 def preset_dict(name: str, *, settle: bool = False) -> dict[str, Any]:
