@@ -281,7 +281,7 @@ def integrator_energy_error(method: str, omega_dt: float, interval: float) -> fl
       a contact that opens at another phase than it closed can keep;
     - Gear: (ω dt)²/8, the same leading term as an upper estimate (Gear conserves no shadow
       energy; its per-collision gains on a Hertz pair are below it: measured 0.29 % at
-      ω dt = 0.3 against 1.1 %, tests/drumgen/test_watch_budget.py);
+      ω dt = 0.3 against 1.1 %, tests/drumgen/engines/test_watch_budget.py);
     - 0 at or beyond the interval: the error grows without bound there and no allowance is
       made."""
     z = float(omega_dt)

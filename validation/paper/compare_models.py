@@ -16,7 +16,7 @@ clumps) and writes
   ``MODE_DIR/models_intermittency.png`` (CV of v against Fr).
 
 Everything is computed from the committed tables, so it regenerates exactly
-(tests/drumgen/test_sweep_paper.py).
+(tests/drumgen/sweep/test_sweep_paper.py).
 """
 
 from __future__ import annotations

@@ -11,7 +11,7 @@ between two ``run`` commands of one process, and the setup's force evaluation se
 full-step velocities v(n), where a continuing run's force at step n saw the half-step v(n - 1/2)
 (LAMMPS's read_restart docs: granular pair styles do not restart exactly); every velocity-
 dependent force changes once by γ m_eff (dt/2) a(n). The same holds for spheres in contact
-(measured on the 40-grain sphere drum of tests/drumgen/test_compare.py, settled: 1.2e-5 R
+(measured on the 40-grain sphere drum of tests/drumgen/crossval/test_compare.py, settled: 1.2e-5 R
 200 steps after the restart). fix rigid/small also re-derives its bodies from the atoms at
 setup (round-off only). Hence three checks:
 

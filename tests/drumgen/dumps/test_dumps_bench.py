@@ -12,7 +12,7 @@ from drumgen.bench import dumps as bench
 
 pytest.importorskip("MDAnalysis")
 
-DATA = Path(__file__).resolve().parents[1] / "data" / "dumps"
+DATA = Path(__file__).resolve().parents[2] / "data" / "dumps"
 
 
 def test_bench_small_run(tmp_path: Path) -> None:

@@ -21,7 +21,7 @@ from drumgen.dumps import Frame, Trajectory
 
 mda = pytest.importorskip("MDAnalysis")
 
-DATA = Path(__file__).resolve().parents[1] / "data" / "dumps"
+DATA = Path(__file__).resolve().parents[2] / "data" / "dumps"
 POS_TOL = 1e-7  # of the box size: float32 rounding is 2**-24 ≈ 6e-8 of it
 F32 = 2.0**-24  # float32 relative rounding
 

@@ -19,7 +19,7 @@ import pytest
 from drumgen import dumps
 from drumgen.dumps import DumpFormatError, DumpWriter, Frame, Trajectory
 
-DATA = Path(__file__).resolve().parents[1] / "data" / "dumps"
+DATA = Path(__file__).resolve().parents[2] / "data" / "dumps"
 
 #: recorded file -> (frames, atoms per frame); the decks dump every 100 steps (README.md)
 RECORDED = {

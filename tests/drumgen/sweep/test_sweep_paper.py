@@ -18,7 +18,7 @@ import pytest
 
 from drumgen.cli import main
 
-PAPER = Path(__file__).resolve().parents[2] / "validation" / "paper"
+PAPER = Path(__file__).resolve().parents[3] / "validation" / "paper"
 COMMITTED = sorted(p.parent for p in PAPER.glob("*/*/sweep.csv"))
 #: reproduction modes (pilot, full) whose cross-model claims are committed
 CLAIMED = sorted(p.parent for p in PAPER.glob("*/claims.json"))
