@@ -50,6 +50,8 @@ from drumgen.model.packing import (
     unsettled_start,
     wall_type,
 )
+from drumgen.model.resolve import omega_from_period, settling_stage
+from drumgen.model.resolve import skin as neighbour_skin
 from drumgen.scene import Scene, derived
 from reference_impl import laws
 from reference_impl.bonds import Bonds
@@ -189,11 +191,8 @@ def build_system(scene: Scene, packing: Packing, *, track_energy: bool = True,
     prescribed = []
     if wall_mask.any():
         idx = np.flatnonzero(wall_mask)
-        omega = scene.drum.omega
-        if omega != 0.0:
-            omega = math.copysign(2.0 * math.pi / (2.0 * math.pi / abs(omega)), omega)
         prescribed.append(RigidRotation(idx, np.column_stack([packing.x[idx], packing.y[idx]]),
-                                        omega=omega))
+                                        omega=omega_from_period(scene.drum.omega)))
     if fixed_grains.any():
         # explicit fixed grains are held in place: a rigid "rotation" at zero rate
         idx = np.flatnonzero(fixed_grains)
@@ -203,9 +202,9 @@ def build_system(scene: Scene, packing: Packing, *, track_energy: bool = True,
     if eff.has("bonds") and not rigid:
         bonds = _bonds(scene, packing, eff)
     gravity = (0.0, -scene.gravity) if eff.has("gravity") else None
-    skin = scene.run.skin if scene.run.skin is not None else 0.2 * scene.grains.mean_radius()
     system = System(parts, contact=grain, wall=wall, wall_contact=wall_params if wall else None,
-                    gravity=gravity, bonds=bonds, prescribed=prescribed or None, skin=skin,
+                    gravity=gravity, bonds=bonds, prescribed=prescribed or None,
+                    skin=neighbour_skin(scene),
                     rotation=rot, exclude_same_mol=rigid, track_energy=track_energy)
     if rigid:
         if scene.run.integrator != "verlet":
@@ -555,16 +554,15 @@ def settle(scene: Scene, packing: Packing, out_path: Path, *, progress: bool = T
     """Settle ``packing`` under gravity with the drum at rest (the reference as settler; the
     default settler is LAMMPS). Stops at ``settle.duration`` or when the mean kinetic energy per
     grain falls below ``settle.ke_per_grain``; writes the settled state as a packing dump."""
-    assert scene.settle is not None
-    still = scene.model_copy(update={"drum": scene.drum.model_copy(update={"omega": 0.0})})
-    dt = scene.settle.dt or scene.run.dt
+    stage = settling_stage(scene)
+    assert stage is not None
+    still, dt, n_max = stage.scene, stage.dt, stage.steps
     system = build_system(still, packing, track_energy=False)
     sim = Simulation(system, build_integrator(still, dt))
-    n_max = max(1, round(scene.settle.duration / dt))
     every = max(1, min(1000, n_max))
     grains = packing.grain_mask
     n_grains = max(1, int(grains.sum()))
-    threshold = scene.settle.ke_per_grain
+    threshold = stage.ke_per_grain
     bar = Progress(n_max, f"settle {scene.name} (reference)", enabled=progress)
     old = signal.getsignal(signal.SIGINT)
     try:

@@ -45,8 +45,10 @@ from drumgen.engines.watch import EngineMonitor, Watch
 from drumgen.model import clumps as liggghts_clumps
 from drumgen.model import effects as physics
 from drumgen.model.effects import check_time_step
-from drumgen.model.outputs import dump_columns
+from drumgen.model.outputs import dump_columns, thermo_every
 from drumgen.model.packing import Packing, unsettled_start
+from drumgen.model.resolve import drum_rotation
+from drumgen.model.resolve import skin as neighbour_skin
 from drumgen.scene import Scene
 from drumgen.templating import render as render_template
 
@@ -136,14 +138,10 @@ def atom_style(scene: Scene) -> str:
     return "granular" if scene.grains.model == "spheres" else "hybrid granular molecular"
 
 
-def _skin(scene: Scene) -> float:
-    return scene.run.skin if scene.run.skin is not None else 0.2 * scene.grains.mean_radius()
-
-
 def _box(scene: Scene, packing: Packing, mesh: liggghts_mesh.MeshSpec | None) -> np.ndarray:
     box = np.array(packing.box, dtype=float)
     r_max = float(packing.radius.max())
-    half_z = max(abs(box[2, 0]), abs(box[2, 1]), 2.0 * r_max + _skin(scene))
+    half_z = max(abs(box[2, 0]), abs(box[2, 1]), 2.0 * r_max + neighbour_skin(scene))
     if mesh is not None:
         # the polygon's vertices lie R + s/2 from the axis: keep them inside the box
         half = max(abs(box[0, 0]), abs(box[0, 1]), mesh.vertex_radius * (1.0 + 1e-6))
@@ -154,15 +152,8 @@ def _box(scene: Scene, packing: Packing, mesh: liggghts_mesh.MeshSpec | None) ->
     return box
 
 
-def thermo_every(scene: Scene, steps: int) -> int:
-    """``outputs.thermo_every``, or about 100 thermo rows per run (between 1 and 10000 steps)."""
-    if scene.outputs.thermo_every is not None:
-        return scene.outputs.thermo_every
-    return max(1, min(10000, steps // 100))
-
-
-def _dump_columns(scene: Scene, extra: tuple[str, ...]) -> list[str]:
-    return dump_columns(scene, extra)
+#: Most steps between thermo rows of a deck.
+MAX_THERMO_EVERY = 10000
 
 
 def deck_context(scene: Scene, packing: Packing, *, steps: int | None = None,
@@ -191,9 +182,10 @@ def deck_context(scene: Scene, packing: Packing, *, steps: int | None = None,
     elif scene.drum.wall == "rough":
         wall["kind"] = "rough"
         wall["count"] = int((~packing.grain_mask).sum())
-        if scene.drum.omega != 0.0:
-            wall["axis"] = 1 if scene.drum.omega > 0 else -1
-            wall["period"] = 2.0 * math.pi / abs(scene.drum.omega)
+        turn = drum_rotation(scene.drum.omega)
+        if turn is not None:
+            wall["axis"] = 1 if turn.omega > 0 else -1
+            wall["period"] = turn.period
     if not eff.has("drum_rotation"):
         wall["omega"] = 0.0
     box = _box(scene, packing, mesh)
@@ -206,7 +198,7 @@ def deck_context(scene: Scene, packing: Packing, *, steps: int | None = None,
     frozen = [int(i) for i in packing.id[packing.fixed & packing.grain_mask]]
     props = [{"name": name, "fix_id": f"coeff_{name}", "rows": coeffs["properties"][name]}
              for name in catalogue.PROPERTIES]
-    columns = _dump_columns(scene, extra_columns)
+    columns = dump_columns(scene, extra_columns)
     ctx = {
         "scene_name": scene.name,
         "sha": scene.sha256(),
@@ -221,12 +213,12 @@ def deck_context(scene: Scene, packing: Packing, *, steps: int | None = None,
                     "xi_ref": coeffs["xi_ref"], "properties": props},
         "bonds": None if bonds is None else {"include": BONDS_FILE},
         "rigid": variant == "rigid",
-        "skin": _skin(scene),
+        "skin": neighbour_skin(scene),
         "wall": wall,
         "gravity": scene.gravity if eff.has("gravity") else None,
         "rotation": eff.has("rotation") and variant != "rigid",
         "dt": scene.run.dt,
-        "thermo_every": thermo_every(scene, max(n_steps, 1)),
+        "thermo_every": thermo_every(scene, max(n_steps, 1), MAX_THERMO_EVERY),
         "dump_every": dump_every or scene.outputs.dump_every,
         "dump_file": DUMP_FILE,
         "columns": columns,

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.helpers.lifecycle import tiny_scene, write_scene
+from helpers.lifecycle import tiny_scene, write_scene
 
 
 @pytest.fixture(autouse=True)

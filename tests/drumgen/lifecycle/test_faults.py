@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tests.helpers.lifecycle import (
+from helpers.lifecycle import (
     last_step,
     manifest,
     run_cli,

@@ -15,7 +15,7 @@ from drumgen.cli import main
 from drumgen.engines import rundir
 from drumgen.lifecycle.lock import hold
 from drumgen.sweep import plan as sweep_plan
-from tests.helpers.lifecycle import manifest, tiny_scene, write_scene
+from helpers.lifecycle import manifest, tiny_scene, write_scene
 
 
 def _snapshot(folder: Path) -> dict[str, bytes]:
