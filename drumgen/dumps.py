@@ -39,6 +39,7 @@ Malformed input raises :class:`DumpFormatError` with the one-line message
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import gzip
 import io
 import math
@@ -902,7 +903,8 @@ class Trajectory:
 
     @property
     def times(self) -> np.ndarray:
-        """Simulated time of each frame in s (``ITEM: TIME``), NaN where the dump has none."""
+        """Simulated time of each frame in s (``ITEM: TIME``, or step × dt: see :func:`read`),
+        NaN where neither is known."""
         return self._times
 
     @property
@@ -1090,8 +1092,9 @@ def _universe_reader_class() -> type:
             self._pos = next((p for p in _POSITION_NAMES if p[0] in first), _POSITION_NAMES[0])
             self._has_v = all(c in first for c in _VELOCITY_NAMES[:2])
             self._has_f = all(c in first for c in _FORCE_NAMES[:2])
+            # reader=self: MDAnalysis asks the reader for dt (_get_dt) instead of warning
             self.ts = self._Timestep(self.n_atoms, velocities=self._has_v, forces=self._has_f,
-                                     **self._ts_kwargs)
+                                     reader=self, **self._ts_kwargs)
             self._read_frame(0)
 
         @property
@@ -1146,8 +1149,9 @@ def _universe_reader_class() -> type:
             return ts
 
         def _get_dt(self) -> float:
-            """Time between the first two frames: from ITEM: TIME (s) if every frame has it,
-            else in timesteps; 1.0 for a single frame."""
+            """Time between the first two frames in s when every frame has a time (its
+            ITEM: TIME, or step × dt_s from the manifest: :func:`read`), else in timesteps;
+            1.0 for a single frame."""
             traj = self._traj
             if len(traj) < 2:
                 return 1.0
@@ -1177,13 +1181,19 @@ def _universe_reader_class() -> type:
 # --------------------------------------------------------------------------------------------
 
 
-def read(path: str | os.PathLike[str], *, warn: bool = True) -> Trajectory:
+def read(path: str | os.PathLike[str], *, warn: bool = True,
+         dt: float | None = None) -> Trajectory:
     """Scan the dump at ``path`` (plain text or gzip) and return its lazy :class:`Trajectory`.
 
     One pass over the file records each frame's header and byte offsets; no atom block is
     parsed. A truncated last frame (a killed run) is skipped, noted in ``traj.truncated`` and,
     with ``warn``, reported by ``warnings.warn``. Raises :class:`DumpFormatError` for anything
     else that is not the dump layout, FileNotFoundError for a missing file.
+
+    Frame times: a frame's ``ITEM: TIME`` when it has one; else ``step * dt`` with ``dt`` (s)
+    given here or, when None, the ``dt_s`` of the run manifest that lists this dump
+    (:mod:`drumgen.frame_time`: drumgen's dumps carry no ``ITEM: TIME``, so that MDAnalysis
+    reads them); else no time (``frame.time`` None, ``traj.times`` NaN).
     """
     p = Path(path)
     lines = _Lines(p)
@@ -1191,6 +1201,14 @@ def read(path: str | os.PathLike[str], *, warn: bool = True) -> Trajectory:
         entries, truncated, units = _scan(lines)
     finally:
         lines.close()
+    if any(e.time is None for e in entries):
+        if dt is None:
+            from drumgen.frame_time import manifest_dt
+
+            dt = manifest_dt(p)
+        if dt is not None:
+            entries = [e if e.time is not None else dataclasses.replace(e, time=e.step * dt)
+                       for e in entries]
     traj = Trajectory(path=p, entries=entries, units=units, truncated=truncated)
     if warn and truncated is not None:
         warnings.warn(

@@ -24,6 +24,7 @@ from typing import Any
 
 from drumgen.atomic import write_json, write_text
 from drumgen.errors import DrumgenError
+from drumgen.frame_time import FRAME_TIME_RULE
 from drumgen.scene import Scene
 
 REQUIRED_KEYS = (
@@ -73,6 +74,8 @@ def base_manifest(scene: Scene, engine: str, engine_version: str, **extra: Any) 
         "particles": 0,
         "steps": 0,
         "dt_s": scene.run.dt,
+        # a dump frame's time (s): its timestep times dt_s (the dumps carry no ITEM: TIME)
+        "frame_time": FRAME_TIME_RULE,
         "wall_s": 0.0,
         "particle_steps_per_s": 0.0,
         "completed": False,

@@ -397,7 +397,9 @@ def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int =
                            wall_work_J=ledger)
 
     def write_frame(s: Any) -> None:
-        writer.write_frame(s.step, box, frame_arrays(s, start), time=s.step * s.dt)
+        # no ITEM: TIME (MDAnalysis cannot read it): a frame's time is step * dt_s, as the
+        # manifest's frame_time says (drumgen.frame_time)
+        writer.write_frame(s.step, box, frame_arrays(s, start))
         e = s.energy() if system.track_energy else {}
         energy_fh.write(f"{s.step},{s.step * s.dt!r}," + ",".join(
             repr(float(e.get(k, math.nan))) for k in ENERGY_COLUMNS) + "\n")

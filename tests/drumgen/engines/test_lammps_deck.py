@@ -58,7 +58,7 @@ def test_small_deck_has_every_concern(tmp_path: Path) -> None:
                 r"region drum cylinder z 0 0 \S+ INF INF side in rotate v_drum_angle 0 0 0 0 0 1$",
                 r"fix wall_grains grains wall/gran/region granular hertz \S+ 15000 damping "
                 r"mass_velocity tangential linear_nohistory 2 0\.5 region drum$",
-                r"dump_modify drum sort id format float %\.17g time yes$",
+                r"dump_modify drum sort id format float %\.17g$",
                 r"comm_modify vel yes$"):
         assert _has(deck, pat), pat
     assert not _has(deck, r"fix .* wall/gran .*zcylinder")  # never the broken shear wall
