@@ -25,9 +25,9 @@ Returns True iff every check passed; bad input raises :class:`~drumgen.errors.Dr
 
 from __future__ import annotations
 
+import logging
 import os
 import shutil
-import sys
 import time
 from concurrent.futures import Future, ProcessPoolExecutor
 from pathlib import Path
@@ -43,6 +43,8 @@ COMPARISON_JSON = "comparison.json"
 RUNS = "runs"
 MARKER = ".drumgen-compare"
 ALL_TIERS = (1, 2, 3, 4)
+
+_logger = logging.getLogger(__name__)
 
 
 def parse_engines(engines: list[str] | str) -> list[str]:
@@ -105,7 +107,7 @@ def _prepare_out(out: Path) -> Path:
 
 
 def _log(msg: str) -> None:
-    print(msg, file=sys.stderr, flush=True)
+    _logger.info("%s", msg)
 
 
 def _workers() -> int:

@@ -10,12 +10,16 @@ from __future__ import annotations
 
 import hashlib
 import json
+import logging
 import os
+import time
 from pathlib import Path
 
 from drumgen.engines import get_engine
 from drumgen.packing import Packing, make_packing, wall_type
 from drumgen.scene import Scene
+
+_logger = logging.getLogger(__name__)
 
 #: The engine that settles by default (the cheapest; ENGINES.md throughput).
 DEFAULT_SETTLER = "lammps"
@@ -61,12 +65,21 @@ def settle(scene: Scene, *, scene_path: Path | None = None, out: Path | None = N
     key = settle_key(scene, engine)
     target = Path(out) if out else cache_dir() / "settled" / f"{key}.dump"
     if target.exists() and not force:
+        _logger.info("settled state of %s: %s (computed earlier, reused)", scene.name, target)
         return target
     packing = make_packing(scene)
     if scene.settle is None:
         packing.write(target)
         return target
+    dt = scene.settle.dt or scene.run.dt
+    stop = (f"; stops once the kinetic energy per grain is below {scene.settle.ke_per_grain:g} J"
+            if scene.settle.ke_per_grain is not None else "")
+    _logger.info("settling %s with %s: %d grains under gravity, the drum at rest, at most %g s "
+                 "(%d steps of %g s%s)", scene.name, engine, packing.n, scene.settle.duration,
+                 round(scene.settle.duration / dt), dt, stop)
+    t0 = time.perf_counter()
     get_engine(engine).settle(scene, packing, target)
+    _logger.info("settled %s in %.1f s: %s", scene.name, time.perf_counter() - t0, target)
     return target
 
 

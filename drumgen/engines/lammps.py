@@ -16,6 +16,7 @@ settling phase and batch job scripts.
 from __future__ import annotations
 
 import functools
+import logging
 import math
 import os
 import re
@@ -46,6 +47,8 @@ from drumgen.engines.lammps_log import LammpsOutput, OutputParser
 from drumgen.errors import DrumgenError, EngineError
 from drumgen.packing import Packing
 from drumgen.scene import Scene
+
+_logger = logging.getLogger(__name__)
 
 ENGINE = "lammps"
 LOG_FILE = "log.lammps"
@@ -174,7 +177,7 @@ def failure_message(out: LammpsOutput, deck: Deck, rc: int) -> str | None:
 
 
 def _warn(text: str) -> None:
-    print(f"warning: {text}", file=sys.stderr)
+    _logger.warning("warning: %s", text)
 
 
 # --------------------------------------------------------------------------------------
@@ -186,8 +189,8 @@ def render(scene: Scene, out: Path, *, scene_path: Path | None = None,
            templates: Path | None = None, packing: Packing | None = None,
            echo: bool = True) -> Deck:
     """Write the run deck of ``scene`` into folder ``out`` (from the shared start state, or
-    ``packing`` if given) and print its fidelity table (``echo``). ``scene_path`` is unused by the
-    deck (decks carry the scene's hash, not its path)."""
+    ``packing`` if given) and log its fidelity table at INFO (``echo``). ``scene_path`` is
+    unused by the deck (decks carry the scene's hash, not its path)."""
     del scene_path
     if packing is None:
         from drumgen.settle import start_state
@@ -195,7 +198,8 @@ def render(scene: Scene, out: Path, *, scene_path: Path | None = None,
         packing = start_state(scene)
     deck = render_deck(scene, Path(out), packing, templates=templates)
     if echo:
-        print(f"fidelity of the LAMMPS deck ({scene.contact.law} law):\n{deck.fidelity_table}")
+        _logger.info("fidelity of the LAMMPS deck (%s law):\n%s", scene.contact.law,
+                     deck.fidelity_table)
     return deck
 
 
@@ -332,8 +336,8 @@ def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int =
     else:
         deck = render_deck(scene, out, packing, templates=templates)
         if progress:
-            print(f"fidelity of the LAMMPS deck ({scene.contact.law} law):\n"
-                  f"{deck.fidelity_table}", file=sys.stderr)
+            _logger.info("fidelity of the LAMMPS deck (%s law):\n%s", scene.contact.law,
+                         deck.fidelity_table)
         entry, start, log = ENTRY, 0, LOG_FILE
         manifest = rundir.base_manifest(
             scene, ENGINE, version(), deck=ENTRY, ranks=ranks, logs=[LOG_FILE],
@@ -414,7 +418,7 @@ def settle(scene: Scene, packing: Packing, out_path: Path, *, ranks: int = 1,
     work = Path(tempfile.mkdtemp(prefix=".settle-", dir=out_path.parent))
     deck = render_deck(scene, work, packing, phase="settle")
     steps = deck.extra["n_steps"]
-    show = sys.stderr.isatty() if progress is None else progress
+    show = True if progress is None else progress  # a bar on a terminal, else lines
     result, rc, _wall = execute(deck, entry=SETTLE_ENTRY, ranks=ranks, total=steps,
                                 progress=show, desc=f"settle {scene.name}")
     failure = failure_message(result, deck, rc)

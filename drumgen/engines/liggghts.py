@@ -19,10 +19,10 @@ without the completion marker is incomplete. The dt guard applies before anythin
 from __future__ import annotations
 
 import functools
+import logging
 import math
 import shutil
 import subprocess
-import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -39,6 +39,8 @@ from drumgen.engines._deck import Deck
 from drumgen.engines.liggghts_log import LogState, parse_version
 from drumgen.errors import DrumgenError, EngineError
 from drumgen.templating import render as render_template
+
+_logger = logging.getLogger(__name__)
 
 if TYPE_CHECKING:
     from drumgen.packing import Packing
@@ -241,9 +243,9 @@ def render(scene: Scene, out: Path, *, scene_path: Path | None = None,
            steps: int | None = None, extra_columns: tuple[str, ...] = (),
            dump_every: int | None = None, print_fidelity: bool = True) -> Deck:
     """Render the deck for ``scene`` into the folder ``out`` (created if needed): ``in.drum``,
-    the data file, the mesh or bond include if the scene needs one, ``fidelity.json``; prints
-    the fidelity table unless ``print_fidelity`` is false. ``packing`` defaults to the shared
-    start state (:func:`drumgen.settle.start_state`)."""
+    the data file, the mesh or bond include if the scene needs one, ``fidelity.json``; logs
+    the fidelity table at INFO unless ``print_fidelity`` is false. ``packing`` defaults to the
+    shared start state (:func:`drumgen.settle.start_state`)."""
     if packing is None:
         from drumgen.settle import start_state
 
@@ -277,8 +279,7 @@ def render(scene: Scene, out: Path, *, scene_path: Path | None = None,
     write_text(entry, text)
     table = fidelity_table(list(rows))
     if print_fidelity:
-        print(f"LIGGGHTS fidelity for scene {scene.name}:")
-        print(table)
+        _logger.info("LIGGGHTS fidelity for scene %s:\n%s", scene.name, table)
     return Deck(dir=out, entry=entry, includes=tuple(includes), data=tuple(data), fidelity=rows,
                 fidelity_table=table, extra={"context": ctx, "side": side})
 
@@ -375,7 +376,7 @@ def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int =
         packing = start_state(scene)
     report, warning = check_time_step(scene, packing, allow_unstable=allow_unstable_dt)
     if warning:
-        print(f"warning: {warning}", file=sys.stderr)
+        _logger.warning("warning: %s", warning)
     out = rundir.prepare(Path(out), scene, scene_path)
     deck = render(scene, out, scene_path=scene_path, templates=templates, packing=packing,
                   print_fidelity=progress)

@@ -19,9 +19,9 @@ Law mapping (``contact.law``):
 
 from __future__ import annotations
 
+import logging
 import math
 import signal
-import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -36,6 +36,8 @@ from drumgen.outputs import dump_columns
 from drumgen.packing import CLUMP_BONDS, Packing, make_packing
 from drumgen.progress import Progress
 from drumgen.scene import Scene
+
+_logger = logging.getLogger(__name__)
 
 DUMP_FILE = "dump.drum"
 ENERGY_FILE = "energy.csv"
@@ -342,7 +344,7 @@ def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int =
         start = start_state(scene)
     _report, warning = physics.check_time_step(scene, start, allow_unstable=allow_unstable_dt)
     if warning:
-        sys.stderr.write(f"warning: {warning}\n")
+        _logger.warning("warning: %s", warning)
     columns = dump_columns(scene, extra_columns)
     system = build_system(scene, start, track_energy=track_energy)
     integrator = build_integrator(scene)

@@ -23,3 +23,33 @@ def test_drop_takes_work_not_done_out_of_the_total() -> None:
     assert bar.total == 30
     bar.drop(-5)  # nothing to drop
     assert bar.total == 30
+
+
+def test_without_a_terminal_progress_is_logged_as_lines(caplog) -> None:  # type: ignore[no-untyped-def]
+    """stderr not a terminal: lines with done/total, percent, rate and time left, every
+    every_s seconds (0 here: at each update) and a last one at close."""
+    import logging
+
+    caplog.set_level(logging.INFO, logger="drumgen.progress")
+    bar = Progress(200, "settle small", tty=False, every_s=0.0)
+    bar.update_to(50)
+    bar.update_to(200)
+    bar.close()
+    lines = [r.getMessage() for r in caplog.records if r.name == "drumgen.progress"]
+    assert lines[0].startswith("settle small: 50 of 200 steps (25 %), ")
+    assert "steps/s" in lines[0]
+    assert lines[0].endswith(" left")
+    assert lines[-1].startswith("settle small: 200 of 200 steps (100 %)")
+    assert "done in" in lines[-1]
+    assert len(lines) == 3
+
+
+def test_on_a_terminal_or_disabled_no_lines(caplog) -> None:  # type: ignore[no-untyped-def]
+    import logging
+
+    caplog.set_level(logging.INFO, logger="drumgen.progress")
+    for kw in ({"tty": True}, {"tty": False, "enabled": False}):
+        bar = Progress(10, "t", every_s=0.0, **kw)  # type: ignore[arg-type]
+        bar.update_to(10)
+        bar.close()
+    assert not [r for r in caplog.records if r.name == "drumgen.progress"]

@@ -163,10 +163,14 @@ def test_frozen_grains_are_not_integrated(tmp_path: Path) -> None:
     assert "fix integrate mobile nve/sphere" in cmds
 
 
-def test_fidelity_json_and_table(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_fidelity_json_and_table(tmp_path: Path, capsys: pytest.CaptureFixture[str],
+                                 caplog: pytest.LogCaptureFixture) -> None:
+    """The table goes to the log (INFO), never to stdout: the library does not print."""
+    caplog.set_level("INFO", logger="drumgen")
     scene = scene_of("small")
     liggghts.render(scene, tmp_path / "f", packing=packing_of(scene))
-    table = capsys.readouterr().out
+    assert capsys.readouterr().out == ""
+    table = caplog.text
     data = json.loads((tmp_path / "f" / "fidelity.json").read_text())
     terms = {t["term"]: t for t in data["terms"]}
     assert terms["wall_velocity"]["verdict"] == "approximate"
