@@ -152,10 +152,6 @@ def _dt_block(scene: Scene, packing: Packing | None, packing_source: str) -> str
         per = ", ".join(f"{lim.effect} {lim.dt_crit:.3g}" for lim in rep.limits)
         mark = " <- scene" if method == physics.integrator_key(scene) else ""
         out.append(f"  {method:<10} {rep.dt_crit:<12.4g} {rep.binding.effect:<24} {per}{mark}")
-    rep = physics.critical_time_step(scene, packing)
-    ratio = scene.run.dt / rep.dt_crit
-    verdict = ("refused (above dt_crit)" if ratio > 1 else
-               f"warning (above {physics.WARN_FRACTION} dt_crit)" if ratio > physics.WARN_FRACTION
-               else "accepted")
-    out.append(f"  run.dt / dt_crit = {ratio:.3g}: {verdict}")
+    v = physics.time_step_verdict(scene, packing)  # the dt guard's own judgement
+    out.append(f"  run.dt / dt_crit = {v.ratio:.3g}: {v.verdict}")
     return "\n".join(out)

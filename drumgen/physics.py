@@ -677,23 +677,70 @@ def critical_time_step(scene: Scene, packing: Packing | None = None,
     return TimeStepReport(method, tuple(limits))
 
 
+def guard_packing(scene: Scene, packing: Packing | None = None) -> Packing:
+    """The packing the dt guard and ``scene explain`` judge a scene on: ``packing`` when given
+    (the start state of a run), else the scene's settled state if it was computed before
+    (:func:`drumgen.settle.cached_settled`), else the dense model bed :func:`reference_bed`
+    (what a settled bed of the scene reaches). One packing for both, so they give one
+    verdict."""
+    if packing is not None:
+        return packing
+    from drumgen.packing import Packing
+    from drumgen.settle import cached_settled, wall_types_of
+
+    cached = cached_settled(scene)
+    if cached is not None:
+        return Packing.read(cached, wall_types_of(scene))
+    return reference_bed(scene)
+
+
+@dataclass(frozen=True)
+class TimeStepVerdict:
+    """run.dt against dt_crit on :func:`guard_packing`: the report, ``ratio`` = dt / dt_crit and
+    ``verdict`` ("accepted", "warning (above 0.5 dt_crit)" or "refused (above dt_crit)")."""
+
+    report: TimeStepReport
+    ratio: float
+    verdict: str
+
+    @property
+    def refused(self) -> bool:
+        return self.ratio > 1.0
+
+    @property
+    def warned(self) -> bool:
+        return self.ratio > WARN_FRACTION
+
+
+def time_step_verdict(scene: Scene, packing: Packing | None = None) -> TimeStepVerdict:
+    """The one judgement of run.dt (:func:`check_time_step` and ``drumgen scene explain``)."""
+    report = critical_time_step(scene, guard_packing(scene, packing))
+    ratio = scene.run.dt / report.binding.dt_crit
+    verdict = ("refused (above dt_crit)" if ratio > 1.0 else
+               f"warning (above {WARN_FRACTION} dt_crit)" if ratio > WARN_FRACTION
+               else "accepted")
+    return TimeStepVerdict(report, ratio, verdict)
+
+
 def check_time_step(scene: Scene, packing: Packing | None = None, *,
                     allow_unstable: bool = False) -> tuple[TimeStepReport, str | None]:
-    """Apply the dt guard: raise :class:`DtGuardError` when run.dt > dt_crit (unless
-    ``allow_unstable``); return the report and a warning text when dt > WARN_FRACTION·dt_crit."""
-    report = critical_time_step(scene, packing)
+    """Apply the dt guard on :func:`guard_packing` (``packing``, else the model bed): raise
+    :class:`DtGuardError` when run.dt > dt_crit (unless ``allow_unstable``); return the report
+    and a warning text when dt > WARN_FRACTION·dt_crit."""
+    v = time_step_verdict(scene, packing)
+    report = v.report
     dt = scene.run.dt
     b = report.binding
-    if dt > b.dt_crit and not allow_unstable:
+    if v.refused and not allow_unstable:
         raise DtGuardError(
             f"run.dt: {dt:g} s exceeds the critical time step of {report.integrator} set by "
             f"{b.effect} ({b.kind} rate {b.rate:.4g}); largest allowed dt = {b.dt_crit:.4g} s "
             "(or pass --allow-unstable-dt)"
         )
     warning = None
-    if dt > WARN_FRACTION * b.dt_crit:
+    if v.warned:
         warning = (
-            f"run.dt = {dt:g} s is {dt / b.dt_crit:.2f} of the critical time step "
+            f"run.dt = {dt:g} s is {v.ratio:.2f} of the critical time step "
             f"{b.dt_crit:.4g} s ({b.effect}); results may be inaccurate above "
             f"{WARN_FRACTION} dt_crit"
         )

@@ -117,22 +117,23 @@ def test_dense_bed_rates_between_pair_rate_and_bound(small_dict) -> None:  # typ
 
 def test_guard_refuses_warns_accepts(small_dict, write_scene, capsys) -> None:  # type: ignore[no-untyped-def]
     scene = scene_from_dict(small_dict)
-    rep = physics.critical_time_step(scene)
+    bed = physics.reference_bed(scene)
+    rep = physics.critical_time_step(scene, bed)
     dt_crit = rep.dt_crit
     assert rep.binding.effect in {"tangential_force", "wall_tangential_force"}
     small_dict["run"]["dt"] = 1.1 * dt_crit
     with pytest.raises(DtGuardError) as info:
-        physics.check_time_step(scene_from_dict(small_dict))
+        physics.check_time_step(scene_from_dict(small_dict), bed)
     assert "largest allowed dt" in str(info.value)
     assert rep.binding.effect in str(info.value)
-    _, warn = physics.check_time_step(scene_from_dict(small_dict), allow_unstable=True)
+    _, warn = physics.check_time_step(scene_from_dict(small_dict), bed, allow_unstable=True)
     assert warn is not None
     small_dict["run"]["dt"] = 0.7 * dt_crit
-    _, warn = physics.check_time_step(scene_from_dict(small_dict))
+    _, warn = physics.check_time_step(scene_from_dict(small_dict), bed)
     assert warn is not None
     assert "inaccurate" in warn
     small_dict["run"]["dt"] = 0.4 * dt_crit
-    _, warn = physics.check_time_step(scene_from_dict(small_dict))
+    _, warn = physics.check_time_step(scene_from_dict(small_dict), bed)
     assert warn is None
 
 
@@ -167,3 +168,31 @@ def test_explain_prints_limits(small_dict, write_scene, capsys) -> None:  # type
     for word in ("Froude", "damping ratio", "restitution", "hydrostatic", "gear6", "verlet",
                  "tangential_force", "contact time / rotation period"):
         assert word in out, word
+
+
+@pytest.mark.parametrize("dt", [2e-6, 6e-6, 1.2e-5])
+def test_check_time_step_and_explain_give_one_verdict(small_dict, dt: float) -> None:  # type: ignore[no-untyped-def]
+    """Without a packing both judge the scene on the same model bed: the ratio in the guard's
+    warning (or its absence) is the one explain prints."""
+    import re
+
+    from drumgen.explain import explain_text
+
+    small_dict["run"]["dt"] = dt
+    scene = scene_from_dict(small_dict)
+    text = explain_text(scene)
+    m = re.search(r"run\.dt / dt_crit = (\S+): (\w+)", text)
+    assert m is not None
+    ratio, verdict = float(m.group(1)), m.group(2)
+    v = physics.time_step_verdict(scene)
+    assert ratio == pytest.approx(v.ratio, rel=5e-3)  # explain prints 3 significant digits
+    try:
+        _, warning = physics.check_time_step(scene)
+    except DtGuardError:
+        assert verdict == "refused"
+        return
+    if warning is None:
+        assert verdict == "accepted"
+    else:
+        assert verdict == "warning"
+        assert f"{v.ratio:.2f} of the critical time step" in warning
