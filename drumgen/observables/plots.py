@@ -20,7 +20,51 @@ from matplotlib import ticker
 from matplotlib.collections import EllipseCollection
 from matplotlib.figure import Figure
 
-DPI = 120
+DPI = 150
+
+#: The figures' type sizes (pt): legible when a figure is printed at its own size.
+FONT = {"font.size": 11, "axes.labelsize": 11, "axes.titlesize": 11, "xtick.labelsize": 10,
+        "ytick.labelsize": 10, "legend.fontsize": 9, "figure.titlesize": 12}
+matplotlib.rcParams.update(FONT)
+
+#: Colour maps: perceptual for magnitudes, diverging (symmetric about 0) for signed values.
+CMAP = "viridis"
+CMAP_SIGNED = "RdBu_r"
+
+#: Quantities and units of the observables' columns, for axis labels.
+QUANTITIES: dict[str, str] = {
+    "theta_deg": "inclination Θ (deg)",
+    "surface_speed_m_per_s": "mean surface speed v̄ (m/s)",
+    "surface_angle_deg": "surface angle (deg)",
+    "surface_s_shape": "surface S-shape (1)",
+    "surface_rms_m": "surface roughness, rms (m)",
+    "surface_length_m": "surface length (m)",
+    "ke_trans_J": "kinetic energy, translation (J)",
+    "ke_rot_J": "kinetic energy, rotation (J)",
+    "ke_total_J": "kinetic energy, total (J)",
+    "ke_J": "kinetic energy (J)",
+    "pe_J": "potential energy (J)",
+    "coordination_number": "coordination number (1)",
+    "sliding_fraction": "fraction of sliding contacts (1)",
+    "tensile_fraction": "fraction of tensile contacts (1)",
+    "normal_force_mean_N": "mean normal force (N)",
+    "normal_force_max_N": "largest normal force (N)",
+    "time_s": "time t (s)",
+}
+
+_UNITS = (("_rad_per_s", "rad/s"), ("_m_per_s", "m/s"), ("_per_s", "1/s"), ("_deg", "deg"),
+          ("_J", "J"), ("_N", "N"), ("_m", "m"), ("_s", "s"), ("_kg", "kg"))
+
+
+def axis_label(column: str) -> str:
+    """A quantity with its unit for a column name (``theta_deg`` → ``inclination Θ (deg)``):
+    the known ones from :data:`QUANTITIES`, else the name's words and its unit suffix."""
+    if column in QUANTITIES:
+        return QUANTITIES[column]
+    for suffix, unit in _UNITS:
+        if column.endswith(suffix) and len(column) > len(suffix):
+            return f"{column[: -len(suffix)].replace('_', ' ')} ({unit})"
+    return f"{column.replace('_', ' ')} (1)"
 
 
 def out_path(out_dir: str | os.PathLike[str], stem: str) -> str:
@@ -43,26 +87,27 @@ def save(fig: Figure, path: str | os.PathLike[str]) -> None:
             os.unlink(tmp)
 
 
-def _drum(ax: Any, radius: float) -> None:
+def _drum(ax: Any, radius: float, unit: str = "m") -> None:
     ax.add_patch(plt.Circle((0, 0), radius, fill=False, color="0.3", lw=1.0))
     ax.set_xlim(-1.05 * radius, 1.05 * radius)
     ax.set_ylim(-1.05 * radius, 1.05 * radius)
     ax.set_aspect("equal")
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("y (m)")
+    ax.set_xlabel(f"x ({unit})")
+    ax.set_ylabel(f"y ({unit})")
 
 
 def plot_snapshot(df: pd.DataFrame, drum_radius: float, path: str, title: str = "") -> None:
-    """Spheres drawn to scale, coloured by their grain's speed (blue slow, red fast)."""
-    fig, ax = plt.subplots(figsize=(6.4, 6.0))
-    d = 2.0 * df["radius_m"].to_numpy(float)
+    """Spheres drawn to scale, coloured by their grain's speed (viridis: dark slow, yellow
+    fast), axes in mm."""
+    fig, ax = plt.subplots(figsize=(6.4, 5.6), layout="constrained")
+    d = 2e3 * df["radius_m"].to_numpy(float)
     coll = EllipseCollection(d, d, np.zeros_like(d), units="xy",
-                             offsets=df[["x_m", "y_m"]].to_numpy(float),
-                             offset_transform=ax.transData, cmap="jet")
+                             offsets=1e3 * df[["x_m", "y_m"]].to_numpy(float),
+                             offset_transform=ax.transData, cmap=CMAP)
     coll.set_array(df["speed_m_per_s"].to_numpy(float))
     ax.add_collection(coll)
-    _drum(ax, drum_radius)
-    fig.colorbar(coll, ax=ax, label="speed (m/s)")
+    _drum(ax, 1e3 * drum_radius, unit="mm")
+    fig.colorbar(coll, ax=ax, label="grain speed |v| (m/s)", shrink=0.9)
     ax.set_title(title)
     save(fig, path)
 
@@ -78,30 +123,43 @@ def plot_traces(df: pd.DataFrame, drum_radius: float, path: str) -> None:
     save(fig, path)
 
 
+def _edges(c: np.ndarray) -> np.ndarray:
+    """Cell edges around sorted centres ``c`` (half-way between neighbours)."""
+    c = np.asarray(c, float)
+    if c.size == 1:
+        return np.array([c[0] - 0.5, c[0] + 0.5])
+    mid = 0.5 * (c[1:] + c[:-1])
+    return np.concatenate([[2 * c[0] - mid[0]], mid, [2 * c[-1] - mid[-1]]])
+
+
 def plot_spacetime(t: np.ndarray, s: np.ndarray, v: np.ndarray, path: str) -> None:
-    """Speed along the surface (x) against time (y), colour = speed (the paper's fig. 7; blue
-    slow, red fast). The colour scale ends at the 99th percentile so that a few fast grains
-    do not wash out the rest; empty bins are white."""
-    fig, ax = plt.subplots(figsize=(6.0, 7.0))
-    finite = v[np.isfinite(v)]
-    vmax = float(np.percentile(finite, 99)) if finite.size else None
-    mesh = ax.pcolormesh(s, t, np.ma.masked_invalid(v), shading="nearest", cmap="jet",
-                         vmin=0.0, vmax=vmax)
-    fig.colorbar(mesh, ax=ax, label="speed (m/s)")
-    ax.set_xlabel("position along the surface s (m, uphill positive)")
-    ax.set_ylabel("time (s)")
+    """The signed surface velocity along the surface (y, mm; uphill positive) against time
+    (x, s): the paper's fig. 7. Diverging colours symmetric about 0 (blue downhill, red
+    uphill), ending at the 99th percentile of |v| so that a few fast grains do not wash out
+    the rest; empty bins are grey."""
+    fig, ax = plt.subplots(figsize=(9.0, 4.2), layout="constrained")
+    finite = np.abs(v[np.isfinite(v)])
+    vmax = float(np.percentile(finite, 99)) if finite.size else 1.0
+    vmax = vmax if vmax > 0 else 1.0
+    ax.set_facecolor("0.85")
+    mesh = ax.pcolormesh(_edges(t), 1e3 * _edges(s), np.ma.masked_invalid(v).T,
+                         shading="flat", cmap=CMAP_SIGNED, vmin=-vmax, vmax=vmax)
+    fig.colorbar(mesh, ax=ax, label="velocity along the surface (m/s)\n< 0 downhill")
+    ax.set_xlabel("time t (s)")
+    ax.set_ylabel("position along the surface s (mm),\nuphill positive")
+    ax.xaxis.set_major_locator(ticker.MaxNLocator(8))
     save(fig, path)
 
 
 def plot_theta_speed(series: pd.DataFrame, events: pd.DataFrame, path: str) -> None:
     """Θ(t) and v̄(t) (the paper's fig. 9) with avalanche onsets marked."""
-    fig, (a1, a2) = plt.subplots(2, 1, sharex=True, figsize=(7.0, 5.0))
+    fig, (a1, a2) = plt.subplots(2, 1, sharex=True, figsize=(7.0, 5.0), layout="constrained")
     t = series["time_s"].to_numpy(float)
-    a1.plot(t, series["theta_deg"].to_numpy(float), lw=0.8)
-    a1.set_ylabel("Θ (deg)")
-    a2.plot(t, series["surface_speed_m_per_s"].to_numpy(float), lw=0.8, color="C3")
-    a2.set_ylabel("v̄ (m/s)")
-    a2.set_xlabel("time (s)")
+    a1.plot(t, series["theta_deg"].to_numpy(float), lw=1.0)
+    a1.set_ylabel(QUANTITIES["theta_deg"])
+    a2.plot(t, series["surface_speed_m_per_s"].to_numpy(float), lw=1.0, color="C3")
+    a2.set_ylabel(QUANTITIES["surface_speed_m_per_s"])
+    a2.set_xlabel("time t (s)")
     for onset in events.get("onset_s", []):
         for a in (a1, a2):
             a.axvline(float(onset), color="0.6", lw=0.5, ls=":")
@@ -139,6 +197,25 @@ def plot_force_distribution(dist: pd.DataFrame, path: str) -> None:
     save(fig, path)
 
 
+#: Why the power-law curve is not drawn, by the fit's status (never the status word itself).
+FIT_NOT_SHOWN = {
+    "at_bound": "a parameter ran to the bound of its range, so the optimum lies outside it",
+    "underdetermined": "too few points to determine its three parameters",
+    "failed": "the fit did not converge",
+}
+
+
+def log_linear_slope_error(lin: dict[str, Any]) -> tuple[float, bool]:
+    """The 1 σ error of the log-linear slope as the reports quote it: the fit's own, scaled by
+    √χ²_red when a weighted fit has χ²_red > 1 (the points scatter more than their errors say);
+    and whether it was scaled."""
+    err = float(lin["slope_deg_per_decade_err"])
+    chi2 = float(lin.get("chi2_red", math.nan))
+    if lin.get("weighted") and math.isfinite(chi2) and chi2 > 1.0:
+        return err * math.sqrt(chi2), True
+    return err, False
+
+
 def plot_theta_omega(table: pd.DataFrame, fit: dict[str, Any], path: str) -> None:
     """Steady Θ against |Ω| with confidence intervals and the fitted Θ_c + A |Ω|^m.
 
@@ -173,11 +250,14 @@ def plot_theta_omega(table: pd.DataFrame, fit: dict[str, Any], path: str) -> Non
             ax.plot(ww, fit["theta_c_deg"] + fit["A_deg"] * ww ** fit["m"], "-", label=label)
         ax_lin.legend(**below)
     else:
-        fig.suptitle(f"power-law fit Θ_c + A |Ω|^m: {fit.get('status', 'n/a')}")
+        why = FIT_NOT_SHOWN.get(str(fit.get("status")), "the fit is not available")
+        fig.text(0.5, 0.01, f"Power law Θ_c + A |Ω|^m not drawn: {why}.", ha="center",
+                 va="bottom", fontsize="small", color="0.3")
     lin = fit.get("log_linear", {})
     if lin.get("status") == "ok" and w_log is not None:
+        err, scaled = log_linear_slope_error(lin)
         label = (f"a + b log₁₀|Ω|: b = {lin['slope_deg_per_decade']:.2f} ± "
-                 f"{lin['slope_deg_per_decade_err']:.2f}° per decade\n"
+                 f"{err:.2f}° per decade{' (error × √χ²_red)' if scaled else ''}\n"
                  f"χ²_red = {lin['chi2_red']:.2g} ({lin['dof']} dof)")
         line = lin["intercept_deg"] + lin["slope_deg_per_decade"] * np.log10(w_log)
         ax_log.plot(w_log, line, "--", label=label)

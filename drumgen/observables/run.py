@@ -114,6 +114,8 @@ def _write_csv(df: pd.DataFrame, path: Path) -> None:
 
 
 def _plot_series(table: pd.DataFrame, path: Path) -> bool:
+    """Every per-frame column against time: one panel each, quantity and unit on its axis, in
+    one column up to four panels and in two columns beyond (``observe --all``)."""
     from drumgen.observables import plots
 
     cols = [c for c in table.columns
@@ -123,13 +125,24 @@ def _plot_series(table: pd.DataFrame, path: Path) -> bool:
         return False
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(len(cols), 1, sharex=True, figsize=(7.0, 1.6 * len(cols) + 0.8),
-                             squeeze=False)
+    ncols = 1 if len(cols) <= 4 else 2
+    nrows = -(-len(cols) // ncols)
+    fig, axes = plt.subplots(nrows, ncols, sharex=True, squeeze=False, layout="constrained",
+                             figsize=(7.0 if ncols == 1 else 12.0, 2.3 * nrows + 0.6))
     t = table["time_s"].to_numpy(float)
-    for ax, c in zip(axes[:, 0], cols, strict=True):
-        ax.plot(t, table[c].to_numpy(float), lw=0.8)
-        ax.set_ylabel(c, fontsize=7)
-    axes[-1, 0].set_xlabel("time (s)")
+    for k, ax in enumerate(axes.flat):
+        if k >= len(cols):
+            ax.set_visible(False)
+            continue
+        c = cols[k]
+        ax.plot(t, table[c].to_numpy(float), lw=1.0)
+        ax.set_ylabel(plots.axis_label(c))
+        ax.yaxis.set_major_locator(plt.MaxNLocator(4))
+    for ax in axes[-1]:
+        ax.set_xlabel(plots.QUANTITIES["time_s"])
+    if ncols == 2 and len(cols) % 2:
+        axes[-2, 1].set_xlabel(plots.QUANTITIES["time_s"])
+        axes[-2, 1].xaxis.set_tick_params(labelbottom=True)
     plots.save(fig, path)
     return True
 
@@ -203,17 +216,41 @@ def record_segment(
     return segments.record(run_dir, done, (steps[0], steps[-1]), len(steps))
 
 
+def _counted(frames: Iterable[Any], paths: Sequence[Path], desc: str, enabled: bool
+             ) -> Iterator[Any]:
+    """``frames``, with progress (frames done of the dumps' frames, rate, time left: a bar on a
+    terminal, log lines otherwise) when ``enabled``."""
+    if not enabled:
+        yield from frames
+        return
+    from drumgen import dumps
+    from drumgen.progress import Progress
+
+    total = 0
+    for p in paths:
+        with dumps.read(p, warn=False) as traj:
+            total += len(traj)
+    with Progress(total, desc, unit="frame") as bar:
+        for k, frame in enumerate(frames, start=1):
+            yield frame
+            bar.update_to(k)
+
+
 def observe_run(
     run_dir: str | Path,
     names: Iterable[str] | None = None,
     all_: bool = False,
     params: dict[str, dict[str, Any]] | None = None,
+    *,
+    progress: bool = False,
 ) -> tuple[pd.DataFrame, dict[str, Any]]:
     """Compute and write the observables of ``run_dir`` (module docstring). ``params``: per
     observable keyword parameters (e.g. ``{"convection": {"window_frames": 10}}``). Returns
     (the ``observables.csv`` table, the summary dict). A run with recorded segments
     (:func:`record_segment`) is observed over the segments' frames, then the dumps' later
-    ones."""
+    ones. ``progress``: frames done, rate and time left (a bar on a terminal, else log lines).
+    Files an earlier observe of the folder wrote and this one does not (the plot of an
+    observable no longer asked for) are removed."""
     from drumgen.derived import froude
     from drumgen.observables import segments
 
@@ -225,8 +262,9 @@ def observe_run(
     counter = {"frames": 0, "dropped": 0, "truncated": 0, "before": 0}
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN slices of empty frames
-        done = compute(_frames(dump_paths, counter, after=after), ctx, run_names, params,
-                       carried=carried)
+        frames = _counted(_frames(dump_paths, counter, after=after), dump_paths,
+                          f"observe {run_dir.name}", progress)
+        done = compute(frames, ctx, run_names, params, carried=carried)
     if counter["frames"] == 0 and not seg_infos:
         raise DrumgenError(f"{run_dir}: the dumps hold no frame")
 
@@ -254,6 +292,7 @@ def observe_run(
     table = table.sort_values("step").reset_index(drop=True)
 
     files: list[str] = []
+    written_before = _files_written_before(run_dir)
     _write_csv(table, run_dir / OBSERVABLES_CSV)
     files.append(OBSERVABLES_CSV)
     summaries: dict[str, Any] = {}
@@ -306,4 +345,26 @@ def observe_run(
     from drumgen.atomic import write_text
 
     write_text(run_dir / SUMMARY_JSON, json.dumps(summary, indent=2) + "\n")
+    _remove_stale(run_dir, written_before, set(summary["files"]))
     return table, summary
+
+
+def _files_written_before(run_dir: Path) -> list[str]:
+    """The files the folder's previous ``summary.json`` says observe wrote (none if absent)."""
+    try:
+        old = json.loads((run_dir / SUMMARY_JSON).read_text())
+    except (OSError, ValueError):
+        return []
+    files = old.get("files") if isinstance(old, dict) else None
+    return [f for f in files if isinstance(f, str)] if isinstance(files, list) else []
+
+
+def _remove_stale(run_dir: Path, before: Iterable[str], now: set[str]) -> None:
+    """Remove what an earlier observe of this folder wrote and this one did not (a plot of an
+    observable no longer asked for); only plain file names directly in the folder."""
+    for name in before:
+        if name in now or Path(name).name != name or name.startswith("."):
+            continue
+        path = run_dir / name
+        if path.is_file():
+            path.unlink()

@@ -261,11 +261,16 @@ class SurfaceProfile(Observable):
         }
 
 
+#: Columns of the space-time table (``spacetime.csv``).
+SPACETIME_COLUMNS = ("step", "time_s", "s_m", "speed_m_per_s", "velocity_s_m_per_s")
+
+
 class SpaceTime(Observable):
     """Speed along the surface against time (fig. 7): surface grains binned by s (bins of
-    ``bin_width`` m, default d̄, edges from −R_drum), mean speed per bin and frame.
-    ``conclude`` returns a long table ``step, time_s, s_m, speed_m_per_s`` (bin centre;
-    bins without surface grains omitted); :meth:`matrix` gives (times, s centres, speeds)."""
+    ``bin_width`` m, default d̄, edges from −R_drum), mean speed and mean signed velocity along
+    the uphill tangent (negative: downhill) per bin and frame. ``conclude`` returns a long table
+    ``step, time_s, s_m, speed_m_per_s, velocity_s_m_per_s`` (bin centre; bins without surface
+    grains omitted); :meth:`matrix` gives (times, s centres, values) of one column."""
 
     name = "spacetime"
     required_columns = frozenset({"vx", "vy"})
@@ -278,7 +283,7 @@ class SpaceTime(Observable):
     def _frame(self, fd: FrameData) -> pd.DataFrame:
         ctx = self._require_ctx()
         surf = find_surface(fd, ctx, SurfaceParams.from_params(self.params))
-        cols = ["step", "time_s", "s_m", "speed_m_per_s"]
+        cols = list(SPACETIME_COLUMNS)
         if surf is None or surf.empty:
             return pd.DataFrame(columns=cols)
         if self._width is None:
@@ -287,18 +292,24 @@ class SpaceTime(Observable):
         big_r = ctx.drum_radius_m
         sg = surf.grain_s[surf.grains]
         vg = fd.speed()[surf.grains]
+        # the signed velocity along the uphill tangent (negative: flowing downhill)
+        t, _n = tilt_axes(surf.theta_rad, surf.sense)
+        assert fd.gvx is not None
+        assert fd.gvy is not None
+        ug = (fd.gvx * t[0] + fd.gvy * t[1])[surf.grains]
         b = np.floor((sg + big_r) / w).astype(np.int64)
         ub, inv = np.unique(b, return_inverse=True)
-        mean_v = np.bincount(inv, weights=vg) / np.bincount(inv)
+        count = np.bincount(inv)
         return pd.DataFrame({
             "step": fd.step,
             "time_s": fd.time_s,
             "s_m": -big_r + (ub + 0.5) * w,
-            "speed_m_per_s": mean_v,
+            "speed_m_per_s": np.bincount(inv, weights=vg) / count,
+            "velocity_s_m_per_s": np.bincount(inv, weights=ug) / count,
         })
 
     def conclude(self) -> pd.DataFrame:
-        cols = ["step", "time_s", "s_m", "speed_m_per_s"]
+        cols = list(SPACETIME_COLUMNS)
         parts = [r for r in self._rows if len(r)]
         self.result = (
             pd.concat(parts, ignore_index=True) if parts else pd.DataFrame(columns=cols)
@@ -307,26 +318,26 @@ class SpaceTime(Observable):
 
     def rows_table(self) -> pd.DataFrame:
         """The long table of the frames so far (frames without surface bins leave no row)."""
-        cols = ["step", "time_s", "s_m", "speed_m_per_s"]
+        cols = list(SPACETIME_COLUMNS)
         parts = [r for r in self._rows if len(r)]
         return pd.concat(parts, ignore_index=True) if parts else pd.DataFrame(columns=cols)
 
     def rows_from_table(self, table: pd.DataFrame) -> list[Any]:
         return [g.reset_index(drop=True) for _, g in table.groupby("step", sort=True)]
 
-    def matrix(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(time_s (T,), s_m (S,), speed (T, S) with NaN for empty bins) from the result."""
+    def matrix(self, value: str = "speed_m_per_s") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(time_s (T,), s_m (S,), ``value`` (T, S) with NaN for empty bins) from the result."""
         df = self.result if self.result is not None else self.conclude()
-        if df.empty:
+        if df.empty or value not in df.columns:
             return np.zeros(0), np.zeros(0), np.zeros((0, 0))
-        table = df.pivot_table(index="time_s", columns="s_m", values="speed_m_per_s")
+        table = df.pivot_table(index="time_s", columns="s_m", values=value)
         return (table.index.to_numpy(float), table.columns.to_numpy(float),
                 table.to_numpy(float))
 
     def plot(self, out_dir: str, *, stem: str | None = None) -> list[str]:
         from drumgen.observables import plots
 
-        t, s, v = self.matrix()
+        t, s, v = self.matrix("velocity_s_m_per_s")
         if v.size == 0:
             return []
         path = plots.out_path(out_dir, stem or "spacetime")

@@ -133,3 +133,53 @@ def test_theta_against_omega_from_run_directories(tmp_path, synth):
     assert table["omega_rad_per_s"].tolist() == [-1.0, -2.0608]  # sorted by |Ω|
     np.testing.assert_allclose(table["theta_mean_deg"], TILT, atol=1e-8)
     assert fit["status"] == "underdetermined"  # two points: the table, no fit
+
+
+def test_observe_removes_what_it_no_longer_writes(tmp_path, synth):
+    """A second observe with fewer observables removes the first one's plots and tables that
+    it does not write again; files observe never wrote stay."""
+    run = make_run(tmp_path, synth)
+    (run / "notes.txt").write_text("mine")
+    _, first = observe_run(run, names=["theta", "spacetime", "snapshot"])
+    assert {"spacetime.png", "snapshot.png", "spacetime.csv", "snapshot.csv"} <= set(first["files"])
+    _, second = observe_run(run, names=["theta"])
+    for name in ("spacetime.png", "snapshot.png", "spacetime.csv", "snapshot.csv"):
+        assert not (run / name).exists(), name
+    assert set(second["files"]) == {p.name for p in run.iterdir()} - {
+        "scene.toml", "manifest.json", "dump.lammpstrj", "notes.txt"}
+    assert (run / "notes.txt").read_text() == "mine"
+
+
+def test_observe_progress_lines_without_a_terminal(tmp_path, synth, caplog, monkeypatch):
+    import drumgen.progress as progress
+
+    monkeypatch.setattr(progress, "LINE_EVERY_S", 0.0)
+    monkeypatch.setattr(progress.Progress.__init__, "__defaults__", None, raising=False)
+    caplog.set_level("INFO", logger="drumgen.progress")
+    run = make_run(tmp_path, synth)
+    orig = progress.Progress.__init__
+
+    def no_tty(self, *a, **kw):  # type: ignore[no-untyped-def]
+        kw.update(tty=False, every_s=0.0)
+        orig(self, *a, **kw)
+
+    monkeypatch.setattr(progress.Progress, "__init__", no_tty)
+    observe_run(run, names=["theta"], progress=True)
+    lines = [r.getMessage() for r in caplog.records if r.name == "drumgen.progress"]
+    assert lines[-1].startswith(f"observe run: {N_FRAMES} of {N_FRAMES} frames (100 %)")
+    assert "frames/s" in lines[0]
+
+
+def test_spacetime_has_the_signed_velocity_along_the_surface(tmp_path, synth):
+    """The bed turns rigidly with the clockwise drum, so its surface (the top row, 4 mm below
+    the centre, a distance the tilt keeps) is carried uphill, towards the rising side, at
+    |Omega| x 4 mm in every bin: the signed velocity is that, positive; the speed (which adds
+    the motion across the surface) is never below it. Tolerance 1e-9 relative: spacetime.csv
+    keeps 10 significant digits."""
+    run = make_run(tmp_path, synth)
+    observe_run(run, names=["spacetime"])
+    st = pd.read_csv(run / "spacetime.csv")
+    assert list(st.columns) == ["step", "time_s", "s_m", "speed_m_per_s", "velocity_s_m_per_s"]
+    omega = load_scene(run / "scene.toml").drum.omega
+    np.testing.assert_allclose(st["velocity_s_m_per_s"], abs(omega) * 0.004, rtol=1e-9)
+    assert (st["speed_m_per_s"] >= st["velocity_s_m_per_s"] * (1 - 1e-12)).all()

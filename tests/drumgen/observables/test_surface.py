@@ -130,8 +130,11 @@ def test_spacetime_bins_hold_mean_speeds(synth):
     ctx = synth.context(omega)
     done = compute(frames, ctx, ["spacetime", "surface_speed"])
     st = done["spacetime"].result
-    assert list(st.columns) == ["step", "time_s", "s_m", "speed_m_per_s"]
+    assert list(st.columns) == ["step", "time_s", "s_m", "speed_m_per_s", "velocity_s_m_per_s"]
     assert sorted(set(st["step"])) == [0, 100, 200]
+    # the signed velocity along the surface is a projection of the velocity: never above the
+    # speed (float64 round-off)
+    assert (st["velocity_s_m_per_s"].abs() <= st["speed_m_per_s"] * (1 + 1e-12)).all()
     for k, frame in enumerate(frames):
         # grains of the top row are one diameter apart and the bins one diameter wide, with
         # no centre on a bin edge: one grain per bin, whose speed is Ω |r| (rigid rotation)
