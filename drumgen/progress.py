@@ -69,8 +69,9 @@ class Progress:
                     self._t_line = now
                     _logger.info("%s", self.line(now))
 
-    def line(self, now: float | None = None) -> str:
-        """The progress as one line: done of total, percent, rate, time left."""
+    def line(self, now: float | None = None, *, final: bool = False) -> str:
+        """The progress as one line: done of total, percent, rate, time left (``final``: the
+        time it took instead, also when the work ended before its total)."""
         now = time.monotonic() if now is None else now
         elapsed = max(now - self._t0, 1e-9)
         done = self._last - self._start
@@ -82,10 +83,10 @@ class Progress:
         else:
             text += f" {self._unit}s"
         text += f", {_si(rate)} {self._unit}s/s"
-        if total and rate > 0 and self._last < total:
-            text += f", {_duration((total - self._last) / rate)} left"
-        elif total and self._last >= total:
+        if final or (total and self._last >= total):
             text += f", done in {_duration(elapsed)}"
+        elif total and rate > 0:
+            text += f", {_duration((total - self._last) / rate)} left"
         return text
 
     def drop(self, steps: int) -> None:
@@ -106,7 +107,7 @@ class Progress:
 
     def close(self) -> None:
         if self._lines and not self._closed and self._last > self._start:
-            _logger.info("%s", self.line())
+            _logger.info("%s", self.line(final=True))
         self._closed = True
         self._bar.close()
 

@@ -8,7 +8,6 @@ URIs, so the one file is the whole report (no external CSS, scripts or images).
 
 from __future__ import annotations
 
-import base64
 import html
 import re
 from dataclasses import dataclass, field
@@ -75,50 +74,36 @@ def _inline(text: str) -> str:
     return re.sub(r"\*\*([^*]+)\*\*", r"<b>\1</b>", t)
 
 
-STYLE = """
-body { font-family: -apple-system, "Segoe UI", Helvetica, Arial, sans-serif; margin: 2em auto;
-       max-width: 72em; padding: 0 1em; color: #222; line-height: 1.4; }
-table { border-collapse: collapse; margin: 0.5em 0 1.2em; font-size: 0.9em; }
-th, td { border: 1px solid #ccc; padding: 0.25em 0.6em; text-align: left; vertical-align: top; }
-th { background: #f2f2f2; }
-td.passed { background: #e6f4ea; } td.failed { background: #fce8e6; }
-td.underpowered { background: #fef7e0; }
-figure { margin: 1em 0 2em; } figure img { max-width: 100%; }
-figcaption { font-style: italic; color: #555; }
-code { background: #f4f4f4; padding: 0 0.2em; }
-"""
-
-
 def _status_class(cell: str) -> str:
     for s in ("passed", "failed", "underpowered"):
         if cell.startswith(s):
-            return f' class="{s}"'
+            return s
     return ""
 
 
 def to_html(doc: Document) -> str:
-    """One self-contained HTML page (images embedded)."""
-    out = ["<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',
-           f"<title>{html.escape(doc.title)}</title>", f"<style>{STYLE}</style></head><body>",
-           f"<h1>{html.escape(doc.title)}</h1>"]
+    """One self-contained HTML page (images embedded), from ``templates/html/document.html.j2``
+    (autoescaped; inline text escaped here, then its ``code`` and **bold** marked up)."""
+    from markupsafe import Markup
+
+    from drumgen.report.html import data_uri, render
+
+    def inline(text: str) -> Markup:
+        return Markup(_inline(str(text)))  # _inline escapes first
+
+    blocks: list[dict[str, Any]] = []
     for b in doc.blocks:
         kind = b[0]
         if kind == "h":
-            lvl = min(b[1] + 1, 6)
-            out.append(f"<h{lvl}>{_inline(b[2])}</h{lvl}>")
+            blocks.append({"kind": "h", "level": min(b[1] + 1, 6), "text": inline(b[2])})
         elif kind == "p":
-            out.append(f"<p>{_inline(b[1])}</p>")
+            blocks.append({"kind": "p", "text": inline(b[1])})
         elif kind == "ul":
-            out.append("<ul>" + "".join(f"<li>{_inline(i)}</li>" for i in b[1]) + "</ul>")
+            blocks.append({"kind": "ul", "entries": [inline(i) for i in b[1]]})
         elif kind == "table":
-            head = "".join(f"<th>{_inline(h)}</th>" for h in b[1])
-            rows = "".join("<tr>" + "".join(f"<td{_status_class(str(c))}>{_inline(str(c))}</td>"
-                                            for c in r) + "</tr>" for r in b[2])
-            out.append(f"<table><thead><tr>{head}</tr></thead><tbody>{rows}</tbody></table>")
+            blocks.append({"kind": "table", "header": [inline(h) for h in b[1]],
+                           "rows": [[{"text": inline(str(c)), "cls": _status_class(str(c))}
+                                     for c in r] for r in b[2]]})
         elif kind == "img":
-            data = base64.b64encode(Path(b[1]).read_bytes()).decode("ascii")
-            cap = html.escape(b[2])
-            out.append(f'<figure><img alt="{cap}" src="data:image/png;base64,{data}">'
-                       f"<figcaption>{cap}</figcaption></figure>")
-    out.append("</body></html>")
-    return "\n".join(out) + "\n"
+            blocks.append({"kind": "img", "src": data_uri(b[1]), "caption": b[2]})
+    return render("html/document.html.j2", title=doc.title, blocks=blocks)

@@ -53,3 +53,18 @@ def test_on_a_terminal_or_disabled_no_lines(caplog) -> None:  # type: ignore[no-
         bar.update_to(10)
         bar.close()
     assert not [r for r in caplog.records if r.name == "drumgen.progress"]
+
+
+def test_work_that_ends_early_is_reported_done(caplog) -> None:  # type: ignore[no-untyped-def]
+    """Settling stops once the bed is at rest, before its step budget: the last line says
+    done, not a time left."""
+    import logging
+
+    caplog.set_level(logging.INFO, logger="drumgen.progress")
+    bar = Progress(200, "settle small", tty=False, every_s=1e9)
+    bar.update_to(128)
+    bar.close()
+    (line,) = [r.getMessage() for r in caplog.records if r.name == "drumgen.progress"]
+    assert line.startswith("settle small: 128 of 200 steps (64 %)")
+    assert "done in" in line
+    assert "left" not in line
