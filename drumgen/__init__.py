@@ -13,7 +13,7 @@ Library first: every CLI verb is a call here. The names below are loaded when fi
     ok = drumgen.run_compare("s.toml", ["reference", "lammps"], "cmp/", tiers="1,3")
 
 Library code logs through :mod:`logging` (``drumgen.*`` loggers) and never prints; the
-``drumgen`` command sets logging up (:func:`drumgen.logs.configure`).
+``drumgen`` command sets logging up (:func:`drumgen.core.logs.configure`).
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
-from drumgen._version import __version__
+from drumgen.core.version import __version__
 
 #: name -> (module, attribute or None for the module itself); candidates are tried in order.
 _LAZY: dict[str, tuple[tuple[str, str | None], ...]] = {
@@ -32,10 +32,9 @@ _LAZY: dict[str, tuple[tuple[str, str | None], ...]] = {
     "read_dump": (("drumgen.dumps", "read"),),
     "Trajectory": (("drumgen.dumps", "Trajectory"),),
     "observe_run": (("drumgen.observables.run", "observe_run"),),
-    "run_compare": (("drumgen.compare", "run_compare"),
-                    ("drumgen.crossval.compare", "run_compare")),
-    "check_time_step": (("drumgen.physics", "check_time_step"),),
-    "DrumgenError": (("drumgen.errors", "DrumgenError"),),
+    "run_compare": (("drumgen.crossval.compare", "run_compare"),),
+    "check_time_step": (("drumgen.model.effects", "check_time_step"),),
+    "DrumgenError": (("drumgen.core.errors", "DrumgenError"),),
 }
 
 __all__ = ["__version__", *sorted(_LAZY)]

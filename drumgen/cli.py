@@ -11,7 +11,10 @@ import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
-from drumgen.errors import DrumgenError
+from drumgen.core.errors import DrumgenError
+
+# Each verb imports its library when it runs, not at start-up: `drumgen --help`, `--version` and
+# `scene validate` then start without pandas, matplotlib, scipy, MDAnalysis or the LAMMPS module.
 
 PRESETS = ("small", "poeschel1995-spheres", "poeschel1995-clumps")
 
@@ -35,10 +38,10 @@ def _fail(message: str) -> int:
 
 
 def cmd_scene_new(args: argparse.Namespace) -> int:
-    from drumgen.presets import preset_text
+    from drumgen.scene.presets import preset_text
 
     text = preset_text(args.preset)
-    from drumgen.atomic import write_text
+    from drumgen.core.atomic import write_text
 
     write_text(Path(args.out), text)
     print(f"wrote {args.out} (preset {args.preset})")
@@ -69,8 +72,8 @@ def cmd_scene_explain(args: argparse.Namespace) -> int:
 
 
 def cmd_settle(args: argparse.Namespace) -> int:
+    from drumgen.engines.settle import settle
     from drumgen.scene import load_scene
-    from drumgen.settle import settle
 
     scene = load_scene(args.scene)
     path = settle(scene, scene_path=Path(args.scene), out=Path(args.out) if args.out else None,
@@ -90,7 +93,7 @@ def cmd_deck(args: argparse.Namespace) -> int:
                                 ranks=args.ranks, templates=args.templates)
         print(f"wrote {path}")
         return 0
-    from drumgen.decks import write_decks
+    from drumgen.engines.decks import write_decks
 
     decks = write_decks(scene, args.engine, Path(args.out), scene_path=Path(args.scene),
                         templates=Path(args.templates) if args.templates else None,
@@ -107,6 +110,7 @@ def cmd_deck(args: argparse.Namespace) -> int:
 
 def cmd_run(args: argparse.Namespace) -> int:
     from drumgen.engines import get_engine
+    from drumgen.engines.settle import start_state
     from drumgen.scene import load_scene
 
     resume = Path(args.resume) if args.resume else None
@@ -119,10 +123,12 @@ def cmd_run(args: argparse.Namespace) -> int:
         scene_path, out = Path(args.scene), Path(args.out)
     scene = load_scene(scene_path)
     engine = get_engine(args.engine)
+    start = start_state(scene)
     manifest = engine.run(
         scene, out, scene_path=scene_path, ranks=args.ranks, resume=resume is not None,
         allow_unstable_dt=args.allow_unstable_dt, progress=not args.quiet,
         templates=Path(args.templates) if args.templates else None,
+        **({"start": start} if args.engine == "reference" else {"packing": start}),
     )
     if not manifest.get("completed"):
         return _fail(f"run incomplete: {manifest.get('failure')}")
@@ -142,7 +148,7 @@ def cmd_observe(args: argparse.Namespace) -> int:
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
-    from drumgen.compare import run_compare
+    from drumgen.crossval.compare import run_compare
 
     ok = run_compare(Path(args.scene), [e.strip() for e in args.engines.split(",") if e.strip()],
                      Path(args.out), tiers=args.tiers)
@@ -253,7 +259,7 @@ class _SweepParser(_Parser):
 
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="drumgen", description=__doc__.splitlines()[0])
-    from drumgen import __version__
+    from drumgen.core.version import __version__
 
     p.add_argument("--version", action="version", version=f"drumgen {__version__}")
     sub = p.add_subparsers(dest="verb", required=True, parser_class=_Parser, metavar="VERB")
@@ -403,7 +409,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     func: Callable[[argparse.Namespace], int] = args.func
-    from drumgen.logs import configure
+    from drumgen.core.logs import configure
 
     configure()
     try:

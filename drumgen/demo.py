@@ -4,7 +4,7 @@
    explanation (``DIR/explain.txt``);
 2. the decks: LAMMPS and LIGGGHTS (``DIR/deck/<engine>/``, with the commands to run them by
    hand);
-3. one settled start (LAMMPS, cached by scene hash: :func:`drumgen.settle.start_state`);
+3. one settled start (LAMMPS, cached by scene hash: :func:`drumgen.engines.settle.start_state`);
 4. short runs of the reference, LAMMPS and LIGGGHTS from that start (``DIR/runs/<engine>/``,
    two at a time), and their observables (``drumgen observe``: Θ(t), surface speed, kinetic
    energy, the space-time table, a snapshot);
@@ -27,7 +27,7 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
-from drumgen.atomic import write_text
+from drumgen.core.atomic import write_text
 
 log = logging.getLogger(__name__)
 
@@ -44,8 +44,8 @@ OBSERVABLES = ("theta", "surface_speed", "kinetic_energy", "spacetime", "snapsho
 
 def demo_scene_text() -> str:
     """The `small` preset with the demo's run length and dump interval, as TOML."""
-    from drumgen.presets import preset_text
     from drumgen.scene import dump_toml
+    from drumgen.scene.presets import preset_text
 
     data = tomllib.loads(preset_text("small"))
     data["run"]["duration"] = DURATION_S
@@ -100,10 +100,10 @@ def _decks(scene: Any, scene_path: Path, packing: Any, out: Path,
 def run_demo(out: Path, *, engines: str = ",".join(ENGINES)) -> int:
     """Run the demo into ``out`` (module docstring); 0 when every step ran and every check
     passed."""
-    from drumgen.compare import run_compare
+    from drumgen.crossval.compare import run_compare
+    from drumgen.engines.settle import start_state
     from drumgen.explain import explain_text
     from drumgen.scene import load_scene
-    from drumgen.settle import start_state
 
     t_start = time.perf_counter()
     timings: dict[str, float] = {}

@@ -8,7 +8,7 @@
   rigid grains in LAMMPS: per-sphere forces of ``fix rigid/small`` against
   :class:`reference_impl.rigid.RigidClumpSystem` with LAMMPS's own law (m_eff of the bodies and
   the deck's per-type-pair dashpots); LIGGGHTS's harmonic bonds: the harness's random state and
-  :func:`drumgen.engines.liggghts_crossval.liggghts_reference_forces`; LIGGGHTS's rigid grains
+  :func:`drumgen.crossval.liggghts_forces.liggghts_reference_forces`; LIGGGHTS's rigid grains
   (``fix rigid molecule``): per-sphere forces of ``run 0`` against the reference's rigid bodies
   with the LIGGGHTS deck's very coefficients and body masses in m_eff
   (:func:`liggghts_rigid_reference_forces`). Bound: per grain |ΔF| ≤ 8 ε Σ|F_term|.
@@ -34,6 +34,9 @@ from typing import Any
 
 import numpy as np
 
+from drumgen.core.errors import DrumgenError
+from drumgen.crossval import liggghts_forces as LC
+from drumgen.crossval.checks import bound_check
 from drumgen.crossval.forces import (
     BOUND_FACTOR,
     EPS,
@@ -42,10 +45,27 @@ from drumgen.crossval.forces import (
     ReferenceForces,
     compare,
     lammps_forces,
+    lammps_reference_forces,
+    random_state,
+    transition_speed,
 )
-from drumgen.errors import DrumgenError
-from drumgen.packing import Packing
-from drumgen.scene import Scene
+from drumgen.crossval.liggghts_forces import _scales, reference_particles, reference_tables
+from drumgen.crossval.runs import frames, run, with_updates
+from drumgen.crossval.tier1 import ratios
+from drumgen.engines.lammps.contact import coefficients, lammps_params
+from drumgen.engines.lammps.deck import rigid_coefficients
+from drumgen.engines.reference import build_integrator, build_system
+from drumgen.model.clumps import bond_table, clump_model
+from drumgen.model.effects import active_effects
+from drumgen.model.packing import Packing
+from drumgen.scene import Scene, derived
+from reference_impl import laws as L
+from reference_impl.bonds import Bonds
+from reference_impl.neighbours import cell_list_pairs
+from reference_impl.rigid import RigidClumpSystem
+from reference_impl.simulation import Simulation
+from reference_impl.system import FREE, PRESCRIBED, Particles, System
+from reference_impl.walls import RigidRotation, SmoothDrum
 
 #: Tier 3: the largest allowed |Δx| between the reference and LAMMPS over the run, in mean
 #: corner radii (issue 12: 1e-12 R; the spheres model reaches 4.5e-16 R after 1000 steps).
@@ -130,8 +150,6 @@ def _tiers(scene: Scene, engine: str) -> dict[int, tuple[bool, str]]:
                 "counts as one grain"),
         }
     if engine == "liggghts":
-        from drumgen.engines.liggghts_clumps import clump_model
-
         variant = clump_model(scene)
         if variant == "rigid":
             if scene.drum.wall == "smooth":
@@ -156,7 +174,7 @@ def _tiers(scene: Scene, engine: str) -> dict[int, tuple[bool, str]]:
                       "fix rigid, which LIGGGHTS's is) with the bodies' masses in m_eff")
         else:
             t1 = (True, "LIGGGHTS's own law (harmonic bonds K = alpha/2, no bond damping, "
-                  "hooke/stiffness contacts): drumgen.engines.liggghts_crossval")
+                  "hooke/stiffness contacts): drumgen.crossval.liggghts_forces")
             if scene.run.integrator != "verlet":
                 t3 = (False, f"run.integrator = {scene.run.integrator!r}: LIGGGHTS runs "
                       "velocity Verlet only, the reference would run another integrator")
@@ -210,12 +228,6 @@ def rigid_reference_forces(scene: Scene, packing: Packing) -> ReferenceForces:
     """One setup force evaluation of the reference's rigid grains with LAMMPS's law (m_eff of
     the bodies, the deck's dashpots per type pair), per sphere, and the scales of the bound:
     Σ|F_n| over the sphere's contacts (spheres of other grains and the ring) plus m g."""
-    from drumgen.contact.lammps import coefficients, lammps_params
-    from drumgen.engines.lammps_deck import rigid_coefficients
-    from drumgen.engines.reference import build_system
-    from reference_impl import laws as L
-    from reference_impl.neighbours import cell_list_pairs
-
     system = build_system(scene, packing, track_energy=False, rigid_meff="bodies")
     st = system.initial_state()
     system.compute_forces(st, scene.run.dt, setup=True)
@@ -255,24 +267,17 @@ def rigid_reference_forces(scene: Scene, packing: Packing) -> ReferenceForces:
 
 def liggghts_rigid_reference_forces(scene: Scene, packing: Packing) -> ReferenceForces:
     """One setup force evaluation of the reference's rigid grains with the LIGGGHTS deck's law
-    and very coefficients (:func:`drumgen.engines.liggghts_crossval.reference_tables`:
+    and very coefficients (:func:`drumgen.crossval.liggghts_forces.reference_tables`:
     ``hooke/stiffness`` kn = Y and gamman per type pair, the dashpots already corrected by
-    :func:`drumgen.engines.liggghts_clumps.rigid_damping_factors`), body masses in m_eff (what
+    :func:`drumgen.model.clumps.rigid_damping_factors`), body masses in m_eff (what
     ``fix rigid molecule`` hands the pair style), no contacts inside a body (``neigh_modify
     exclude molecule all``), the rough wall's spheres prescribed; per sphere, with the scales of
     the bound: the elastic and damping parts of every contact
-    (:func:`drumgen.engines.liggghts_crossval._scales`) plus m g."""
-    from drumgen.engines.liggghts_clumps import clump_model
-    from drumgen.engines.liggghts_crossval import _scales, reference_particles, reference_tables
-    from drumgen.physics import active_effects
-    from reference_impl import laws as L
-    from reference_impl.rigid import RigidClumpSystem
-    from reference_impl.system import System
-
+    (:func:`drumgen.crossval.liggghts_forces._scales`) plus m g."""
     _require_clumps(scene)
     if clump_model(scene) != "rigid":
         raise DrumgenError("tier 1 (liggghts, rigid): grains.clump_body = 'springs' (the bonds "
-                           "variant is drumgen.engines.liggghts_crossval.liggghts_tier1)")
+                           "variant is drumgen.crossval.liggghts_forces.liggghts_tier1)")
     if scene.drum.wall == "smooth":
         raise DrumgenError("tier 1 (liggghts, rigid): drum.wall = 'smooth' (allowed: rough, "
                            "none; fix wall/gran's body-mass m_eff has no reference counterpart)")
@@ -314,10 +319,8 @@ class ForceData:
 
 def variant_of(scene: Scene, engine: str) -> str:
     """The clump variant ``engine`` runs: ``springs`` or ``rigid`` (LAMMPS: the scene's own),
-    ``bonds`` or ``rigid`` (LIGGGHTS: :func:`drumgen.engines.liggghts_clumps.clump_model`)."""
+    ``bonds`` or ``rigid`` (LIGGGHTS: :func:`drumgen.model.clumps.clump_model`)."""
     if engine == "liggghts":
-        from drumgen.engines.liggghts_clumps import clump_model
-
         return clump_model(scene)
     return "rigid" if _rigid(scene) else "springs"
 
@@ -328,9 +331,6 @@ def force_comparison(scene: Scene, packing: Packing, work: Path, *, engine: str 
     """The reference's and ``engine``'s forces on ``packing`` with seeded random velocities
     (module docstring). ``engine_scene``: a scene for the engine only (a deliberately wrong
     coefficient, for the harness's own tests); the reference keeps ``scene``."""
-    from drumgen.crossval.forces import random_state, transition_speed
-    from drumgen.physics import active_effects
-
     _require_clumps(scene)
     eng_scene = scene if engine_scene is None else engine_scene
     variant = variant_of(scene, engine)
@@ -341,7 +341,6 @@ def force_comparison(scene: Scene, packing: Packing, work: Path, *, engine: str 
             forces = lammps_forces(eng_scene, state, work, templates=templates)
             return ForceData(engine, variant, state, rigid_reference_forces(scene, state),
                              forces, False)
-        from drumgen.crossval.forces import lammps_reference_forces
 
         rotation = "rotation" in active_effects(scene)
         state = random_state(packing, seed, speeds=SPEED_RANGE,
@@ -350,8 +349,6 @@ def force_comparison(scene: Scene, packing: Packing, work: Path, *, engine: str 
         return ForceData(engine, variant, state, lammps_reference_forces(scene, state), forces,
                          rotation)
     if engine == "liggghts":
-        from drumgen.engines import liggghts_crossval as LC
-
         if variant == "rigid":
             state = rigid_random_state(packing, seed)
             forces = LC.liggghts_forces(eng_scene, state, work, templates=templates)
@@ -383,8 +380,6 @@ class Tier1Result:
         return f"clumps ({self.variant}), random state"
 
     def to_check(self) -> Any:
-        from drumgen.crossval.checks import bound_check
-
         c = self.check
         return bound_check(
             1, f"clump forces ({self.variant})", ("reference", self.engine),
@@ -397,8 +392,6 @@ def tier1(scene: Scene, packing: Packing, work: Path, *, seed: int = 0,
           engine_scene: Scene | None = None) -> Tier1Result:
     """Tier 1 of a clump scene in ``engine`` (module docstring). ``work``: a folder for the
     deck; ``engine_scene``: see :func:`force_comparison`."""
-    from drumgen.crossval.tier1 import ratios
-
     d = force_comparison(scene, packing, work, engine=engine, seed=seed, templates=templates,
                          engine_scene=engine_scene)
     chk = compare(d.ref, d.state, d.forces, factor=BOUND_FACTOR, rotation=d.rotation)
@@ -443,8 +436,6 @@ class Tier3Result:
         return d
 
     def to_check(self) -> Any:
-        from drumgen.crossval.checks import bound_check
-
         source = TIER3_RIGID_SOURCE if self.variant == "rigid" else TIER3_SOURCE
         return bound_check(3, f"clump trajectory ({self.variant})", ("reference", self.engine),
                            "max |dx| / R over the run", self.worst, self.tolerance,
@@ -455,8 +446,6 @@ class Tier3Result:
 def short_scene(scene: Scene, steps: int, dump_every: int) -> Scene:
     """``scene`` shortened to ``steps`` steps, dumping x, y, vx, vy every ``dump_every`` steps
     (no observables: the comparison reads positions only)."""
-    from drumgen.crossval.runs import with_updates
-
     return with_updates(scene, run={"steps": steps, "duration": None},
                         outputs={"dump_every": dump_every, "observables": [],
                                  "columns": ["vx", "vy"]})
@@ -465,20 +454,12 @@ def short_scene(scene: Scene, steps: int, dump_every: int) -> Scene:
 def liggghts_bonds_system(scene: Scene, packing: Packing) -> Any:
     """The reference's :class:`reference_impl.system.System` of a clump scene with LIGGGHTS's
     bonds variant and LIGGGHTS's own law: the deck's contact coefficients per type pair
-    (:func:`drumgen.engines.liggghts_crossval.reference_tables`), ``bond_style harmonic``
+    (:func:`drumgen.crossval.liggghts_forces.reference_tables`), ``bond_style harmonic``
     F = 2K (r0 − r) = α (r0 − r) with the deck's rest lengths
-    (:func:`drumgen.engines.liggghts_clumps.bond_table`: the start state's distances) and no bond
+    (:func:`drumgen.model.clumps.bond_table`: the start state's distances) and no bond
     damping, the rough ring prescribed (``fix move rotate``), gravity; summed in the deck's order
     (pair, bonds, wall, gravity). The same system as the LIGGGHTS tier 1
-    (:func:`drumgen.engines.liggghts_crossval.liggghts_reference_forces`)."""
-    from drumgen import derived
-    from drumgen.engines.liggghts_clumps import bond_table, clump_model
-    from drumgen.engines.liggghts_crossval import reference_tables
-    from drumgen.physics import active_effects
-    from reference_impl.bonds import Bonds
-    from reference_impl.system import FREE, PRESCRIBED, Particles, System
-    from reference_impl.walls import RigidRotation, SmoothDrum
-
+    (:func:`drumgen.crossval.liggghts_forces.liggghts_reference_forces`)."""
     _require_clumps(scene)
     if clump_model(scene) != "bonds":
         raise DrumgenError(f"LIGGGHTS clump variant {clump_model(scene)!r} (allowed: bonds)")
@@ -521,9 +502,6 @@ def reference_positions(scene: Scene, packing: Packing, steps: int, every: int, 
     ``every`` (step 0 included), as ``engine`` computes it: rigid grains as ``fix rigid/small``
     and LIGGGHTS's ``fix rigid`` do (m_eff of the bodies, the orientation turned by Richardson
     iteration); LIGGGHTS's bonds variant by :func:`liggghts_bonds_system`."""
-    from drumgen.engines.reference import build_integrator, build_system
-    from reference_impl.simulation import Simulation
-
     rigid = _rigid(scene)
     if engine == "liggghts" and not rigid:
         system = liggghts_bonds_system(scene, packing)
@@ -551,8 +529,6 @@ def tier3(scene: Scene, packing: Packing, work: Path, *, steps: int = 1000,
     ``dump_every`` steps (module docstring). ``work``: the engine's run directory (created).
     ``tolerance`` (in R): default :data:`TIER3_TOLERANCE_R`, for rigid grains
     :data:`TIER3_RIGID_TOLERANCE_R`."""
-    from drumgen.crossval.runs import frames, run
-
     _require_clumps(scene)
     if engine not in ("lammps", "liggghts"):
         raise DrumgenError(f"engine: {engine!r} (allowed: lammps, liggghts)")

@@ -35,10 +35,15 @@ from typing import Any
 
 import pandas as pd
 
-from drumgen.json_ready import json_ready
-from drumgen.observables import NAMES, REQUIRED_COLUMNS, compute
+from drumgen import dumps
+from drumgen.core.atomic import atomic_path, write_text
+from drumgen.core.json_ready import json_ready
+from drumgen.observables import NAMES, REQUIRED_COLUMNS, compute, plots, segments
 from drumgen.observables.base import Context, DrumgenError, check_columns
-from drumgen.observables.steady import steady_mean
+from drumgen.observables.stationarity import METHOD as STATIONARITY_METHOD
+from drumgen.observables.steady import STATIONARITY_COLS, steady_mean
+from drumgen.scene import load_scene
+from drumgen.scene.derived import froude
 
 OBSERVABLES_CSV = "observables.csv"
 SUMMARY_JSON = "summary.json"
@@ -74,8 +79,6 @@ def _frames(paths: Sequence[Path], counter: dict[str, int], *, after: int | None
             ) -> Iterator[Any]:
     """The frames of the dumps in order; those at or before step ``after`` (recorded in a
     segment) are skipped and counted in ``counter["before"]``."""
-    from drumgen import dumps
-
     last = after
     for p in paths:
         traj = dumps.read(p, warn=False)
@@ -107,8 +110,6 @@ def _choose(names: Iterable[str] | None, all_: bool, scene_names: Sequence[str])
 
 
 def _write_csv(df: pd.DataFrame, path: Path) -> None:
-    from drumgen.atomic import atomic_path
-
     with atomic_path(path) as tmp:
         df.to_csv(tmp, index=False, float_format="%.10g")
 
@@ -116,8 +117,6 @@ def _write_csv(df: pd.DataFrame, path: Path) -> None:
 def _plot_series(table: pd.DataFrame, path: Path) -> bool:
     """Every per-frame column against time: one panel each, quantity and unit on its axis, in
     one column up to four panels and in two columns beyond (``observe --all``)."""
-    from drumgen.observables import plots
-
     cols = [c for c in table.columns
             if c not in ("step", "time_s") and not c.startswith("n_")
             and pd.api.types.is_numeric_dtype(table[c]) and table[c].notna().any()]
@@ -151,8 +150,6 @@ def _prepare(run_dir: Path, names: Iterable[str] | None, all_: bool
              ) -> tuple[Any, dict[str, Any], Context, list[str], dict[str, str], list[Path]]:
     """(scene, manifest, context, the observables to run, those skipped with the reason, the
     dump paths) of ``run_dir``; the first dump must hold a complete frame."""
-    from drumgen.scene import load_scene
-
     scene = load_scene(run_dir / "scene.toml")
     manifest = _read_manifest(run_dir)
     ctx = Context.from_scene(scene, manifest["wall_types"])
@@ -162,7 +159,6 @@ def _prepare(run_dir: Path, names: Iterable[str] | None, all_: bool
     for p in dump_paths:
         if not p.is_file():
             raise DrumgenError(f"{run_dir / 'manifest.json'}: dump {p} listed but missing")
-    from drumgen import dumps
 
     first = dumps.read(dump_paths[0])
     try:
@@ -195,8 +191,6 @@ def record_segment(
     """Record the frames of ``run_dir``'s dumps after its last recorded segment as a new
     segment (:mod:`drumgen.observables.segments`), so that the dumps may be dropped and the run
     continued elsewhere; returns the segment's folder (None: no new frame)."""
-    from drumgen.observables import segments
-
     run_dir = Path(run_dir)
     _scene, _manifest, ctx, run_names, _skipped, dump_paths = _prepare(run_dir, names, all_)
     after = segments.last_step(run_dir)
@@ -224,7 +218,7 @@ def _counted(frames: Iterable[Any], paths: Sequence[Path], desc: str, enabled: b
         yield from frames
         return
     from drumgen import dumps
-    from drumgen.progress import Progress
+    from drumgen.core.progress import Progress
 
     total = 0
     for p in paths:
@@ -251,9 +245,6 @@ def observe_run(
     ones. ``progress``: frames done, rate and time left (a bar on a terminal, else log lines).
     Files an earlier observe of the folder wrote and this one does not (the plot of an
     observable no longer asked for) are removed."""
-    from drumgen.derived import froude
-    from drumgen.observables import segments
-
     run_dir = Path(run_dir)
     scene, manifest, ctx, run_names, skipped, dump_paths = _prepare(run_dir, names, all_)
     carried, seg_infos = segments.load(run_dir, run_names)
@@ -315,9 +306,10 @@ def observe_run(
     for c in table.columns:
         if c in ("step", "time_s") or not pd.api.types.is_numeric_dtype(table[c]):
             continue
-        st = steady_mean(t, table[c].to_numpy(float))
+        st = steady_mean(t, table[c].to_numpy(float), omega_rad_per_s=scene.drum.omega)
         steady[c] = {k: st[k] for k in ("mean", "se", "ci_low", "ci_high", "n_samples",
-                                         "n_blocks", "block_lag1_corr", "steady_from_s")}
+                                         "n_blocks", "block_lag1_corr", "steady_from_s",
+                                         *STATIONARITY_COLS)}
     summary = {
         "run_dir": str(run_dir),
         "engine": manifest.get("engine"),
@@ -338,11 +330,11 @@ def observe_run(
         "steady": steady,
         "steady_rule": "first quarter of the recorded time span discarded; 8 blocks, "
                        "Student-t 95 % interval",
+        "stationarity_rule": STATIONARITY_METHOD,
         "results": summaries,
         "files": [*files, SUMMARY_JSON],
     }
     summary = json_ready(summary)
-    from drumgen.atomic import write_text
 
     write_text(run_dir / SUMMARY_JSON, json.dumps(summary, indent=2) + "\n")
     _remove_stale(run_dir, written_before, set(summary["files"]))

@@ -12,7 +12,7 @@ from typing import Any
 
 import pandas as pd
 
-from drumgen.atomic import write_text
+from drumgen.core.atomic import write_text
 from drumgen.report.html import data_uri, render
 
 PAGE = "index.html"
@@ -83,7 +83,7 @@ def write_page(out: Path, *, scene: Any, explanation: str, decks: list[dict[str,
                runs: Mapping[str, dict[str, Any]], errors: Mapping[str, str], checks_dir: Path,
                timings: Mapping[str, float]) -> Path:
     """Write ``out/index.html`` (and its figures in ``out/figures/``); returns its path."""
-    from drumgen.derived import froude
+    from drumgen.scene.derived import froude
 
     out = Path(out)
     figs = out / FIGURES

@@ -25,7 +25,7 @@ def test_import_drumgen_loads_only_the_version() -> None:
     mods = json.loads(_python("import sys, json, drumgen; "
                               "print(json.dumps(sorted(m for m in sys.modules "
                               "if m.startswith('drumgen'))))"))
-    assert mods == ["drumgen", "drumgen._version"]
+    assert mods == ["drumgen", "drumgen.core", "drumgen.core.version"]
 
 
 @pytest.mark.parametrize("name", sorted(n for n in drumgen.__all__ if n != "__version__"))
@@ -45,16 +45,18 @@ def test_the_names_are_the_library_functions() -> None:
     assert drumgen.get_engine is engines.get_engine
     assert drumgen.observe_run is observe_run
     assert callable(drumgen.run_compare)
-    assert drumgen.__version__ == drumgen._version.__version__
+    from drumgen.core.version import __version__
+
+    assert drumgen.__version__ == __version__
     with pytest.raises(AttributeError, match="no attribute 'nope'"):
         drumgen.nope  # noqa: B018
 
 
 #: Modules of the library proper (the command-line verbs' own modules, cli and the sweep
 #: driver, may print their results).
-LIBRARY = ["dumps.py", "frame_time.py", "physics.py", "settle.py", "decks.py", "demo.py",
-           "packing.py", "progress.py", "scene.py", "engines", "observables", "report",
-           "contact", "crossval/runs.py", "crossval/tier1.py", "crossval/tier3.py"]
+LIBRARY = ["dumps", "core/progress.py", "core/logs.py", "model", "scene", "engines",
+           "observables", "report", "demo.py", "crossval/runs.py", "crossval/tier1.py",
+           "crossval/tier3.py"]
 
 
 def _prints(path: Path) -> list[int]:

@@ -14,11 +14,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from drumgen import decks
-from drumgen.engines import lammps
-from drumgen.packing import Packing, make_packing
-from drumgen.presets import preset_text
+from drumgen.engines import decks, lammps
+from drumgen.model.packing import Packing, make_packing
 from drumgen.scene import dump_toml, scene_from_dict
+from drumgen.scene.presets import preset_text
 
 
 def _scene_file(tmp_path: Path) -> Path:
@@ -106,7 +105,7 @@ def test_deck_settles_says_so_and_the_settling_deck_reproduces_the_start(
     scene = _scene(path)
     pk = make_packing(scene)
     settled = Packing.read(out / "settle" / "settled.dump", list(pk.wall_types))
-    from drumgen.settle import cached_settled
+    from drumgen.engines.settle import cached_settled
 
     start = Packing.read(cached_settled(scene), list(pk.wall_types))  # what data.drum holds
     g = pk.grain_mask

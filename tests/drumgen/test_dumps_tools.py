@@ -20,9 +20,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from drumgen import dumps, rundir
-from drumgen.engines import get_engine
-from drumgen.frame_time import FRAME_TIME_RULE, manifest_dt
+from drumgen import dumps
+from drumgen.dumps.frame_time import FRAME_TIME_RULE, manifest_dt
+from drumgen.engines import get_engine, rundir
 
 sys.path.insert(0, str(Path(__file__).resolve().parent / "engines"))
 from test_lammps_support import scene_of

@@ -1,8 +1,8 @@
-"""drumgen.progress: the counter behind every long run's bar."""
+"""drumgen.core.progress: the counter behind every long run's bar."""
 
 from __future__ import annotations
 
-from drumgen.progress import Progress
+from drumgen.core.progress import Progress
 
 
 def test_update_to_only_moves_forward() -> None:
@@ -30,12 +30,12 @@ def test_without_a_terminal_progress_is_logged_as_lines(caplog) -> None:  # type
     every_s seconds (0 here: at each update) and a last one at close."""
     import logging
 
-    caplog.set_level(logging.INFO, logger="drumgen.progress")
+    caplog.set_level(logging.INFO, logger="drumgen.core.progress")
     bar = Progress(200, "settle small", tty=False, every_s=0.0)
     bar.update_to(50)
     bar.update_to(200)
     bar.close()
-    lines = [r.getMessage() for r in caplog.records if r.name == "drumgen.progress"]
+    lines = [r.getMessage() for r in caplog.records if r.name == "drumgen.core.progress"]
     assert lines[0].startswith("settle small: 50 of 200 steps (25 %), ")
     assert "steps/s" in lines[0]
     assert lines[0].endswith(" left")
@@ -47,12 +47,12 @@ def test_without_a_terminal_progress_is_logged_as_lines(caplog) -> None:  # type
 def test_on_a_terminal_or_disabled_no_lines(caplog) -> None:  # type: ignore[no-untyped-def]
     import logging
 
-    caplog.set_level(logging.INFO, logger="drumgen.progress")
+    caplog.set_level(logging.INFO, logger="drumgen.core.progress")
     for kw in ({"tty": True}, {"tty": False, "enabled": False}):
         bar = Progress(10, "t", every_s=0.0, **kw)  # type: ignore[arg-type]
         bar.update_to(10)
         bar.close()
-    assert not [r for r in caplog.records if r.name == "drumgen.progress"]
+    assert not [r for r in caplog.records if r.name == "drumgen.core.progress"]
 
 
 def test_work_that_ends_early_is_reported_done(caplog) -> None:  # type: ignore[no-untyped-def]
@@ -60,11 +60,11 @@ def test_work_that_ends_early_is_reported_done(caplog) -> None:  # type: ignore[
     done, not a time left."""
     import logging
 
-    caplog.set_level(logging.INFO, logger="drumgen.progress")
+    caplog.set_level(logging.INFO, logger="drumgen.core.progress")
     bar = Progress(200, "settle small", tty=False, every_s=1e9)
     bar.update_to(128)
     bar.close()
-    (line,) = [r.getMessage() for r in caplog.records if r.name == "drumgen.progress"]
+    (line,) = [r.getMessage() for r in caplog.records if r.name == "drumgen.core.progress"]
     assert line.startswith("settle small: 128 of 200 steps (64 %)")
     assert "done in" in line
     assert "left" not in line

@@ -1,5 +1,5 @@
 """The rate groups Fr, Pi_N, Pi_S, the Coulomb crossover speed and the smooth wall's grip
-bound (drumgen.rate_groups), and `scene explain`'s block of them."""
+bound (drumgen.model.rate_groups), and `scene explain`'s block of them."""
 
 from __future__ import annotations
 
@@ -10,19 +10,18 @@ import tomllib
 import numpy as np
 import pytest
 
-from drumgen import derived
 from drumgen.cli import main
-from drumgen.packing import Packing
-from drumgen.presets import NAMES as PRESETS
-from drumgen.presets import preset_text
-from drumgen.rate_groups import (
+from drumgen.model.packing import Packing
+from drumgen.model.rate_groups import (
     crossover_on_packing,
     grip_on_packing,
     pi_group,
     rate_groups,
     segment_centroid_distance,
 )
-from drumgen.scene import scene_from_dict
+from drumgen.scene import derived, scene_from_dict
+from drumgen.scene.presets import NAMES as PRESETS
+from drumgen.scene.presets import preset_text
 
 #: float64 round-off of a few products and quotients (a handful of ulps, with margin)
 ROUND_OFF = 1e-14

@@ -18,10 +18,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from drumgen import dumps, sweep_plan
+from drumgen import dumps
 from drumgen.cli import main
-from drumgen.packing import Packing
+from drumgen.model.packing import Packing
 from drumgen.scene import dump_toml, load_scene
+from drumgen.sweep import plan as sweep_plan
 
 pytestmark = pytest.mark.lammps
 
@@ -54,7 +55,7 @@ def swept(cache, tmp_path_factory: pytest.TempPathFactory):  # type: ignore[no-u
     import copy
     import tomllib
 
-    from drumgen.presets import preset_text
+    from drumgen.scene.presets import preset_text
 
     root = tmp_path_factory.mktemp("sweep")
     scene = root / "tiny.toml"
@@ -100,9 +101,13 @@ def test_reduced_sweep_end_to_end(swept) -> None:  # type: ignore[no-untyped-def
     np.testing.assert_allclose(table["froude"], FROUDE, rtol=1e-14)  # float64 round-off
     np.testing.assert_allclose(table["vary_froude"], FROUDE, rtol=0)
     fit = json.loads((out / "fit.json").read_text())
-    # 3 points cannot fix 3 parameters with an error: the table is written, the fit is marked
+    # points of 0.05 s are too short to call steady: each is flagged and left out of the fit,
+    # which is then underdetermined (the table is still written)
+    assert not table["stationary"].any()
+    assert all(r.startswith("too short to decide") for r in table["stationarity_reason"])
+    assert [p["point"] for p in fit["left_out_not_stationary"]] == table["point"].tolist()
     assert fit["status"] == "underdetermined"
-    assert fit["n_points"] == 3
+    assert fit["n_points"] == 0
     assert fit["m"] is None
     assert (out / "theta_omega.png").stat().st_size > 1000
     print(f"reduced sweep: {wall:.1f} s wall")
@@ -135,7 +140,9 @@ def test_collect_cli_forms(swept, capsys) -> None:  # type: ignore[no-untyped-de
     before = (out / "sweep.csv").read_text()
     capsys.readouterr()
     assert main(["sweep", "collect", "--out", str(out)]) == 0
-    assert "sweep.csv (3 points, 3 with a steady Theta)" in capsys.readouterr().out
+    printed = capsys.readouterr().out
+    assert "sweep.csv (3 points, 0 stationary ones fitted)" in printed
+    assert "not stationary, left out: p00" in printed
     assert (out / "sweep.csv").read_text() == before
     # `drumgen sweep collect DIR`: the folder as a second positional (args.dir) once the CLI
     # has it (until then the parser accepts --out DIR only)
@@ -157,7 +164,7 @@ def test_interrupted_point_continues_through_the_engine_resume(cache, small_dict
     out = tmp_path / "s"
     plan = sweep_plan.create(scene, ["froude=1e-3,1e-2"], "lammps", 1, out)
     p0 = plan.points[0]
-    proc = subprocess.Popen([sys.executable, "-m", "drumgen.sweep_point", str(out), "--index",
+    proc = subprocess.Popen([sys.executable, "-m", "drumgen.sweep.point", str(out), "--index",
                              "0"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                             start_new_session=True)
     # wait until a restart file exists (one is written every dump_every = 2500 steps)

@@ -13,12 +13,12 @@ import pandas as pd
 import pytest
 
 from drumgen import dumps
-from drumgen.errors import DrumgenError
+from drumgen.core.errors import DrumgenError
 from drumgen.observables import NAMES
 from drumgen.observables.run import observe_run
 from drumgen.scene import load_scene
 
-PRESET = Path(__file__).resolve().parents[3] / "drumgen" / "presets" / "small.toml"
+PRESET = Path(__file__).resolve().parents[3] / "drumgen" / "scene" / "presets" / "small.toml"
 TILT = 20.0  # deg
 N_FRAMES = 8
 
@@ -151,11 +151,11 @@ def test_observe_removes_what_it_no_longer_writes(tmp_path, synth):
 
 
 def test_observe_progress_lines_without_a_terminal(tmp_path, synth, caplog, monkeypatch):
-    import drumgen.progress as progress
+    import drumgen.core.progress as progress
 
     monkeypatch.setattr(progress, "LINE_EVERY_S", 0.0)
     monkeypatch.setattr(progress.Progress.__init__, "__defaults__", None, raising=False)
-    caplog.set_level("INFO", logger="drumgen.progress")
+    caplog.set_level("INFO", logger="drumgen.core.progress")
     run = make_run(tmp_path, synth)
     orig = progress.Progress.__init__
 
@@ -165,7 +165,7 @@ def test_observe_progress_lines_without_a_terminal(tmp_path, synth, caplog, monk
 
     monkeypatch.setattr(progress.Progress, "__init__", no_tty)
     observe_run(run, names=["theta"], progress=True)
-    lines = [r.getMessage() for r in caplog.records if r.name == "drumgen.progress"]
+    lines = [r.getMessage() for r in caplog.records if r.name == "drumgen.core.progress"]
     assert lines[-1].startswith(f"observe run: {N_FRAMES} of {N_FRAMES} frames (100 %)")
     assert "frames/s" in lines[0]
 
