@@ -7,7 +7,8 @@ Library first: every CLI verb is a call here. The names below are loaded when fi
     import drumgen
 
     scene = drumgen.load_scene("s.toml")                       # the validated scene
-    manifest = drumgen.get_engine("lammps").run(scene, "run/")  # or "reference", "liggghts"
+    start = drumgen.start_state(scene)                          # settled once, cached
+    manifest = drumgen.get_engine("lammps").run(scene, "run/", packing=start)
     traj = drumgen.read_dump("run/dump.drum")                   # frames, float64, times
     table, summary = drumgen.observe_run("run/", names=["theta"])
     ok = drumgen.run_compare("s.toml", ["reference", "lammps"], "cmp/", tiers="1,3")
@@ -29,6 +30,7 @@ _LAZY: dict[str, tuple[tuple[str, str | None], ...]] = {
     "scene_from_dict": (("drumgen.scene", "scene_from_dict"),),
     "Scene": (("drumgen.scene", "Scene"),),
     "get_engine": (("drumgen.engines", "get_engine"),),
+    "start_state": (("drumgen.engines.settle", "start_state"),),
     "read_dump": (("drumgen.dumps", "read"),),
     "Trajectory": (("drumgen.dumps", "Trajectory"),),
     "observe_run": (("drumgen.observables.run", "observe_run"),),

@@ -65,7 +65,7 @@ def _checks(checks_dir: Path, engines: Sequence[str]) -> dict[str, Any]:
         for e in under_test:
             mine = [r for r in rows if r["tier"] == tier and r["engines"][-1] == e]
             if not mine:
-                cells.append("not run")
+                cells.append("the baseline" if e == "reference" else "not run")
                 continue
             bad = [r for r in mine if r["status"] != "passed"]
             cells.append(f"passed {len(mine)} of {len(mine)}" if not bad else
