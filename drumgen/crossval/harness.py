@@ -6,10 +6,10 @@ printed result.
 
 from __future__ import annotations
 
+import logging
 import os
 import resource
 import shutil
-import sys
 import time
 from pathlib import Path
 
@@ -18,6 +18,8 @@ from drumgen.core.errors import DrumgenError
 from drumgen.crossval import checks as C
 from drumgen.crossval.results import Results
 from drumgen.crossval.runs import ENGINES
+
+_logger = logging.getLogger(__name__)
 
 COMPARISON_JSON = "comparison.json"
 RUNS = "runs"
@@ -72,8 +74,9 @@ def prepare_out(out: Path) -> Path:
 
 
 def log(msg: str) -> None:
-    """One progress line on stderr."""
-    print(msg, file=sys.stderr, flush=True)
+    """One progress line (INFO on the ``drumgen.crossval.harness`` logger; the command shows
+    it on stderr)."""
+    _logger.info("%s", msg)
 
 
 def workers() -> int:

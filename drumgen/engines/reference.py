@@ -20,9 +20,9 @@ Law mapping (``contact.law``):
 
 from __future__ import annotations
 
+import logging
 import math
 import signal
-import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -60,6 +60,8 @@ from reference_impl.rigid import RigidClumpSystem
 from reference_impl.simulation import Simulation
 from reference_impl.system import FREE, PRESCRIBED, Particles, System
 from reference_impl.walls import RigidRotation, SmoothDrum
+
+_logger = logging.getLogger(__name__)
 
 DUMP_FILE = "dump.drum"
 ENERGY_FILE = "energy.csv"
@@ -397,7 +399,7 @@ def _run(scene: Scene, folder: Any, *, allow_unstable_dt: bool, progress: bool,
         start = unsettled_start(scene)
     _report, warning = physics.check_time_step(scene, start, allow_unstable=allow_unstable_dt)
     if warning:
-        sys.stderr.write(f"warning: {warning}\n")
+        _logger.warning("warning: %s", warning)
     columns = dump_columns(scene, extra_columns)
     system = build_system(scene, start, track_energy=track_energy)
     integrator = build_integrator(scene)
@@ -449,7 +451,9 @@ def _run(scene: Scene, folder: Any, *, allow_unstable_dt: bool, progress: bool,
                            wall_work_J=ledger)
 
     def write_frame(s: Any) -> None:
-        writer.write_frame(s.step, box, frame_arrays(s, start), time=s.step * s.dt)
+        # no ITEM: TIME (MDAnalysis cannot read it): a frame's time is step * dt_s, as the
+        # manifest's frame_time says (drumgen.dumps.frame_time)
+        writer.write_frame(s.step, box, frame_arrays(s, start))
         e = s.energy() if system.track_energy else {}
         energy_fh.write(f"{s.step},{s.step * s.dt!r}," + ",".join(
             repr(float(e.get(k, math.nan))) for k in ENERGY_COLUMNS) + "\n")

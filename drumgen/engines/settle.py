@@ -8,51 +8,25 @@ dump with the packing's columns (see :mod:`drumgen.model.packing`).
 
 from __future__ import annotations
 
-import hashlib
-import json
-import os
+import logging
+import time
 from pathlib import Path
 
 from drumgen.engines import get_engine
-from drumgen.model.packing import Packing, make_packing, wall_type
+from drumgen.model.packing import Packing, make_packing
+from drumgen.model.settled import (  # the cache's keys and lookups (re-exported here)
+    DEFAULT_SETTLER,
+    cache_dir,
+    cached_settled,
+    settle_key,
+    wall_types_of,
+)
 from drumgen.scene import Scene
 
-#: The engine that settles by default (the cheapest; throughput in docs/engines.md).
-DEFAULT_SETTLER = "lammps"
+__all__ = ["DEFAULT_SETTLER", "cache_dir", "cached_settled", "settle", "settle_key",
+           "start_state", "wall_types_of"]
 
-
-def cache_dir() -> Path:
-    return Path(os.environ.get("DRUMGEN_CACHE", Path.home() / ".cache" / "drumgen"))
-
-
-def settle_key(scene: Scene, engine: str) -> str:
-    """Hash of what decides the settled state: grains, drum geometry and wall, contact law,
-    bonds, gravity, settle block, the time step and integrator of settling, seed, engine."""
-    data = scene.model_dump(mode="json")
-    relevant = {
-        "seed": data["seed"], "gravity": data["gravity"], "grains": data["grains"],
-        "drum": {k: v for k, v in data["drum"].items() if k != "omega"},
-        "contact": data["contact"], "bonds": data["bonds"], "settle": data["settle"],
-        "effects": data["effects"], "run_dt": data["run"]["dt"],
-        "integrator": [data["run"]["integrator"], data["run"]["gear_values"]],
-        "engine": engine, "format": 1,
-    }
-    blob = json.dumps(relevant, sort_keys=True).encode()
-    return hashlib.sha256(blob).hexdigest()[:24]
-
-
-def wall_types_of(scene: Scene) -> list[int]:
-    wt = wall_type(scene)
-    return [wt] if wt else []
-
-
-def cached_settled(scene: Scene, engine: str = DEFAULT_SETTLER) -> Path | None:
-    """The cached settled state of ``scene`` if it exists (no computation)."""
-    if scene.settle is None:
-        return None
-    path = cache_dir() / "settled" / f"{settle_key(scene, engine)}.dump"
-    return path if path.exists() else None
-
+_logger = logging.getLogger(__name__)
 
 def settle(scene: Scene, *, scene_path: Path | None = None, out: Path | None = None,
            engine: str = DEFAULT_SETTLER, force: bool = False) -> Path:
@@ -61,12 +35,21 @@ def settle(scene: Scene, *, scene_path: Path | None = None, out: Path | None = N
     key = settle_key(scene, engine)
     target = Path(out) if out else cache_dir() / "settled" / f"{key}.dump"
     if target.exists() and not force:
+        _logger.info("settled state of %s: %s (computed earlier, reused)", scene.name, target)
         return target
     packing = make_packing(scene)
     if scene.settle is None:
         packing.write(target)
         return target
+    dt = scene.settle.dt or scene.run.dt
+    stop = (f"; stops once the kinetic energy per grain is below {scene.settle.ke_per_grain:g} J"
+            if scene.settle.ke_per_grain is not None else "")
+    _logger.info("settling %s with %s: %d grains under gravity, the drum at rest, at most %g s "
+                 "(%d steps of %g s%s)", scene.name, engine, packing.n, scene.settle.duration,
+                 round(scene.settle.duration / dt), dt, stop)
+    t0 = time.perf_counter()
     get_engine(engine).settle(scene, packing, target)
+    _logger.info("settled %s in %.1f s: %s", scene.name, time.perf_counter() - t0, target)
     return target
 
 

@@ -114,16 +114,19 @@ class Model:
 
     @functools.cached_property
     def time_step(self) -> physics.TimeStepReport:
-        """The time-step guard's report for the scene's integrator (computed once)."""
-        return physics.critical_time_step(self.scene, self.packing, effects=self.effects)
+        """The time-step guard's report for the scene's integrator on the guard's packing
+        (:func:`drumgen.model.effects.guard_packing`; computed once)."""
+        return physics.critical_time_step(self.scene,
+                                          physics.guard_packing(self.scene, self.packing),
+                                          effects=self.effects)
 
     def check_time_step(self, *, allow_unstable: bool = False
                         ) -> tuple[physics.TimeStepReport, str | None]:
         """The guard's verdict: raises :class:`~drumgen.core.errors.DtGuardError` when
         ``run.dt`` exceeds dt_crit (unless ``allow_unstable``); the report and a warning text
         when dt is above :data:`~drumgen.model.effects.WARN_FRACTION` dt_crit."""
-        return physics.time_step_verdict(self.scene, self.time_step,
-                                         allow_unstable=allow_unstable)
+        verdict = physics.time_step_verdict(self.scene, report=self.time_step)
+        return physics.apply_time_step_guard(self.scene, verdict, allow_unstable=allow_unstable)
 
 
 def resolve(scene: Scene, packing: Packing | None = None) -> Model:

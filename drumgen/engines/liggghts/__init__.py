@@ -20,10 +20,10 @@ without the completion marker is incomplete. The dt guard applies before anythin
 from __future__ import annotations
 
 import functools
+import logging
 import math
 import shutil
 import subprocess
-import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -51,6 +51,8 @@ from drumgen.model.resolve import drum_rotation
 from drumgen.model.resolve import skin as neighbour_skin
 from drumgen.scene import Scene
 from drumgen.templating import render as render_template
+
+_logger = logging.getLogger(__name__)
 
 ENGINE = "liggghts"
 ENTRY = "in.drum"
@@ -234,9 +236,9 @@ def render(scene: Scene, out: Path, *, scene_path: Path | None = None,
            steps: int | None = None, extra_columns: tuple[str, ...] = (),
            dump_every: int | None = None, print_fidelity: bool = True) -> Deck:
     """Render the deck for ``scene`` into the folder ``out`` (created if needed): ``in.drum``,
-    the data file, the mesh or bond include if the scene needs one, ``fidelity.json``; prints
-    the fidelity table unless ``print_fidelity`` is false. ``packing`` defaults to the shared
-    start state (:func:`drumgen.engines.settle.start_state`)."""
+    the data file, the mesh or bond include if the scene needs one, ``fidelity.json``; logs
+    the fidelity table at INFO unless ``print_fidelity`` is false. ``packing`` defaults to the
+    shared start state (:func:`drumgen.engines.settle.start_state`)."""
     if packing is None:
         packing = unsettled_start(scene)
     out = Path(out)
@@ -268,8 +270,7 @@ def render(scene: Scene, out: Path, *, scene_path: Path | None = None,
     write_text(entry, text)
     table = fidelity_table(list(rows))
     if print_fidelity:
-        print(f"LIGGGHTS fidelity for scene {scene.name}:")
-        print(table)
+        _logger.info("LIGGGHTS fidelity for scene %s:\n%s", scene.name, table)
     return Deck(dir=out, entry=entry, includes=tuple(includes), data=tuple(data), fidelity=rows,
                 fidelity_table=table, extra={"context": ctx, "side": side})
 
@@ -384,7 +385,7 @@ def _run(scene: Scene, out: Path, *, scene_path: Path | None, ranks: int,
         packing = unsettled_start(scene)
     report, warning = check_time_step(scene, packing, allow_unstable=allow_unstable_dt)
     if warning:
-        print(f"warning: {warning}", file=sys.stderr)
+        _logger.warning("warning: %s", warning)
     deck = render(scene, out, scene_path=scene_path, templates=templates, packing=packing,
                   print_fidelity=progress)
     wall_types = [catalogue.wall_type(scene)] if scene.drum.wall == "rough" else []

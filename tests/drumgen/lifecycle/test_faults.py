@@ -26,7 +26,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from helpers.lifecycle import (
     last_step,
     manifest,

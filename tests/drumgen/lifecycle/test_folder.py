@@ -10,12 +10,12 @@ import shutil
 from pathlib import Path
 
 import pytest
+from helpers.lifecycle import manifest, tiny_scene, write_scene
 
 from drumgen.cli import main
 from drumgen.engines import rundir
 from drumgen.lifecycle.lock import hold
 from drumgen.sweep import plan as sweep_plan
-from helpers.lifecycle import manifest, tiny_scene, write_scene
 
 
 def _snapshot(folder: Path) -> dict[str, bytes]:
