@@ -59,7 +59,7 @@ def cmd_scene_validate(args: argparse.Namespace) -> int:
 
 
 def cmd_scene_explain(args: argparse.Namespace) -> int:
-    from drumgen.explain import explain_text
+    from drumgen.model.explain import explain_text
     from drumgen.scene import load_scene
 
     scene = load_scene(args.file)

@@ -102,7 +102,7 @@ def run_demo(out: Path, *, engines: str = ",".join(ENGINES)) -> int:
     passed."""
     from drumgen.crossval.compare import run_compare
     from drumgen.engines.settle import start_state
-    from drumgen.explain import explain_text
+    from drumgen.model.explain import explain_text
     from drumgen.scene import load_scene
 
     t_start = time.perf_counter()

@@ -15,7 +15,7 @@ from pathlib import Path
 from drumgen.model.packing import wall_type
 from drumgen.scene import Scene
 
-#: The engine that settles by default (the cheapest; ENGINES.md throughput).
+#: The engine that settles by default (the cheapest; throughput in docs/engines.md).
 DEFAULT_SETTLER = "lammps"
 
 

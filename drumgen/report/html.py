@@ -13,7 +13,7 @@ import jinja2
 
 def environment() -> jinja2.Environment:
     """The environment over the built-in templates folder (its ``html/`` pages)."""
-    from drumgen.templating import builtin_template_dir
+    from drumgen.core.templating import builtin_template_dir
 
     return jinja2.Environment(
         loader=jinja2.FileSystemLoader(str(builtin_template_dir())),

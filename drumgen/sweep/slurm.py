@@ -5,7 +5,7 @@ task per point; task k runs ``python -m drumgen.sweep.point . --index k`` in the
 which skips a complete point, continues an interrupted one and observes it when done (so
 resubmitting continues a sweep); run with the argument ``collect`` (as a dependent job) it runs
 ``drumgen sweep collect``. Every value reaching the script passes the ``num`` or ``word``
-filter of :mod:`drumgen.templating` (no path or free text: the script works relative to the
+filter of :mod:`drumgen.core.templating` (no path or free text: the script works relative to the
 folder it is submitted from).
 
 Time limit per task: the largest point's particles × steps over
@@ -19,8 +19,8 @@ import math
 from pathlib import Path
 
 from drumgen.core.atomic import write_text
+from drumgen.core.templating import render
 from drumgen.sweep.plan import Plan
-from drumgen.templating import render
 
 TEMPLATE = "slurm/sweep_array.sh.j2"
 SCRIPT = "sweep_array.slurm"

@@ -81,7 +81,7 @@ def test_library_modules_never_print() -> None:
 def test_the_reference_engine_run_prints_nothing(tmp_path: Path, capsys: pytest.CaptureFixture[str],
                                                  caplog: pytest.LogCaptureFixture) -> None:
     sys.path.insert(0, str(Path(__file__).resolve().parent / "engines"))
-    from test_lammps_support import scene_of
+    from helpers.lammps_scenes import scene_of
 
     scene = scene_of("small", 20, outputs__dump_every=10)
     drumgen.get_engine("reference").run(scene, tmp_path / "run", progress=False)

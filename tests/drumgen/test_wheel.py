@@ -46,7 +46,7 @@ def wheel_venv(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 def test_templates_render_from_the_installed_wheel(wheel_venv: Path, tmp_path: Path) -> None:
     script = textwrap.dedent("""
-        import drumgen, drumgen.templating as t
+        import drumgen, drumgen.core.templating as t
         from pathlib import Path
         where = Path(drumgen.__file__).parent
         assert "site-packages" in str(where), where

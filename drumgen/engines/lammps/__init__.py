@@ -36,6 +36,7 @@ import numpy as np
 from drumgen.core.atomic import write_text
 from drumgen.core.errors import DrumgenError, EngineError
 from drumgen.core.progress import Progress
+from drumgen.core.templating import render as render_template
 from drumgen.engines import rundir
 from drumgen.engines._deck import Deck
 from drumgen.engines.lammps.deck import (
@@ -55,7 +56,6 @@ from drumgen.model.effects import check_time_step
 from drumgen.model.packing import Packing, unsettled_start
 from drumgen.model.resolve import settling_stage
 from drumgen.scene import Scene
-from drumgen.templating import render as render_template
 
 _logger = logging.getLogger(__name__)
 

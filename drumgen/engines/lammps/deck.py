@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from drumgen.core.atomic import write_json, write_text
+from drumgen.core.templating import render as render_template
 from drumgen.engines._deck import Deck
 from drumgen.engines.contact import Fidelity, fidelity_table
 from drumgen.engines.lammps import contact as catalogue
@@ -29,7 +30,6 @@ from drumgen.model.packing import Packing, n_grain_types, wall_type
 from drumgen.model.resolve import drum_rotation, settling_stage
 from drumgen.model.resolve import skin as neighbour_skin
 from drumgen.scene import Scene, derived
-from drumgen.templating import render as render_template
 
 ENTRY = "in.drum"
 SETTLE_ENTRY = "in.settle"

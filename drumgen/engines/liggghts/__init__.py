@@ -34,6 +34,7 @@ import numpy as np
 from drumgen.core.atomic import write_json, write_text
 from drumgen.core.errors import DrumgenError, EngineError
 from drumgen.core.progress import Progress
+from drumgen.core.templating import render as render_template
 from drumgen.engines import rundir
 from drumgen.engines._deck import Deck
 from drumgen.engines.contact import fidelity_table
@@ -50,7 +51,6 @@ from drumgen.model.packing import Packing, unsettled_start
 from drumgen.model.resolve import drum_rotation
 from drumgen.model.resolve import skin as neighbour_skin
 from drumgen.scene import Scene
-from drumgen.templating import render as render_template
 
 _logger = logging.getLogger(__name__)
 

@@ -13,6 +13,7 @@ import pytest
 from helpers.lammps_scenes import NO_FRICTION, ROUGH, preset_dict, scene_of
 
 from drumgen.core.errors import DrumgenError, SceneError
+from drumgen.core.templating import DeckValueError, num, word
 from drumgen.engines import lammps
 from drumgen.engines._deck import Deck
 from drumgen.engines.lammps import contact as catalogue
@@ -20,7 +21,6 @@ from drumgen.engines.lammps.deck import context, dump_columns, render_deck
 from drumgen.engines.lammps.log import OutputParser
 from drumgen.model.packing import make_packing
 from drumgen.scene import scene_from_dict
-from drumgen.templating import DeckValueError, num, word
 
 
 def _render(scene, tmp_path: Path, name: str = "deck") -> Deck:  # type: ignore[no-untyped-def]

@@ -184,7 +184,7 @@ def test_missing_user_template_folder(tmp_path: Path) -> None:
 
 
 def test_user_template_extends_builtin(tmp_path: Path) -> None:
-    from drumgen.templating import builtin_template_dir
+    from drumgen.core.templating import builtin_template_dir
 
     user = tmp_path / "mine"
     (user / "liggghts").mkdir(parents=True)

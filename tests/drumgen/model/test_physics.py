@@ -176,7 +176,7 @@ def test_check_time_step_and_explain_give_one_verdict(small_dict, dt: float) -> 
     warning (or its absence) is the one explain prints."""
     import re
 
-    from drumgen.explain import explain_text
+    from drumgen.model.explain import explain_text
 
     small_dict["run"]["dt"] = dt
     scene = scene_from_dict(small_dict)

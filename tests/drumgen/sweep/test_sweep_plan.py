@@ -14,11 +14,11 @@ import numpy as np
 import pytest
 
 from drumgen.core.errors import DrumgenError
+from drumgen.core.templating import DeckValueError, builtin_template_dir
 from drumgen.model.packing import Packing, make_packing
 from drumgen.scene import load_scene
 from drumgen.sweep import plan as sweep_plan
 from drumgen.sweep import slurm as sweep_slurm
-from drumgen.templating import DeckValueError, builtin_template_dir
 
 FROUDE = "froude=1e-4,2.5e-4,6.3e-4,1.6e-3,4e-3,1e-2"
 

@@ -28,7 +28,7 @@ _WORD = re.compile(r"^[A-Za-z0-9_.-]{1,128}$")
 def builtin_template_dir() -> Path:
     """The templates folder: ``drumgen/_templates`` in a wheel, else the checkout's
     ``templates/``."""
-    here = Path(__file__).resolve().parent
+    here = Path(__file__).resolve().parents[1]  # the drumgen package
     installed = here / "_templates"
     if installed.is_dir():
         return installed

@@ -6,10 +6,10 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from drumgen.engines.settle import cached_settled
 from drumgen.model import effects as physics
 from drumgen.model.packing import Packing, wall_type
 from drumgen.model.rate_groups import RateGroups, rate_groups
+from drumgen.model.settled import cached_settled
 from drumgen.scene import Scene, derived
 
 

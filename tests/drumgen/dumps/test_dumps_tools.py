@@ -25,7 +25,7 @@ from drumgen.dumps.frame_time import FRAME_TIME_RULE, manifest_dt
 from drumgen.engines import get_engine, rundir
 
 sys.path.insert(0, str(Path(__file__).resolve().parent / "engines"))
-from test_lammps_support import scene_of
+from helpers.lammps_scenes import scene_of
 
 mda = pytest.importorskip("MDAnalysis")
 ovito_io = pytest.importorskip("ovito.io")
