@@ -33,8 +33,9 @@ from drumgen.scene import Scene, scene_from_dict
 #: bed with ~2 contacts per grain (the reference's bench measured this at 0.16 s for 2400).
 SETTLE_S = 0.16
 
-#: 2400 is the paper's sphere count (the issue's ratio goal is stated there).
-SIZES = (2400, 10000, 20000)
+#: 2400 is the paper's sphere count; 200 is the CI comparison's scene size, where the fixed cost
+#: of a reference step (numpy calls, bookkeeping) weighs most.
+SIZES = (200, 2400, 10000, 20000)
 
 #: Particle-steps per measurement: ~10 s at 6e6 particle-steps/s.
 WORK = 6e7
