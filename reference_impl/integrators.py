@@ -97,6 +97,8 @@ class VelocityVerlet:
     def __init__(self, dt: float) -> None:
         self.dt = _check_dt(dt)
         self._factors: tuple[np.ndarray, np.ndarray | None] | None = None
+        self._bound: State | None = None
+        self._VW: np.ndarray | None = None
 
     def describe(self) -> str:
         return "velocity Verlet (LAMMPS order)"
@@ -104,29 +106,57 @@ class VelocityVerlet:
     def init(self, system: ForceSystem, st: State, *, setup: bool = True) -> None:
         """Evaluate the setup forces of ``st`` (LAMMPS's setup: the state as read, prescribed
         particles where the data put them; they are moved from the first step on)."""
-        self._factors = system.verlet_factors(self.dt)
+        self._bind(system, st)
         st.t = st.step * self.dt
         system.compute_forces(st, self.dt, setup=setup)
 
+    def _bind(self, system: ForceSystem, st: State) -> None:
+        """Kick factors, and ``st``'s velocities and spins (forces and torques) moved into one
+        (2 or 3, N) array each, ``st.V``/``st.W`` (``st.F``/``st.T``) becoming views of it: one
+        kick updates v and ω at once (dtfm F and dtir τ, row by row, as before)."""
+        self._factors = system.verlet_factors(self.dt)
+        dtfm, dtir = self._factors
+        rot = dtir is not None and st.W is not None and st.T is not None
+        rows = 3 if rot else 2
+        n = st.n
+        VW = np.empty((rows, n))
+        FT = np.empty((rows, n))
+        VW[:2] = st.V
+        FT[:2] = st.F
+        st.V, st.F = VW[:2], FT[:2]
+        D = np.empty((rows, n))
+        D[:2] = dtfm
+        if rot:
+            assert st.W is not None
+            assert st.T is not None
+            assert dtir is not None
+            VW[2] = st.W
+            FT[2] = st.T
+            st.W, st.T = VW[2], FT[2]
+            D[2] = dtir
+        self._VW, self._FT, self._D = VW, FT, D
+        self._buf = np.empty((rows, n))
+        self._bound = st
+
     def step(self, system: ForceSystem, st: State) -> None:
         """Advance ``st`` by one step in place."""
-        if self._factors is None:
-            self._factors = system.verlet_factors(self.dt)
-        dtfm, dtir = self._factors
-        V, F = st.V, st.F
-        # initial_integrate: half kick, drift, half kick of ω (fix nve/sphere's order)
-        V += dtfm * F
-        st.X += self.dt * V
-        if dtir is not None and st.W is not None:
-            st.W += dtir * st.T
+        if self._factors is None or self._bound is not st or st.V.base is not self._VW:
+            self._bind(system, st)
+        VW, FT, D, buf = self._VW, self._FT, self._D, self._buf
+        # initial_integrate: half kick, drift, half kick of ω (fix nve/sphere's order):
+        # v += dtfm f and ω += dtir τ in one operation (the drift uses only v)
+        np.multiply(D, FT, out=buf)
+        VW += buf
+        drift = buf[:2]
+        np.multiply(st.V, self.dt, out=drift)
+        st.X += drift
         st.step += 1
         st.t = st.step * self.dt
         system.prescribe(st)
         system.compute_forces(st, self.dt)
         # final_integrate
-        V += dtfm * st.F
-        if dtir is not None and st.W is not None:
-            st.W += dtir * st.T
+        np.multiply(D, FT, out=buf)
+        VW += buf
 
     def state_arrays(self, st: State) -> dict[str, np.ndarray]:
         return {}

@@ -22,7 +22,10 @@ with, per contact k (all arrays of shape ``(k,)`` unless noted; scalars broadcas
 ``R_eff``    effective radius (m): :func:`effective_radius` for a pair,
              :func:`wall_effective_radius` for a wall.
 ``params``   a frozen parameter dataclass of the law (fields may be per-contact arrays).
-``wall``     True for grain-wall contacts (changes the torque arm of ``lammps``).
+``wall``     True for grain-wall contacts (changes the torque arm of ``lammps``); or, for a
+             mixed batch of pair and wall contacts, an index (slice or mask) of its wall
+             contacts: those get the wall's torque arm, and their ``omega_j`` must be 0 and
+             their ``R_j`` finite (their ``torque_j`` is then meaningless and to be dropped).
 ``powers``   also return the dissipated powers (energy bookkeeping).
 
 Conventions: the tangent is t = z × n = (-n_y, n_x); ``F_n`` is the normal force on i along n
@@ -60,6 +63,9 @@ import numpy as np
 from .errors import require
 
 FLOORS = ("none", "zero")
+
+#: The smallest positive float64 (a subnormal): max(x, _TINY) is x for every x > 0.
+_TINY = float(np.nextafter(0.0, 1.0))
 
 Array = np.ndarray
 
@@ -282,7 +288,7 @@ def _coulomb(v_t: Array, cap: Array, gamma: Array) -> tuple[Array, Array]:
     visc = gamma * speed
     sliding = visc > cap
     F_t = np.minimum(cap, visc)
-    F_t *= np.sign(v_t)
+    np.copysign(F_t, v_t, out=F_t)  # min(...) sign(v_t): min(...) >= 0, and 0 where v_t = 0
     np.negative(F_t, out=F_t)
     return F_t, sliding
 
@@ -302,6 +308,11 @@ def _tangential_power(
             P += tq_j * omega_j
     np.negative(P, out=P)
     return P
+
+
+def _all_wall(wall: Any) -> bool:
+    """Is ``wall`` the flag of a batch of wall contacts only (not a mixed batch's index)?"""
+    return isinstance(wall, bool | np.bool_) and bool(wall)
 
 
 def _spin(arm_i: Array, omega_i: Array | None, arm_j: Array, omega_j: Array | None) -> Array | None:
@@ -342,21 +353,33 @@ def paper(
     momentum changes by -ξ F_t per contact (d/dt Σ L = -Σ ξ F_t); the engines' arm R - ξ/2
     conserves it. ``R_eff`` is not used.
     """
-    nx, ny = _cols(n)
-    vx, vy = _cols(v_ij)
-    vnnr = vx * nx + vy * ny
-    F_el = params.Y * xi * np.sqrt(xi)
-    F = F_el - (params.gamma_n * m_eff) * vnnr if params.damping else F_el
+    # component-major (2, k) views: both components go through one operation (the same IEEE
+    # operations as the per-component formulas, which the comments give)
+    nT, vT = n.T, v_ij.T
+    vnnr = vT * nT
+    vnnr = vnnr[0] + vnnr[1]  # vx nx + vy ny
+    F_el = params.Y * xi
+    F_el *= np.sqrt(xi)
+    if params.damping:
+        F = (params.gamma_n * m_eff) * vnnr
+        np.subtract(F_el, F, out=F)
+    else:
+        F = F_el
     F = _floor(F, params.floor)
     P_n = -(F - F_el) * vnnr if powers else None
     if not params.tangential:
         return ContactForces(F, F_el, P_normal=P_n)
-    vt_trans = vy * nx - vx * ny
+    vt_trans = vT[::-1] * nT
+    vt_trans = vt_trans[0] - vt_trans[1]  # vy nx - vx ny
     spin = _spin(R_i, omega_i, R_j, omega_j)
     v_t = vt_trans if spin is None else vt_trans - spin
     F_t, sliding = _coulomb(v_t, params.mu * np.abs(F), params.gamma_s * m_eff)
-    tq_i = -R_i * F_t
-    tq_j = None if wall else -R_j * F_t
+    tq_i = R_i * F_t
+    np.negative(tq_i, out=tq_i)  # -R_i F_t
+    tq_j = None
+    if not _all_wall(wall):
+        tq_j = R_j * F_t
+        np.negative(tq_j, out=tq_j)
     P_t = _tangential_power(F_t, vt_trans, tq_i, tq_j, omega_i, omega_j) if powers else None
     return ContactForces(F, F_el, F_t, tq_i, tq_j, sliding, P_n, P_t)
 
@@ -401,13 +424,19 @@ def lammps(
     is x_t·eta: with eta = 0 there is no tangential force either. Conserves total angular momentum
     (pairs) to round-off.
     """
-    nx, ny = _cols(n)
-    vx, vy = _cols(v_ij)
-    vnnr = vx * nx + vy * ny
-    F_el = params.K * np.sqrt(xi * R_eff) * xi
+    # component-major (2, k) views: both components go through one operation (the same IEEE
+    # operations as the per-component formulas, which the comments give)
+    nT, vT = n.T, v_ij.T
+    nx, ny = nT[0], nT[1]
+    vx, vy = vT[0], vT[1]
+    vnnr = vT * nT
+    vnnr = vnnr[0] + vnnr[1]  # vx nx + vy ny
+    F_el = np.sqrt(xi * R_eff)
+    F_el = params.K * F_el
+    F_el *= xi  # (K a) xi
     if params.damping:
         dp = params.eta * m_eff
-        F = F_el + (-dp) * vnnr
+        F = F_el - dp * vnnr  # F_el + (-dp) vnnr
     else:
         dp = None
         F = F_el
@@ -416,31 +445,43 @@ def lammps(
     if not params.tangential or dp is None:
         return ContactForces(F, F_el, P_normal=P_n)
     # v_t = v_r - (v_r . n) n, then v_tr = v_t - w z x n (LAMMPS: sub3, scaleadd3, cross3, len3)
-    vtx = vx - vnnr * nx
-    vty = vy - vnnr * ny
+    vtx = vnnr * nx
+    np.subtract(vx, vtx, out=vtx)
+    vty = vnnr * ny
+    np.subtract(vy, vty, out=vty)
     spin = _spin(R_i, omega_i, R_j, omega_j)
     if spin is not None:
-        vtx = vtx + spin * ny
-        vty = vty - spin * nx
-    vrel = np.sqrt(vtx * vtx + vty * vty)
-    cap = params.mu * np.abs(F)
-    fsmag = (params.x_t * dp) * vrel
+        vtx += spin * ny
+        vty -= spin * nx
+    vrel = vtx * vtx
+    vrel += vty * vty
+    np.sqrt(vrel, out=vrel)
+    cap = np.abs(F)
+    cap = params.mu * cap
+    fsmag = params.x_t * dp
+    fsmag *= vrel
     sliding = fsmag > cap
-    # Ft = min(cap, fsmag) / vrel, 0 where vrel = 0 (there fsmag = 0, so min(cap, fsmag) = 0)
+    # Ft = min(cap, fsmag) / vrel, 0 where vrel = 0 (there fsmag = 0, so min(cap, fsmag) = 0,
+    # and 0 divided by the smallest subnormal is 0; every vrel > 0 is at least that number)
     Ft = np.minimum(cap, fsmag)
-    np.divide(Ft, vrel, out=Ft, where=vrel != 0.0)
+    Ft /= np.maximum(vrel, _TINY)
     np.negative(Ft, out=Ft)  # LAMMPS: scale3(-Ft, vtr, fs)
     fsx = Ft * vtx
     fsy = Ft * vty
-    F_t = fsy * nx - fsx * ny
-    cr = -(nx * fsy - ny * fsx)
-    if wall:
+    F_t = fsy * nx
+    F_t -= fsx * ny
+    cr = -F_t  # -(n_x fs_y - n_y fs_x): the same products and difference as F_t
+    if _all_wall(wall):
         tq_i = cr * R_i
         tq_j = None
     else:
         half = 0.5 * xi
-        tq_i = cr * (R_i - half)
-        tq_j = cr * (R_j - half)
+        if not isinstance(wall, bool | np.bool_):
+            half[wall] = 0.0  # a mixed batch: the wall's arm R_i (R_i - 0 is R_i exactly)
+        tq_i = R_i - half
+        tq_i *= cr
+        tq_j = R_j - half
+        tq_j *= cr
     P_t = None
     if powers:
         P_t = fsx * vx + fsy * vy
@@ -492,7 +533,7 @@ def liggghts(
         return ContactForces(F, F_el, P_normal=P_n)
     half = 0.5 * xi
     c_i = R_i - half
-    c_j = None if wall else R_j - half
+    c_j = None if _all_wall(wall) else R_j - half
     vt_trans = vy * nx - vx * ny
     spin = _spin(c_i, omega_i, c_j if c_j is not None else 0.0, omega_j)
     v_t = vt_trans if spin is None else vt_trans - spin

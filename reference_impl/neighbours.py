@@ -202,12 +202,11 @@ class NeighbourList:
             return True
         d = self._d
         assert d is not None
-        np.subtract(x[:, 0], self._ref[0], out=d[0])
-        np.subtract(x[:, 1], self._ref[1], out=d[1])
+        np.subtract(x.T, self._ref, out=d)
         np.multiply(d, d, out=d)
         d[0] += d[1]
         # "not <=" is also True for NaN, so a blown-up state reaches build(), which reports it
-        return not bool(d[0].max() <= self.trigger_sq)
+        return not bool(np.maximum.reduce(d[0]) <= self.trigger_sq)
 
     def update(self, x: np.ndarray, radius: np.ndarray) -> bool:
         """Rebuild if needed; return True when the list was rebuilt."""

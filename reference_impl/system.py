@@ -269,6 +269,13 @@ class _PairEffect:
         self.meff = L.effective_mass(s.mass.take(I), s.mass.take(J))
         if self.is_table:
             self.params = _lookup(self.table, s.types.take(I), s.types.take(J), "contact")
+        # for the fused evaluation: the i and j index of each force component in the flat
+        # (components, N) force array, and the per-candidate constants as rows of one table
+        n, nc = s.n, 3 if s.rotation else 2
+        self._ij = np.concatenate([I + c * n for c in range(nc)] + [J + c * n for c in range(nc)]
+                                  ).reshape(2 * nc, I.size)
+        self._const = _const_rows(self.radsum, self.Ri, self.Rj, self.meff, self.Reff,
+                                  self.params)
 
     def compute(self, st: State, energy: dict[str, float] | None) -> None:
         I, J = self.I, self.J
@@ -331,6 +338,113 @@ class _PairEffect:
         if energy is not None:
             _add_powers(energy, res)
 
+    def compute_with_wall(self, st: State, energy: dict[str, float] | None, dt: float,
+                          setup: bool, wall: _WallEffect) -> None:
+        """The pair contacts and the wall contacts through one call of the law (a mixed
+        batch: :mod:`.laws`), each contact with the values and operations of
+        :meth:`compute` and :meth:`_WallEffect.compute`. Adds the pair forces now (the first
+        effect: ``st.F`` and ``st.T`` are zero); the wall's are left in ``wall.pending`` for
+        :meth:`_WallEffect.compute` to add in its place of the summation order."""
+        wall.pending = None
+        X = st.X
+        kp = kw = 0
+        if self.I.size:
+            # rows dx, dy, dx dx + dy dy of every candidate pair
+            G = np.empty((3, self.I.size))
+            D = G[:2]
+            np.subtract(X.take(self.I, axis=1), X.take(self.J, axis=1), out=D)
+            D2 = D * D
+            np.add(D2[0], D2[1], out=G[2])
+            k = (G[2] < self.radsum2).nonzero()[0]
+            kp = k.size
+        c = wall.cand
+        if c.size:
+            index, xi_w, n_w, vw, _gap = wall.drum.contact_rows(
+                X.take(c, axis=1), wall.R, step=st.step, dt=dt, setup=setup)
+            kw = index.size
+        if kp + kw == 0:
+            return
+        K = kp + kw
+        xi = np.empty(K)
+        n = np.empty((2, K))
+        if kp:
+            ij = self._ij.take(k, axis=1)
+            nc = ij.shape[0] // 2
+            i, j = ij[0], ij[nc]
+            Gk = G.take(k, axis=1)
+            r = np.sqrt(Gk[2])
+            rinv = np.divide(1.0, r, out=Gk[2])
+            C = self._const.take(k, axis=1)
+            np.subtract(C[0], r, out=xi[:kp])
+            np.multiply(Gk[0], rinv, out=n[0, :kp])
+            np.multiply(Gk[1], rinv, out=n[1, :kp])
+        if kw:
+            ijw = wall._ij.take(index, axis=1)
+            iw = ijw[0]
+            xi[kp:] = xi_w
+            n[:, kp:] = n_w
+            Cw = wall._const.take(index, axis=1)
+            C = np.concatenate((C, Cw), axis=1) if kp else Cw
+            ia = np.concatenate((i, iw)) if kp else iw
+        else:
+            ia = i
+        # velocities (and spins: one array when the integrator keeps them together) of i, j
+        VW = st.V.base
+        joint = (st.W is not None and VW is not None and VW.shape[0] == 3
+                 and st.W.base is VW)
+        A = (VW if joint else st.V).take(ia, axis=1)
+        v = A[:2]
+        wi = wj = None
+        if kp:
+            B = (VW if joint else st.V).take(j, axis=1)
+            v[:, :kp] -= B[:2]
+        if kw and vw is not None:
+            v[:, kp:] -= vw
+        if st.W is not None:
+            wi = A[2] if joint else st.W.take(ia)
+            wj = np.zeros(K)
+            if kp:
+                wj[:kp] = B[2] if joint else st.W.take(j)
+        res = self.law(xi, n.T, v.T, wi, wj, C[1], C[2], C[3], C[4],
+                       _params_of_rows(self.params, self.flags, C[5:]),
+                       wall=slice(kp, None) if kw else False, powers=energy is not None)
+        f = np.empty((2, K))
+        fx, fy = f[0], f[1]
+        np.multiply(res.F_n, n[0], out=fx)
+        np.multiply(res.F_n, n[1], out=fy)
+        if res.F_t_x is not None and res.F_t_y is not None:
+            fx += res.F_t_x
+            fy += res.F_t_y
+        elif res.F_t is not None:
+            fx -= res.F_t * n[1]
+            fy += res.F_t * n[0]
+        torque = st.T is not None and res.torque_i is not None
+        if kp:
+            N = st.n
+            nt = 3 if torque else 2
+            w_i = np.empty((nt, kp))
+            w_j = np.empty((nt, kp))
+            w_i[:2] = f[:, :kp]
+            np.negative(f[:, :kp], out=w_j[:2])
+            if torque:
+                w_i[2] = res.torque_i[:kp]
+                w_j[2] = res.torque_j[:kp]
+            # F = 0 + Σ_i f - Σ_j f: the sum over j of -f is exactly minus the sum of f
+            b_i = np.bincount(ij[:nt].ravel(), w_i.ravel(), nt * N)
+            b_j = np.bincount(ij[nc:nc + nt].ravel(), w_j.ravel(), nt * N)
+            FT = st.F.base
+            if torque and FT is not None and FT.shape[0] == 3 and st.T.base is FT:
+                np.add(b_i, b_j, out=FT.reshape(-1))
+            else:
+                np.add(b_i[:2 * N].reshape(2, N), b_j[:2 * N].reshape(2, N), out=st.F)
+                if torque:
+                    np.add(b_i[2 * N:], b_j[2 * N:], out=st.T)
+            if energy is not None:
+                _add_powers(energy, res, slice(0, kp))
+        if kw:
+            wall.pending = (iw, ijw[:2].ravel(), f[:, kp:], res.torque_i[kp:] if torque else None,
+                            vw, res, slice(kp, None))
+
     def elastic_energy(self, st: State) -> float:
         I, J = self.I, self.J
         if I.size == 0:
@@ -358,14 +472,48 @@ def _contact_force(res: L.ContactForces, nx: np.ndarray, ny: np.ndarray
     return fx, fy
 
 
-def _add_powers(energy: dict[str, float], res: L.ContactForces) -> None:
+def _add_powers(energy: dict[str, float], res: L.ContactForces,
+                part: slice = slice(None)) -> None:
+    """Add the dissipated powers of the contacts ``part`` of ``res`` (W) to ``energy``."""
     if res.P_normal is not None:
-        energy["normal"] += float(res.P_normal.sum())
+        energy["normal"] += float(res.P_normal[part].sum())
     if res.P_tangential is not None and res.sliding is not None:
-        P = res.P_tangential
-        slide = res.sliding
+        P = res.P_tangential[part]
+        slide = res.sliding[part]
         energy["sliding"] += float(P[slide].sum())
         energy["tangential"] += float(P[~slide].sum())
+
+
+def _const_rows(radsum: np.ndarray, R_i: np.ndarray, R_j: Any, m_eff: np.ndarray,
+                R_eff: np.ndarray, params: Any) -> np.ndarray:
+    """The per-candidate constants of a fused evaluation as rows of one (5 + fields, k) table:
+    R_i + R_j, R_i, R_j, m_eff, R_eff, then the law's numeric parameters (scalars repeated)."""
+    names = [f.name for f in fields(params) if f.name != "floor"]
+    rows = [radsum, R_i, R_j, m_eff, R_eff] + [getattr(params, nm) for nm in names]
+    out = np.empty((len(rows), np.size(R_i)))
+    for r, val in enumerate(rows):
+        out[r] = val
+    return out
+
+
+def _params_of_rows(like: Any, flags: _Flags, rows: np.ndarray) -> Any:
+    """A parameter object of ``like``'s law whose fields are ``rows`` (per contact), without
+    re-validation (every value came from a validated object), with the law's active parts."""
+    cls = type(like)
+    names = _FIELD_NAMES.get(cls)
+    if names is None:
+        names = _FIELD_NAMES[cls] = tuple(f.name for f in fields(like) if f.name != "floor")
+    obj = object.__new__(cls)
+    d = obj.__dict__
+    for r, name in enumerate(names):
+        d[name] = rows[r]
+    d["floor"] = like.floor
+    d["tangential"] = flags.tangential
+    d["damping"] = flags.damping
+    return obj
+
+
+_FIELD_NAMES: dict[type, tuple[str, ...]] = {}
 
 
 class _BondEffect:
@@ -432,6 +580,8 @@ class _WallEffect:
         if single is not None:
             self.is_table, self.params = False, single
         self.cand = self.grains
+        self.fused = False  # set by the system when the pair effect evaluates the wall too
+        self.pending: tuple[Any, ...] | None = None
 
     def rebuild(self, X: np.ndarray, skin: float) -> None:
         s = self.sys
@@ -444,8 +594,15 @@ class _WallEffect:
         self.Reff = L.wall_effective_radius(self.law_name, self.R, self.drum.R_wall)
         if self.is_table:
             self.params_c = _lookup(self.table, s.types.take(c), None, "wall_contact")
+        params = self.params_c if self.is_table else self.params
+        self._const = _const_rows(np.zeros(c.size), self.R, self.drum.R_wall, self.m, self.Reff,
+                                  params)
+        self._ij = np.concatenate([c, c + s.n]).reshape(2, c.size)
 
     def compute(self, st: State, energy: dict[str, float] | None, dt: float, setup: bool) -> None:
+        if self.fused:
+            self._add_pending(st, energy)
+            return
         c = self.cand
         if c.size == 0:
             return
@@ -484,6 +641,24 @@ class _WallEffect:
         if energy is not None:
             _add_powers(energy, res)
             energy["wall"] += float(np.sum(fx * wc.v_wall[:, 0] + fy * wc.v_wall[:, 1]))
+
+    def _add_pending(self, st: State, energy: dict[str, float] | None) -> None:
+        """Add the wall forces the fused evaluation left (:meth:`_PairEffect.compute_with_wall`)."""
+        pending, self.pending = self.pending, None
+        if pending is None:
+            return
+        idx, flat, f, torque, vw, res, part = pending
+        # F[:, idx] += f (each grain touches the wall once): through the flat force array
+        F = st.F.reshape(-1)
+        g = F.take(flat)
+        g.reshape(f.shape)[...] += f
+        F.put(flat, g)
+        if torque is not None and st.T is not None:
+            st.T.put(idx, st.T.take(idx) + torque)
+        if energy is not None:
+            _add_powers(energy, res, part)
+            if vw is not None:  # a wall at rest does no work
+                energy["wall"] += float(np.sum(f[0] * vw[0] + f[1] * vw[1]))
 
     def elastic_energy(self, st: State) -> float:
         c = self.cand
@@ -593,6 +768,9 @@ class System:
         self.track_energy = bool(track_energy)
         self.powers: dict[str, float] = dict.fromkeys(POWER_KEYS, 0.0)
         self._sequence = [self._effects[k] for k in self.order if k in self._effects]
+        self._fused = self._fusable()
+        if self._fused:
+            self._effects["wall"].fused = True
 
         free = self.motion == FREE
         self.inverse_mass = np.where(free, 1.0 / self.mass, 0.0)
@@ -602,6 +780,19 @@ class System:
                 self.motion != PRESCRIBED, 1.0 / p.moment_of_inertia(), 0.0
             )
         self.constrained = np.flatnonzero(self.motion != FREE)
+
+    def _fusable(self) -> bool:
+        """Can the pair and wall contacts go through one call of the law? Both effects present,
+        the pair first in the summation order (it starts from zero forces) and the wall after it,
+        one law with the same active parts and floor for both."""
+        pair, wall = self._effects.get("pair"), self._effects.get("wall")
+        if pair is None or wall is None or self._sequence[0] is not pair:
+            return False
+        pp = pair.params if not pair.is_table else next(iter(pair.table.values()))
+        wp = wall.params if not wall.is_table else next(iter(wall.table.values()))
+        return (pair.law_name == wall.law_name and pp.floor == wp.floor
+                and pair.flags.tangential == wall.flags.tangential
+                and pair.flags.damping == wall.flags.damping)
 
     # ------------------------------------------------------------------ description
 
@@ -696,6 +887,8 @@ class System:
         for e in self._sequence:
             if e.name == "wall":
                 e.compute(st, energy, dt, setup)
+            elif e.name == "pair" and self._fused:
+                e.compute_with_wall(st, energy, dt, setup, self._effects["wall"])
             else:
                 e.compute(st, energy)
         if energy is not None and self.prescribed:

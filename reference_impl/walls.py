@@ -126,61 +126,125 @@ class SmoothDrum:
 
         A grain touches when its centre is inside the drum and its gap is below its radius.
         """
+        index, xi, n, vw, gap = self.contact_rows(np.vstack([x, y]), radius, step=step, dt=dt,
+                                                  setup=setup)
+        if vw is None:
+            vw = np.zeros((2, index.size))
+        return WallContacts(index, xi, n.T, vw.T, gap)
+
+    def contact_rows(
+        self,
+        X: np.ndarray,
+        radius: np.ndarray,
+        *,
+        step: int = 0,
+        dt: float = 0.0,
+        setup: bool = False,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray | None, np.ndarray]:
+        """:meth:`contacts` on component-major positions ``X`` (2, k) (m): ``(index, xi, n,
+        v_wall, gap)`` with ``n`` and ``v_wall`` of shape (2, k'), ``v_wall`` None when the wall
+        is at rest at this step. Both components go through each operation at once; every
+        value is the one the per-component formulas give (the same IEEE operations)."""
         cx, cy = self.centre
-        if self.convention == "lammps":
+        x, y = X[0], X[1]
+        lammps = self.convention == "lammps"
+        if lammps:
             theta = self.angle(step, dt)
             # inverse transform into the region frame (Region::surface), surface_interior there
-            s, c = math.sin(-theta), math.cos(-theta)
-            xr, yr = _rotate(cx, cy, x, y, s, c)
-            d1 = xr - cx
-            d2 = yr - cy
+            xr, yr = _rotate_fast(cx, cy, x, y, math.sin(-theta), math.cos(-theta))
+            d1, d2 = _shift(xr, yr, cx, cy, -1.0)
         else:
-            d1 = x - cx
-            d2 = y - cy
-        r = np.sqrt(d1 * d1 + d2 * d2)
+            d1, d2 = _shift(x, y, cx, cy, -1.0)
+        r = d1 * d1
+        r += d2 * d2
+        np.sqrt(r, out=r)
         gap = self.R - r
-        touch = (gap < radius) & (r > 0.0) & (r <= self.R)
-        index = np.flatnonzero(touch)
-        r = r[index]
-        gap = gap[index]
-        d1 = d1[index]
-        d2 = d2[index]
+        touch = gap < radius
+        touch &= r > 0.0
+        touch &= r <= self.R
+        index = touch.nonzero()[0]
+        r = r.take(index)
+        gap = gap.take(index)
+        d1 = d1.take(index)
+        d2 = d2.take(index)
         if self.convention == "liggghts_primitive":
             # LIGGGHTS's operation order (primitive_wall_definitions.h, fix_wall_gran.cpp):
             # fact = (R - |d|)/|d|, delta = -d fact, en = delta / (R_i - xi)
-            fact = (self.R - r) / r
-            delx = -d1 * fact
-            dely = -d2 * fact
+            fact = self.R - r
+            fact /= r
+            delx = np.negative(d1, out=d1)
+            delx *= fact
+            dely = np.negative(d2, out=d2)
+            dely *= fact
         else:
-            scale = 1.0 - self.R / r
-            delx = d1 * scale  # vector from the surface point to the centre
-            dely = d2 * scale
-        xg = x[index]
-        yg = y[index]
-        if self.convention == "lammps":
+            scale = self.R / r
+            np.subtract(1.0, scale, out=scale)
+            delx = d1
+            delx *= scale  # vector from the surface point to the centre
+            dely = d2
+            dely *= scale
+        xg = x.take(index)
+        yg = y.take(index)
+        if lammps:
             # forward transform of the surface point, delx = xorig - xs (Region::surface)
-            xs = xr[index] - delx
-            ys = yr[index] - dely
-            xs, ys = _rotate(cx, cy, xs, ys, math.sin(theta), math.cos(theta))
-            delx = xg - xs
-            dely = yg - ys
-        xi = radius[index] - gap
-        rinv = 1.0 / (radius[index] - xi) if self.convention == "liggghts_primitive" else 1.0 / gap
-        n = np.empty((index.size, 2))
-        n[:, 0] = delx * rinv
-        n[:, 1] = dely * rinv
+            xs = xr.take(index)
+            xs -= delx
+            ys = yr.take(index)
+            ys -= dely
+            xs, ys = _rotate_fast(cx, cy, xs, ys, math.sin(theta), math.cos(theta))
+            delx = np.subtract(xg, xs, out=xs)
+            dely = np.subtract(yg, ys, out=ys)
+        Rk = radius.take(index)
+        xi = Rk - gap
+        if self.convention == "liggghts_primitive":
+            rinv = np.subtract(Rk, xi, out=Rk)
+            np.divide(1.0, rinv, out=rinv)
+        else:
+            rinv = np.divide(1.0, gap, out=Rk)
+        k = index.size
+        n = np.empty((2, k))
+        np.multiply(delx, rinv, out=n[0])
+        np.multiply(dely, rinv, out=n[1])
         w = self.angular_velocity(step, dt, setup)
-        vw = np.zeros((index.size, 2))
+        vw = None
         if w != 0.0:
             if self.convention == "liggghts_primitive":
-                px = xg - cx
-                py = yg - cy
+                px, py = _shift(xg, yg, cx, cy, -1.0)
             else:  # contact point x_c = x - del, relative to the axis
-                px = (xg - delx) - cx
-                py = (yg - dely) - cy
-            vw[:, 0] = -(w * py)
-            vw[:, 1] = w * px
-        return WallContacts(index, xi, n, vw, gap)
+                px = np.subtract(xg, delx, out=xg)
+                py = np.subtract(yg, dely, out=yg)
+                px, py = _shift(px, py, cx, cy, -1.0)
+            vw = np.empty((2, k))
+            np.multiply(py, -w, out=vw[0])  # -(w p_y), exactly
+            np.multiply(px, w, out=vw[1])
+        return index, xi, n, vw, gap
+
+
+def _shift(x: np.ndarray, y: np.ndarray, cx: float, cy: float, sign: float
+           ) -> tuple[np.ndarray, np.ndarray]:
+    """(x + sign cx, y + sign cy); x and y themselves about a centre at the origin (adding or
+    subtracting 0.0 changes no value but the sign of a zero)."""
+    if cx == 0.0 and cy == 0.0:
+        return x, y
+    if sign < 0:
+        return x - cx, y - cy
+    return x + cx, y + cy
+
+
+def _rotate_fast(px: float, py: float, x: np.ndarray, y: np.ndarray, sine: float, cosine: float
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`_rotate` with fewer temporaries: (-a_y) sin is a_y (-sin) exactly, and the centre
+    is added last as there (skipped for a centre at the origin, see :func:`_shift`)."""
+    ax, ay = _shift(x, y, px, py, -1.0)
+    xr = ax * cosine
+    xr += ay * (-sine)
+    yr = ay * cosine
+    yr += ax * sine
+    if px == 0.0 and py == 0.0:
+        return xr, yr
+    xr += px
+    yr += py
+    return xr, yr
 
 
 def ring_positions(
