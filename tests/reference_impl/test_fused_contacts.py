@@ -1,0 +1,97 @@
+"""Pair and wall contacts evaluated through one call of the law (a mixed batch) give exactly the
+forces, torques and dissipated powers of two separate calls.
+
+Exact equality is the right tolerance: every contact goes through the same IEEE operations in
+both evaluations (a per-contact parameter equal to a scalar broadcast gives the same results,
+the wall's torque arm R_i - 0 is R_i, a zero spin of the wall adds nothing), and the forces are
+summed in the same order (pairs by bincount, then gravity, then the wall). Only the sign of an
+exact zero may differ, which ``np.array_equal`` does not see.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from reference_impl.integrators import VelocityVerlet
+from reference_impl.laws import LammpsParams, LiggghtsParams, PaperParams
+from reference_impl.simulation import Simulation
+from reference_impl.system import Particles, System
+from reference_impl.walls import SmoothDrum
+
+R_DRUM = 0.012
+
+
+def _bed(n=40, seed=3):
+    rng = np.random.default_rng(seed)
+    pts = []
+    a = 2.02e-3
+    for iy in range(10):
+        for ix in range(-5, 6):
+            p = (a * (ix + 0.5 * (iy % 2)), -R_DRUM + 0.98e-3 + a * math.sqrt(3) / 2 * iy)
+            if math.hypot(*p) < R_DRUM - 0.97e-3:
+                pts.append(p)
+    x = np.array(pts[:n])
+    v = rng.standard_normal((n, 2)) * 0.05
+    r = rng.uniform(0.95e-3, 1.05e-3, n)
+    types = np.where(r > 1e-3, 2, 1)
+    return x, r, v, types
+
+
+def _params(law, friction, scale):
+    f = 1.0 if friction else 0.0
+    if law == "paper":
+        return PaperParams(Y=3e5 * scale, gamma_n=1.5e4, gamma_s=3e4 * f, mu=0.5 * f)
+    if law == "lammps":
+        return LammpsParams(K=3e5 * scale, eta=1.5e4, x_t=2.0 * f, mu=0.5 * f, floor="zero")
+    return LiggghtsParams(kn=3e5 * scale, gamman=4e5, gammat=8e5 * f, mu=0.5 * f)
+
+
+def _system(law, convention, friction, table):
+    x, r, v, types = _bed()
+    parts = Particles(x=x, radius=r, mass=4 / 3 * np.pi * r**3 * 2500, v=v, type=types,
+                      inertia_factor=0.4)
+    pair = _params(law, friction, 1.0)
+    if table:  # one value per type pair: per-contact parameter arrays
+        pair = {(1, 1): pair, (1, 2): _params(law, friction, 1.3),
+                (2, 2): _params(law, friction, 0.8)}
+    wall = _params(law, friction, 1.7)  # the wall's own stiffness
+    return System(parts, contact=pair, wall=SmoothDrum(R_DRUM, 0.8, convention=convention),
+                  wall_contact=wall, gravity=(0.0, -9.81), skin=5e-5, track_energy=True)
+
+
+def _evaluate(system, st, dt, fused):
+    system._fused = fused
+    system._effects["wall"].fused = fused
+    system.compute_forces(st, dt)
+    out = {"F": st.F.copy(), "powers": np.array([system.powers[k] for k in sorted(system.powers)])}
+    if st.T is not None:
+        out["T"] = st.T.copy()
+    return out
+
+
+@pytest.mark.parametrize("table", [False, True], ids=["one-law", "per-type"])
+@pytest.mark.parametrize("friction", [True, False], ids=["friction", "frictionless"])
+@pytest.mark.parametrize(("law", "convention"), [("paper", "exact"), ("lammps", "lammps"),
+                                                 ("liggghts", "liggghts_primitive"),
+                                                 ("liggghts", "exact")])
+def test_one_law_call_equals_two(law, convention, friction, table):
+    system = _system(law, convention, friction, table)
+    assert system._fused
+    sim = Simulation(system, VelocityVerlet(2e-6))
+    wall = system._effects["wall"]
+    compared = 0
+    for _ in range(20):  # the bed falls onto the turning wall, bounces, settles
+        sim.run(20)
+        st = sim.state
+        touching = wall.drum.contacts(st.X[0, wall.cand], st.X[1, wall.cand], wall.R)
+        fused = _evaluate(system, st, sim.dt, True)
+        separate = _evaluate(system, st, sim.dt, False)
+        for k in fused:
+            assert np.array_equal(fused[k], separate[k]), k
+        compared += touching.index.size > 0
+        system._fused = True
+        wall.fused = True
+    assert compared > 0  # states with both kinds of contact were compared
