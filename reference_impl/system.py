@@ -43,6 +43,12 @@ from .walls import RigidRotation, SmoothDrum
 FREE, HELD, PRESCRIBED = 0, 1, 2
 EFFECT_ORDER = ("pair", "bonds", "gravity", "wall")
 
+#: Pair and wall contacts go through one call of the law (:meth:`_PairEffect.compute_with_wall`)
+#: up to this many candidate pairs: there the fixed cost of each array operation dominates. For
+#: more, copying the per-contact parameters into one batch costs more than a second call saves.
+#: Both evaluations give the same numbers, so the choice changes nothing but the time.
+FUSE_MAX_CANDIDATES = 3000
+
 
 # --------------------------------------------------------------------------- particles
 
@@ -884,10 +890,13 @@ class System:
             energy = self.powers
             for k in energy:
                 energy[k] = 0.0
+        fused = self._fused and self._effects["pair"].I.size <= FUSE_MAX_CANDIDATES
+        if self._fused:
+            self._effects["wall"].fused = fused
         for e in self._sequence:
             if e.name == "wall":
                 e.compute(st, energy, dt, setup)
-            elif e.name == "pair" and self._fused:
+            elif fused and e.name == "pair":
                 e.compute_with_wall(st, energy, dt, setup, self._effects["wall"])
             else:
                 e.compute(st, energy)
