@@ -25,6 +25,7 @@ from typing import Annotated, Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from drumgen.errors import SceneError
+from drumgen.scene_bounds import BoundError
 
 NAME_PATTERN = r"^[A-Za-z0-9_-]{1,64}$"
 
@@ -164,7 +165,7 @@ class Grains(_Strict):
     density: PositiveFloat
     shape_2d: Literal["sphere", "disc"] = "sphere"
     thickness: PositiveFloat | None = None
-    explicit: list[ExplicitGrain] | None = None
+    explicit: Annotated[list[ExplicitGrain], Field(min_length=1)] | None = None
     allow_initial_overlap: bool = False
 
     @model_validator(mode="after")
@@ -390,6 +391,9 @@ class Scene(_Strict):
                 )
         elif self.bonds is not None:
             raise _FieldError("bonds", "only allowed with grains.model = 'clumps' (remove it)")
+        from drumgen import scene_bounds
+
+        scene_bounds.check(self)
         if (self.drum.wall == "none" and self.gravity > 0 and self.effects.gravity is not False
                 and not any(e.fixed for e in (g.explicit or []))):
             raise _FieldError(
@@ -431,14 +435,23 @@ def _check_fits(scene: Scene) -> None:
         largest = largest_l / math.sqrt(2) + largest_l / g.side_to_radius
     if largest >= r_in:
         raise _FieldError(
-            "drum.radius", f"{r_in} m is not larger than the largest grain ({largest:.3g} m)"
+            "drum.radius", f"{r_in:.4g} m is not larger than the largest grain ({largest:.3g} m)"
         )
     fraction = g.count * mean_area / (math.pi * r_in**2)
     if fraction > MAX_AREA_FRACTION:
         raise _FieldError(
             "grains.count",
-            f"{g.count} grains cover {fraction:.2f} of the drum's area "
+            f"{g.count} grains cover {fraction:.3g} of the drum's area "
             f"(too many grains for the drum; allowed: at most {MAX_AREA_FRACTION})",
+        )
+    from drumgen.scene_bounds import lattice_capacity
+
+    sites = lattice_capacity(r_in, largest, g.count)
+    if sites < g.count:
+        raise _FieldError(
+            "grains.count",
+            f"{g.count} grains do not fit on the packing lattice ({sites} sites; too many "
+            "grains for the drum, or grains too large for it)",
         )
 
 
@@ -461,18 +474,22 @@ def _check_explicit(scene: Scene) -> None:
                     f"grain at ({grain.x}, {grain.y}) reaches {dist + reach:.6g} m from the "
                     f"centre, outside the drum (allowed: within drum.radius = {scene.drum.radius})",
                 )
-    if g.model == "spheres" and not g.allow_initial_overlap:
-        pos = [(e.x, e.y, e.radius or 0.0) for e in g.explicit]
-        for i in range(len(pos)):
-            for j in range(i + 1, len(pos)):
-                xi, yi, ri = pos[i]
-                xj, yj, rj = pos[j]
-                if math.hypot(xi - xj, yi - yj) < ri + rj:
-                    raise _FieldError(
-                        f"grains.explicit[{j}]",
-                        f"overlaps explicit grain {i} (allowed: no initial overlap unless "
-                        "grains.allow_initial_overlap = true)",
-                    )
+    if g.model == "spheres" and not g.allow_initial_overlap and len(g.explicit) > 1:
+        import numpy as np
+
+        from drumgen.physics import _contact_pairs
+
+        x = np.array([e.x for e in g.explicit])
+        y = np.array([e.y for e in g.explicit])
+        r = np.array([e.radius or 0.0 for e in g.explicit])
+        pairs = _contact_pairs(x, y, r, 0.0)
+        if pairs.size:
+            i, j = (int(v) for v in pairs[0])
+            raise _FieldError(
+                f"grains.explicit[{j}]",
+                f"overlaps explicit grain {i} (allowed: no initial overlap unless "
+                "grains.allow_initial_overlap = true)",
+            )
 
 
 class _FieldError(ValueError):
@@ -491,29 +508,55 @@ class _FieldError(ValueError):
 
 def load_scene(path: str | Path) -> Scene:
     """Read and validate a scene file. Raises :class:`SceneError` with a one-line message."""
+    from drumgen.input_files import (
+        MAX_KEY_PARTS,
+        MAX_SCENE_BYTES,
+        InputFileError,
+        long_dotted_key,
+        read_regular,
+    )
+    from drumgen.messages import escape
+
     path = Path(path)
-    label = str(path)
+    label = escape(str(path))
     try:
-        raw = path.read_bytes()
-    except OSError as exc:
-        raise SceneError(label, "(file)", f"cannot read: {exc.strerror or exc}") from None
+        raw = read_regular(path, MAX_SCENE_BYTES, "TOML scene file")
+    except InputFileError as exc:
+        problem = str(exc).removeprefix(f"{label}: ")
+        raise SceneError(label, "(file)", problem) from None
     try:
-        data = tomllib.loads(raw.decode("utf-8"))
+        text = raw.decode("utf-8")
     except UnicodeDecodeError:
         raise SceneError(label, "(file)", "not UTF-8 text (a TOML scene file)") from None
+    line = long_dotted_key(text)
+    if line is not None:
+        raise SceneError(label, "(file)", f"line {line}: a dotted key of more than "
+                         f"{MAX_KEY_PARTS} parts (a scene's keys have at most 3)")
+    try:
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        msg = str(exc).splitlines()[0]
+        msg = escape(str(exc).splitlines()[0])
         raise SceneError(label, "(file)", f"not valid TOML: {msg}") from None
+    except RecursionError:
+        raise SceneError(label, "(file)", "nested too deeply (arrays or tables inside each "
+                         "other beyond the parser's limit)") from None
     return scene_from_dict(data, label=label)
 
 
 def scene_from_dict(data: dict[str, Any], *, label: str = "<scene>") -> Scene:
     """Validate a scene given as a dict (as parsed from TOML)."""
+    from drumgen.messages import escape
+
     try:
         scene = Scene.model_validate(data)
     except ValidationError as exc:
         field, problem = _first_problem(exc, data)
-        raise SceneError(label, field, problem) from None
+        field = escape(field)
+        if len(field) > 120:  # a hostile key of any length: its start names it
+            field = field[:117] + "..."
+        raise SceneError(label, field, escape(problem)) from None
+    except RecursionError:
+        raise SceneError(label, "(scene)", "nested too deeply") from None
     _physics_checks(scene, label)
     return scene
 
@@ -543,7 +586,7 @@ def _first_problem(exc: ValidationError, data: dict[str, Any]) -> tuple[str, str
     given = err.get("input")
     if etype == "value_error":
         inner = ctx.get("error")
-        if isinstance(inner, _FieldError):
+        if isinstance(inner, _FieldError | BoundError):
             prefix = field + "." if field else ""
             return prefix + inner.field, inner.problem
         return field or "(scene)", str(inner)
@@ -559,6 +602,10 @@ def _first_problem(exc: ValidationError, data: dict[str, Any]) -> tuple[str, str
 
 
 def _show(value: Any) -> str:
+    if isinstance(value, int | float) and not isinstance(value, bool):
+        from drumgen.messages import fmt
+
+        return fmt(value)
     text = repr(value)
     return text if len(text) <= 60 else text[:57] + "..."
 
