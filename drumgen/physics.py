@@ -672,9 +672,29 @@ def critical_time_step(scene: Scene, packing: Packing | None = None,
             kind = "tangential"  # translation and rotation coupled through the contact
         c = stability_interval(method, kind, scene.run.gear_rotation_values,
                                1.0 / derived.inertia_factor(scene))
-        dt = c / rate.value if rate.value > 0 else math.inf
+        if not (math.isfinite(rate.value) and rate.value > 0):
+            # an overflow (inf), an underflow (0) or a failed eigenvalue (nan): never a pass
+            field = _RATE_FIELDS.get(rate.effect, "run.dt")
+            raise DtGuardError(
+                f"{field}: the {rate.kind} rate of {rate.effect} is {rate.value:.4g} (not a "
+                "finite positive number: the parameters overflow or underflow the dt guard)")
+        dt = c / rate.value
         limits.append(Limit(rate.effect, rate.kind, rate.value, c, dt, rate.how))
-    return TimeStepReport(method, tuple(limits))
+    report = TimeStepReport(method, tuple(limits))
+    if not (math.isfinite(report.dt_crit) and report.dt_crit > 0):
+        raise DtGuardError(f"run.dt: the critical time step is {report.dt_crit:.4g} s (not a "
+                           "finite positive number)")
+    return report
+
+
+#: The scene field behind each effect's rate (for the dt guard's messages).
+_RATE_FIELDS = {
+    "normal_elastic": "contact.youngs", "normal_damping": "contact.gamma_n",
+    "tangential_force": "contact.gamma_s", "wall": "drum.wall_contact.youngs",
+    "wall_damping": "drum.wall_contact.gamma_n",
+    "wall_tangential_force": "drum.wall_contact.gamma_s", "bonds": "bonds.alpha",
+    "bond_damping": "bonds.gamma_sp",
+}
 
 
 def check_time_step(scene: Scene, packing: Packing | None = None, *,
