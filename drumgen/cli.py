@@ -1,7 +1,9 @@
 """The ``drumgen`` command. Thin: every verb calls the library.
 
-Exit codes: 0 success; 1 a comparison or check failed; 2 bad input (one line on stderr,
-``error: ...``, no traceback) or a verb that is not built yet.
+Exit codes: 0 success; 1 a comparison or check failed; 2 bad input, a refused run or a path
+that cannot be read or written (one line on stderr, ``error: ...``, no traceback), or a verb
+that is not built yet; 70 an internal error (one line naming the file that holds the
+traceback; ``--debug`` prints it instead); 130 interrupted.
 """
 
 from __future__ import annotations
@@ -12,6 +14,10 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from drumgen.errors import DrumgenError
+from drumgen.messages import one_line
+
+#: Exit codes (README, "Exit codes").
+EXIT_OK, EXIT_FAILED, EXIT_INPUT, EXIT_INTERNAL, EXIT_INTERRUPTED = 0, 1, 2, 70, 130
 
 PRESETS = ("small", "poeschel1995-spheres", "poeschel1995-clumps")
 
@@ -20,13 +26,13 @@ class _Parser(argparse.ArgumentParser):
     """argparse that exits 2 with a one-line ``error:`` message."""
 
     def error(self, message: str) -> None:  # type: ignore[override]
-        sys.stderr.write(f"error: {self.prog}: {message}\n")
-        raise SystemExit(2)
+        sys.stderr.write(f"error: {one_line(f'{self.prog}: {message}')}\n")
+        raise SystemExit(EXIT_INPUT)
 
 
 def _fail(message: str) -> int:
-    sys.stderr.write(f"error: {message}\n")
-    return 2
+    sys.stderr.write(f"error: {one_line(message)}\n")
+    return EXIT_INPUT
 
 
 # --------------------------------------------------------------------------------------
@@ -35,31 +41,41 @@ def _fail(message: str) -> int:
 
 
 def cmd_scene_new(args: argparse.Namespace) -> int:
-    from drumgen.presets import preset_text
-
-    text = preset_text(args.preset)
     from drumgen.atomic import write_text
+    from drumgen.presets import preset_text
+    from drumgen.staging import check_out_file
 
+    check_out_file(args.out)
+    text = preset_text(args.preset)
     write_text(Path(args.out), text)
     print(f"wrote {args.out} (preset {args.preset})")
     return 0
 
 
 def cmd_scene_validate(args: argparse.Namespace) -> int:
+    from drumgen.resources import summary_lines
     from drumgen.scene import load_scene
 
     scene = load_scene(args.file)
-    print(f"{args.file}: valid scene {scene.name!r} ({scene.grains.model}, "
+    print(f"{one_line(args.file)}: valid scene {scene.name!r} ({scene.grains.model}, "
           f"{scene.grains.n_grains()} grains)")
+    print("estimated cost of a run (drumgen run refuses what this machine cannot do):")
+    print("\n".join(summary_lines(scene)))
     return 0
 
 
 def cmd_scene_explain(args: argparse.Namespace) -> int:
     from drumgen.explain import explain_text
+    from drumgen.resources import summary_lines
     from drumgen.scene import load_scene
 
     scene = load_scene(args.file)
-    print(explain_text(scene, packing_path=args.packing))
+    text = explain_text(scene, packing_path=args.packing)
+    print(text)
+    print("")
+    print("resources (estimated cost of one run; drumgen run refuses what this machine cannot "
+          "do):")
+    print("\n".join(summary_lines(scene)))
     return 0
 
 
@@ -80,19 +96,31 @@ def cmd_settle(args: argparse.Namespace) -> int:
 
 
 def cmd_deck(args: argparse.Namespace) -> int:
+    import contextlib
+    import io
+
     from drumgen.engines import get_engine
     from drumgen.scene import load_scene
+    from drumgen.staging import check_out_folder, staged_dir
 
+    out = Path(args.out)
+    check_out_folder(out)
+    if not isinstance(args.ranks, int) or args.ranks < 1:
+        return _fail(f"--ranks: {args.ranks!r} (allowed: an integer >= 1)")
     scene = load_scene(args.scene)
     engine = get_engine(args.engine)
-    if args.job:
-        path = engine.write_job(scene, Path(args.scene), Path(args.out), scheduler=args.job,
-                                ranks=args.ranks, templates=args.templates)
-        print(f"wrote {path}")
-        return 0
-    deck = engine.render(scene, Path(args.out), scene_path=Path(args.scene),
-                         templates=Path(args.templates) if args.templates else None)
-    print(f"wrote {deck.entry}")
+    shown = io.StringIO()
+    with staged_dir(out) as tmp, contextlib.redirect_stdout(shown):
+        if args.job:
+            path = engine.write_job(scene, Path(args.scene), tmp, scheduler=args.job,
+                                    ranks=args.ranks, templates=args.templates)
+            name = path.name
+        else:
+            deck = engine.render(scene, tmp, scene_path=Path(args.scene),
+                                 templates=Path(args.templates) if args.templates else None)
+            name = deck.entry.name
+    sys.stdout.write(shown.getvalue().replace(str(tmp), str(out)))
+    print(f"wrote {out / name}")
     return 0
 
 
@@ -108,8 +136,14 @@ def cmd_run(args: argparse.Namespace) -> int:
         if not args.scene or not args.out:
             return _fail("run: give SCENE and --out DIR (or --resume DIR)")
         scene_path, out = Path(args.scene), Path(args.out)
+    from drumgen import resources
+    from drumgen.staging import check_out_folder
+
+    check_out_folder(out, "--resume" if resume is not None else "--out")
     scene = load_scene(scene_path)
     engine = get_engine(args.engine)
+    resources.check(scene, args.engine, out=out, allow_long=args.allow_long,
+                    label=one_line(str(scene_path)))
     manifest = engine.run(
         scene, out, scene_path=scene_path, ranks=args.ranks, resume=resume is not None,
         allow_unstable_dt=args.allow_unstable_dt, progress=not args.quiet,
@@ -167,6 +201,8 @@ def build_parser() -> argparse.ArgumentParser:
     from drumgen import __version__
 
     p.add_argument("--version", action="version", version=f"drumgen {__version__}")
+    p.add_argument("--debug", action="store_true",
+                   help="print the traceback of an internal error instead of one line")
     sub = p.add_subparsers(dest="verb", required=True, parser_class=_Parser)
 
     scene = sub.add_parser("scene", help="create, validate and explain scene files")
@@ -207,6 +243,8 @@ def build_parser() -> argparse.ArgumentParser:
     rn.add_argument("--ranks", type=int, default=1)
     rn.add_argument("--templates", default=None)
     rn.add_argument("--allow-unstable-dt", action="store_true")
+    rn.add_argument("--allow-long", action="store_true",
+                    help="run beyond the step budget (drumgen.resources.STEP_BUDGET)")
     rn.add_argument("--quiet", action="store_true", help="no progress bar")
     rn.set_defaults(func=cmd_run)
 
@@ -244,6 +282,8 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--out", default=None)
     sw.add_argument("--resume", default=None)
     sw.add_argument("--job", default=None, choices=("slurm",))
+    sw.add_argument("--allow-long", action="store_true",
+                    help="points beyond the step budget (drumgen.resources.STEP_BUDGET)")
     sw.add_argument("--json", action="store_true",
                     help="with `status`: print the status as JSON")
     sw.add_argument("--runs", action="store_true",
@@ -257,17 +297,66 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _os_error(exc: OSError, args: argparse.Namespace) -> str:
+    """One line for an OS error: the path (the error's, else the command's output or input)
+    and the reason."""
+    path = exc.filename
+    if path is None:
+        for name in ("out", "resume", "scene", "file", "dir"):
+            value = getattr(args, name, None)
+            if value:
+                path = value
+                break
+    reason = exc.strerror or str(exc) or type(exc).__name__
+    where = f"{path}" + (f" -> {exc.filename2}" if exc.filename2 else "") if path else "(path)"
+    return f"{where}: {reason}"
+
+
+def _crash_report(exc: BaseException) -> str:
+    """Write the traceback of an internal error to a file; return where it is."""
+    import os
+    import tempfile
+    import traceback
+
+    from drumgen.settle import cache_dir
+
+    text = "".join(traceback.format_exception(exc))
+    for folder in (cache_dir() / "crashes", Path(tempfile.gettempdir())):
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+            fd, name = tempfile.mkstemp(prefix="drumgen-crash-", suffix=".txt", dir=folder)
+            with os.fdopen(fd, "w") as fh:
+                fh.write(text)
+            return f"the traceback is in {name}"
+        except OSError:
+            continue
+    return "rerun with --debug for the traceback"
+
+
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command; every failure is one line on stderr and an exit code (module doc)."""
     parser = build_parser()
     args = parser.parse_args(argv)
     func: Callable[[argparse.Namespace], int] = args.func
+    debug = bool(getattr(args, "debug", False))
     try:
         return func(args)
     except DrumgenError as exc:
-        return _fail(str(exc).splitlines()[0] if str(exc) else type(exc).__name__)
+        return _fail(str(exc) if str(exc) else type(exc).__name__)
     except KeyboardInterrupt:
         sys.stderr.write("error: interrupted\n")
-        return 130
+        return EXIT_INTERRUPTED
+    except OSError as exc:
+        if debug:
+            raise
+        return _fail(_os_error(exc, args))
+    except Exception as exc:  # the boundary: anything else is a bug, reported in one line
+        if debug:
+            raise
+        where = _crash_report(exc)
+        sys.stderr.write(f"error: {one_line(f'internal error ({type(exc).__name__}: {exc})', 300)}"
+                         f"; {where} (exit code {EXIT_INTERNAL})\n")
+        return EXIT_INTERNAL
 
 
 if __name__ == "__main__":

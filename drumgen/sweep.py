@@ -246,7 +246,17 @@ def run_sweep(args: argparse.Namespace) -> int:
         if not scene or not args.out:
             raise DrumgenError("sweep: give SCENE, --vary KEY=V1,V2,... and --out DIR "
                                "(or --resume DIR)")
-        plan = sweep_plan.create(scene, args.vary, args.engine, args.ranks, args.out)
+        from drumgen import resources
+
+        local = not getattr(args, "job", None)  # a cluster's job is not this machine's size
+        allow_long = bool(getattr(args, "allow_long", False))
+
+        def check_point(point_scene: Any, name: str) -> None:
+            resources.check(point_scene, args.engine, out=Path(args.out), allow_long=allow_long,
+                            local=local, label=f"sweep point {name}")
+
+        plan = sweep_plan.create(scene, args.vary, args.engine, args.ranks, args.out,
+                                 check_point=check_point)
         print(f"{plan.dir}: {len(plan.points)} points of {plan.data['scene_name']} planned "
               f"({plan.engine}, {plan.ranks} rank(s) each)")
     if getattr(args, "job", None):

@@ -96,18 +96,23 @@ class Plan:
 
 def load(sweep_dir: str | Path) -> Plan:
     """Read ``DIR/sweep.json``; one-line errors for a missing or foreign file."""
+    from drumgen.input_files import read_regular
+    from drumgen.plan_schema import check_plan
+
     d = Path(sweep_dir)
     path = d / PLAN
+    if not path.exists() and not path.is_symlink():
+        raise DrumgenError(f"{path}: missing (not a drumgen sweep folder)")
     try:
-        data = json.loads(path.read_text())
-    except FileNotFoundError:
-        raise DrumgenError(f"{path}: missing (not a drumgen sweep folder)") from None
-    except (OSError, ValueError) as exc:
-        raise DrumgenError(f"{path}: unreadable ({str(exc).splitlines()[0]})") from None
+        data = json.loads(read_regular(path, 256 * 1024**2, "sweep plan (JSON)"))
+    except (ValueError, RecursionError) as exc:
+        text = str(exc).splitlines()[0] if str(exc) else "nested too deeply"
+        raise DrumgenError(f"{path}: unreadable ({text})") from None
     if not isinstance(data, dict) or data.get("kind") != KIND:
         raise DrumgenError(f"{path}: not a drumgen sweep plan (kind {KIND!r} missing)")
     if data.get("format") != FORMAT:
         raise DrumgenError(f"{path}: format {data.get('format')!r} (allowed: {FORMAT})")
+    check_plan(data, str(path))
     return Plan(d, data)
 
 
@@ -160,11 +165,13 @@ def create(
     out: str | Path,
     *,
     start_state: Callable[[Any], Any] | None = None,
+    check_point: Callable[[Any, str], None] | None = None,
 ) -> Plan:
     """Make the sweep folder ``out``: validate every point first (nothing is written for a bad
     ``--vary``), settle the base scene once (``start_state``, default
     :func:`drumgen.settle.start_state`), write the scenes, starts and plan in a temporary folder
-    and move it into place."""
+    and move it into place. ``check_point(scene, name)`` is called for every point's scene
+    before anything is written (it raises to refuse the sweep)."""
     from drumgen import sweep_spec
     from drumgen.atomic import atomic_dir, write_json, write_text
     from drumgen.derived import froude
@@ -182,6 +189,9 @@ def create(
     axes = sweep_spec.parse_vary(vary)
     pts = sweep_spec.points(axes)
     scenes = [sweep_spec.point_scene(base, p, label=f"{SCENES}/{p.name}.toml") for p in pts]
+    if check_point is not None:  # e.g. the resources of each point, before anything is written
+        for p, (_data, scene) in zip(pts, scenes, strict=True):
+            check_point(scene, p.name)
     if start_state is None:
         from drumgen.settle import start_state as _start_state
 

@@ -335,12 +335,13 @@ def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int =
         raise DrumgenError(f"--ranks: {ranks} (the reference engine is serial; allowed: 1; "
                            "use --engine lammps for MPI runs)")
     del templates
-    out = rundir.prepare(Path(out), scene, scene_path, resume=resume)
     if start is None:
         from drumgen.settle import start_state
 
         start = start_state(scene)
     _report, warning = physics.check_time_step(scene, start, allow_unstable=allow_unstable_dt)
+    # the run directory only once every check has passed: a refusal leaves --out as it was
+    out = rundir.prepare(Path(out), scene, scene_path, resume=resume)
     if warning:
         sys.stderr.write(f"warning: {warning}\n")
     columns = dump_columns(scene, extra_columns)
