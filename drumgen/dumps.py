@@ -490,6 +490,10 @@ class _Truncated(Exception):
     """The data ended inside a frame header."""
 
 
+#: Largest header integers: a timestep fits int64; a billion atoms is tens of GB of text per
+#: frame, far beyond any drum's bed.
+_MAX_HEADER_INT = {"timestep": 2**63 - 1, "atom count": 10**9}
+
 def _scan(lines: _Lines) -> tuple[list[_Entry], str | None, str | None]:
     """One pass over a dump: the frames' entries, a truncation note (or None) and the units.
 
@@ -512,10 +516,20 @@ def _scan(lines: _Lines) -> tuple[list[_Entry], str | None, str | None]:
         return raw, off
 
     def number(raw: bytes, off: int, kind: type, what: str, expected: str) -> Any:
-        try:
-            return kind(raw)
-        except ValueError:
-            raise lines.error(off, f"{what} {_show(raw)} is not a number", expected) from None
+        import re
+
+        pattern = rb"\s*\+?[0-9]{1,30}\s*" if kind is int else (
+            rb"(?i)\s*[+-]?(?:(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:e[+-]?[0-9]+)?|nan|inf|infinity)\s*")
+        if re.fullmatch(pattern, raw) is None:
+            raise lines.error(off, f"{what} {_show(raw)} is not a number", expected)
+        value = kind(raw)
+        # header numbers must fit the int64 arrays they go to, and be finite
+        if kind is int and value > _MAX_HEADER_INT.get(what, 2**63 - 1):
+            raise lines.error(off, f"{what} {_show(raw)} is absurdly large",
+                              f"{expected} up to {_MAX_HEADER_INT.get(what, 2**63 - 1)}")
+        if kind is float and not math.isfinite(value):
+            raise lines.error(off, f"{what} {_show(raw)} is not finite", expected)
+        return value
 
     def header_item(name: str, after: str) -> tuple[str, bytes, int]:
         raw, off = next_line()
@@ -594,6 +608,9 @@ def _scan(lines: _Lines) -> tuple[list[_Entry], str | None, str | None]:
                         "two floats: lo hi",
                     )
                 box[d] = [number(p, boff, float, "box bound", "a float") for p in parts]
+                if box[d, 0] > box[d, 1]:
+                    raise lines.error(boff, f"box bounds {_show(b)} have lo above hi",
+                                      "two floats: lo <= hi")
             item, raw, off = header_item("ATOMS", "and the column names after the box bounds")
             columns = tuple(item.split()[1:])
             if not columns:
@@ -660,10 +677,9 @@ def _parse_block(block: bytes, entry: _Entry, path: str) -> np.ndarray:
         arr = np.stack(cols)
         if not np.isnan(arr).any():
             return arr
-        # NaN: a literal 'nan', or a line with fewer fields (pandas fills it). No line has
-        # more fields (pandas rejects that), so a full token count rules the second out.
-        if sep != " " and len(block.split()) == natoms * ncol:
-            return arr
+        # NaN: a literal 'nan', a line with fewer fields (pandas fills it), or a token pandas
+        # reads as missing ('NA', 'null', 'N/A'): the line-by-line check tells them apart
+        break
     return _parse_checked(block, entry, path)
 
 
@@ -677,6 +693,10 @@ def _parse_checked(block: bytes, entry: _Entry, path: str) -> np.ndarray:
     def error(i: int, problem: str, expected: str) -> DumpFormatError:
         return DumpFormatError(path, _line_at(path, entry.data_offset) + i, problem, expected)
 
+    import re
+
+    token = re.compile(rb"[+-]?(?:(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?|nan|inf|"
+                       rb"infinity)", re.IGNORECASE)
     out = np.empty((len(lines), ncol))
     for i, line in enumerate(lines):
         fields = line.split()
@@ -684,11 +704,10 @@ def _parse_checked(block: bytes, entry: _Entry, path: str) -> np.ndarray:
             raise error(i, f"atom line has {len(fields)} fields",
                         f"expected {ncol}: {' '.join(entry.columns)}")
         for j, field in enumerate(fields):
-            try:
-                out[i, j] = float(field)
-            except ValueError:
+            if token.fullmatch(field) is None:
                 raise error(i, f"column {entry.columns[j]!r}: {_show(field)} is not a number",
-                            "expected a float or an integer") from None
+                            "expected a float or an integer")
+            out[i, j] = float(field)
     if len(lines) != entry.natoms:
         raise error(0, f"the frame at step {entry.step} has {len(lines)} atom lines",
                     f"expected {entry.natoms} from its 'ITEM: NUMBER OF ATOMS'")
@@ -1185,7 +1204,12 @@ def read(path: str | os.PathLike[str], *, warn: bool = True) -> Trajectory:
     with ``warn``, reported by ``warnings.warn``. Raises :class:`DumpFormatError` for anything
     else that is not the dump layout, FileNotFoundError for a missing file.
     """
+    import stat
+
     p = Path(path)
+    if p.exists() and not stat.S_ISREG(p.stat().st_mode):  # a FIFO would block, a device not end
+        raise DumpFormatError(p, 1, "not a regular file (a folder, FIFO, socket or device)",
+                              "a dump file")
     lines = _Lines(p)
     try:
         entries, truncated, units = _scan(lines)

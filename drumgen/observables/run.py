@@ -89,11 +89,34 @@ def _frames(paths: Sequence[Path], counter: dict[str, int], *, after: int | None
                     continue
                 last = frame.step
                 counter["frames"] += 1
+                _check_finite(p, counter["frames"] - 1, frame)
                 yield frame
         finally:
             close = getattr(traj, "close", None)
             if close is not None:
                 close()
+
+
+def _check_finite(path: Path, index: int, frame: Any) -> None:
+    """Refuse a frame with a NaN or infinite position or velocity, naming the frame and the
+    grain (a blown-up run: its observables would be NaN or silently empty)."""
+    import numpy as np
+
+    for col in ("x", "y", "z", "vx", "vy", "vz"):
+        if col not in frame:
+            continue
+        values = np.asarray(frame[col])
+        bad = np.flatnonzero(~np.isfinite(values))
+        if bad.size:
+            k = int(bad[0])
+            atom = int(frame["id"][k]) if "id" in frame else k + 1
+            grain = f"atom id {atom}"
+            if "mol" in frame and int(frame["mol"][k]) > 0:
+                grain += f" (clump {int(frame['mol'][k])})"
+            raise DrumgenError(
+                f"{path}: frame {index} (step {frame.step}): {grain} has {col} = "
+                f"{values[k]!r} and {bad.size - 1} more atoms too (not finite: the run blew up "
+                "there; observables need finite positions)")
 
 
 def _choose(names: Iterable[str] | None, all_: bool, scene_names: Sequence[str]) -> list[str]:
