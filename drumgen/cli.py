@@ -13,10 +13,13 @@ import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
-from drumgen.errors import DrumgenError
-from drumgen.messages import one_line
+from drumgen.core.errors import DrumgenError
+from drumgen.core.messages import one_line
 
-#: Exit codes (README, "Exit codes").
+# Each verb imports its library when it runs, not at start-up: `drumgen --help`, `--version` and
+# `scene validate` then start without pandas, matplotlib, scipy, MDAnalysis or the LAMMPS module.
+
+#: Exit codes (README, "Errors and exit codes").
 EXIT_OK, EXIT_FAILED, EXIT_INPUT, EXIT_INTERNAL, EXIT_INTERRUPTED = 0, 1, 2, 70, 130
 
 PRESETS = ("small", "poeschel1995-spheres", "poeschel1995-clumps")
@@ -41,9 +44,9 @@ def _fail(message: str) -> int:
 
 
 def cmd_scene_new(args: argparse.Namespace) -> int:
-    from drumgen.atomic import write_text
-    from drumgen.presets import preset_text
-    from drumgen.staging import check_out_file
+    from drumgen.core.atomic import write_text
+    from drumgen.core.staging import check_out_file
+    from drumgen.scene.presets import preset_text
 
     check_out_file(args.out)
     text = preset_text(args.preset)
@@ -53,7 +56,7 @@ def cmd_scene_new(args: argparse.Namespace) -> int:
 
 
 def cmd_scene_validate(args: argparse.Namespace) -> int:
-    from drumgen.resources import summary_lines
+    from drumgen.model.resources import summary_lines
     from drumgen.scene import load_scene
 
     scene = load_scene(args.file)
@@ -66,7 +69,7 @@ def cmd_scene_validate(args: argparse.Namespace) -> int:
 
 def cmd_scene_explain(args: argparse.Namespace) -> int:
     from drumgen.explain import explain_text
-    from drumgen.resources import summary_lines
+    from drumgen.model.resources import summary_lines
     from drumgen.scene import load_scene
 
     scene = load_scene(args.file)
@@ -85,8 +88,8 @@ def cmd_scene_explain(args: argparse.Namespace) -> int:
 
 
 def cmd_settle(args: argparse.Namespace) -> int:
+    from drumgen.engines.settle import settle
     from drumgen.scene import load_scene
-    from drumgen.settle import settle
 
     scene = load_scene(args.scene)
     path = settle(scene, scene_path=Path(args.scene), out=Path(args.out) if args.out else None,
@@ -99,9 +102,10 @@ def cmd_deck(args: argparse.Namespace) -> int:
     import contextlib
     import io
 
+    from drumgen.core.staging import check_out_folder, staged_dir
     from drumgen.engines import get_engine
+    from drumgen.engines.settle import start_state
     from drumgen.scene import load_scene
-    from drumgen.staging import check_out_folder, staged_dir
 
     out = Path(args.out)
     check_out_folder(out)
@@ -117,7 +121,8 @@ def cmd_deck(args: argparse.Namespace) -> int:
             name = path.name
         else:
             deck = engine.render(scene, tmp, scene_path=Path(args.scene),
-                                 templates=Path(args.templates) if args.templates else None)
+                                 templates=Path(args.templates) if args.templates else None,
+                                 packing=start_state(scene))
             name = deck.entry.name
     sys.stdout.write(shown.getvalue().replace(str(tmp), str(out)))
     print(f"wrote {out / name}")
@@ -126,6 +131,7 @@ def cmd_deck(args: argparse.Namespace) -> int:
 
 def cmd_run(args: argparse.Namespace) -> int:
     from drumgen.engines import get_engine
+    from drumgen.engines.settle import start_state
     from drumgen.scene import load_scene
 
     resume = Path(args.resume) if args.resume else None
@@ -136,18 +142,20 @@ def cmd_run(args: argparse.Namespace) -> int:
         if not args.scene or not args.out:
             return _fail("run: give SCENE and --out DIR (or --resume DIR)")
         scene_path, out = Path(args.scene), Path(args.out)
-    from drumgen import resources
-    from drumgen.staging import check_out_folder
+    from drumgen.core.staging import check_out_folder
+    from drumgen.model import resources
 
     check_out_folder(out, "--resume" if resume is not None else "--out")
     scene = load_scene(scene_path)
     engine = get_engine(args.engine)
     resources.check(scene, args.engine, out=out, allow_long=args.allow_long,
                     label=one_line(str(scene_path)))
+    start = start_state(scene)
     manifest = engine.run(
         scene, out, scene_path=scene_path, ranks=args.ranks, resume=resume is not None,
         allow_unstable_dt=args.allow_unstable_dt, progress=not args.quiet,
         templates=Path(args.templates) if args.templates else None,
+        **({"start": start} if args.engine == "reference" else {"packing": start}),
     )
     if not manifest.get("completed"):
         return _fail(f"run incomplete: {manifest.get('failure')}")
@@ -166,7 +174,7 @@ def cmd_observe(args: argparse.Namespace) -> int:
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
-    from drumgen.compare import run_compare
+    from drumgen.crossval.compare import run_compare
 
     ok = run_compare(Path(args.scene), [e.strip() for e in args.engines.split(",") if e.strip()],
                      Path(args.out), tiers=args.tiers)
@@ -198,7 +206,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="drumgen", description=__doc__.splitlines()[0])
-    from drumgen import __version__
+    from drumgen.core.version import __version__
 
     p.add_argument("--version", action="version", version=f"drumgen {__version__}")
     p.add_argument("--debug", action="store_true",
@@ -244,7 +252,7 @@ def build_parser() -> argparse.ArgumentParser:
     rn.add_argument("--templates", default=None)
     rn.add_argument("--allow-unstable-dt", action="store_true")
     rn.add_argument("--allow-long", action="store_true",
-                    help="run beyond the step budget (drumgen.resources.STEP_BUDGET)")
+                    help="run beyond the step budget (drumgen.model.resources.STEP_BUDGET)")
     rn.add_argument("--quiet", action="store_true", help="no progress bar")
     rn.set_defaults(func=cmd_run)
 
@@ -283,7 +291,7 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--resume", default=None)
     sw.add_argument("--job", default=None, choices=("slurm",))
     sw.add_argument("--allow-long", action="store_true",
-                    help="points beyond the step budget (drumgen.resources.STEP_BUDGET)")
+                    help="points beyond the step budget (drumgen.model.resources.STEP_BUDGET)")
     sw.add_argument("--json", action="store_true",
                     help="with `status`: print the status as JSON")
     sw.add_argument("--runs", action="store_true",
@@ -318,7 +326,7 @@ def _crash_report(exc: BaseException) -> str:
     import tempfile
     import traceback
 
-    from drumgen.settle import cache_dir
+    from drumgen.engines.settle import cache_dir
 
     text = "".join(traceback.format_exception(exc))
     for folder in (cache_dir() / "crashes", Path(tempfile.gettempdir())):

@@ -6,10 +6,11 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from drumgen import derived, physics
-from drumgen.packing import Packing
-from drumgen.rate_groups import RateGroups, rate_groups
-from drumgen.scene import Scene
+from drumgen.engines.settle import cached_settled
+from drumgen.model import effects as physics
+from drumgen.model.packing import Packing, wall_type
+from drumgen.model.rate_groups import RateGroups, rate_groups
+from drumgen.scene import Scene, derived
 
 
 def _row(label: str, value: str, note: str = "") -> str:
@@ -63,14 +64,10 @@ def explain_text(scene: Scene, packing_path: str | Path | None = None) -> str:
 def _packing(scene: Scene, packing_path: str | Path | None) -> tuple[Packing | None, str]:
     """The packing the limits are taken on: ``packing_path``, else the cached settled state,
     else None (a model bed), with a phrase naming it."""
-    from drumgen.settle import cached_settled
-
     if packing_path is None:
         packing_path = cached_settled(scene)
     if packing_path is None:
         return None, ""
-    from drumgen.packing import wall_type
-
     wt = wall_type(scene)
     return Packing.read(packing_path, [wt] if wt else []), str(packing_path)
 

@@ -4,7 +4,7 @@ Parameter set (declared, the test set of ``tests/reference_impl/test_collisions.
 ρ = 2500 kg/m³, sphere mass m = 4/3 π R³ ρ, m_eff = m/2, the paper's law with Y = 1e4 N/m^{3/2}
 (the literal SI reading), impact speed v = 0.1 m/s (relative). Without damping
 (``impact``): δ_max = (5 m_eff v²/(4Y))^{2/5} = 3.36e-5 m and t_c = c δ_max / v = 0.989 ms with
-c = 2√π Γ(7/5)/Γ(9/10) (:data:`drumgen.derived.HERTZ_TC_CONSTANT`). With damping
+c = 2√π Γ(7/5)/Γ(9/10) (:data:`drumgen.scene.derived.HERTZ_TC_CONSTANT`). With damping
 (``restitution``): γ_N = 1.5e3 1/s and the normal force floored at zero, which gives
 e = 0.494 at 0.1 m/s (0.2 < e < 0.9), against ``solve_ivp`` (DOP853, rtol 1e-12) of
 m_eff ξ'' = −max(Y ξ^{3/2} + γ_N m_eff ξ', 0).
@@ -14,7 +14,7 @@ contact starts; every run therefore holds ``phases`` independent pairs (far apar
 contacts start at fractions k/phases of a step after ``free_steps`` steps of free flight, and the
 errors are RMS over the pairs (min and max are kept too).
 
-Rates for dt_crit (:func:`drumgen.physics.stability_interval` over the case's own rates): the
+Rates for dt_crit (:func:`drumgen.model.effects.stability_interval` over the case's own rates): the
 contact's largest angular frequency ω = √(k(δ_max)/m_eff) with the tangent stiffness
 k = 3/2 Y δ_max^{1/2}, and the damping rate λ = γ_N.
 """
@@ -31,8 +31,15 @@ from typing import Any
 
 import numpy as np
 
-from drumgen import derived
-from drumgen.physics import stability_interval
+from drumgen import dumps
+from drumgen.engines import lammps
+from drumgen.model.effects import stability_interval
+from drumgen.model.packing import make_packing
+from drumgen.scene import derived, scene_from_dict
+from reference_impl.integrators import hermite_coefficients, make_integrator
+from reference_impl.laws import PaperParams
+from reference_impl.simulation import Simulation
+from reference_impl.system import Particles, System
 
 #: Methods of the study: the reference's integrators and LAMMPS's velocity Verlet.
 METHODS = ("verlet", "gear4", "gear5", "gear6", "lammps-verlet")
@@ -40,7 +47,7 @@ REFERENCE_METHODS = METHODS[:4]
 
 
 def integrator_of(method: str) -> str:
-    """The :data:`drumgen.physics.INTEGRATORS` key whose stability interval ``method`` has."""
+    """The :data:`drumgen.model.effects.INTEGRATORS` key whose stability interval ``method`` has."""
     return "verlet" if method == "lammps-verlet" else method
 
 
@@ -199,11 +206,6 @@ class ImpactTask:
 def run_reference(task: ImpactTask) -> dict[str, Any]:
     """Run ``task`` with the reference DEM; returns separations ``s`` (steps+1, K) or (1, K) and
     their rates ``vs`` (m, m/s), ``wall_s`` of the time loop (recording included)."""
-    from reference_impl.integrators import make_integrator
-    from reference_impl.laws import PaperParams
-    from reference_impl.simulation import Simulation
-    from reference_impl.system import Particles, System
-
     case, dt = task.case, task.dt
     x, v, _ = case.initial(dt)
     n = 2 * case.phases
@@ -237,8 +239,6 @@ def run_reference(task: ImpactTask) -> dict[str, Any]:
 def lammps_scene(task: ImpactTask) -> Any:
     """The explicit-grain scene of ``task`` for the LAMMPS engine (the paper's law: one K for
     two equal grains is exact; no wall, no gravity, no friction)."""
-    from drumgen.scene import scene_from_dict
-
     case, dt = task.case, task.dt
     x, v, _ = case.initial(dt)
     grains = [{"x": float(x[i, 0]), "y": float(x[i, 1]), "vx": float(v[i, 0]),
@@ -261,10 +261,6 @@ def lammps_scene(task: ImpactTask) -> Any:
 def run_lammps(task: ImpactTask, work: Path) -> dict[str, Any]:
     """Run ``task`` through the LAMMPS engine's generated deck in folder ``work``; ``wall_s`` is
     LAMMPS's own loop time (``Loop time of ...``)."""
-    from drumgen import dumps
-    from drumgen.engines import lammps
-    from drumgen.packing import make_packing
-
     scene = lammps_scene(task)
     packing = make_packing(scene)
     with contextlib.redirect_stderr(io.StringIO()):  # the dt guard's warnings: expected here
@@ -315,8 +311,6 @@ def position_error(task: ImpactTask, out: dict[str, Any]) -> dict[str, float]:
 
 def _crossings(s: np.ndarray, vs: np.ndarray, dt: float, level: float) -> list[float]:
     """Times where s(t) = level, from the cubic Hermite interpolant of each step."""
-    from reference_impl.integrators import hermite_coefficients
-
     out = []
     d = s - level
     outside = d > 0  # a sample exactly at the level counts as inside (no double crossing)
@@ -332,8 +326,6 @@ def _crossings(s: np.ndarray, vs: np.ndarray, dt: float, level: float) -> list[f
 def _min_separation(s: np.ndarray, vs: np.ndarray, dt: float) -> float | None:
     """Smallest s along the Hermite interpolant (zero of ds/dt inside the step where the
     rate changes sign)."""
-    from reference_impl.integrators import hermite_coefficients
-
     turn = np.flatnonzero((vs[:-1] < 0) & (vs[1:] >= 0))
     if turn.size == 0:
         return None

@@ -3,7 +3,8 @@
 Every case of ``validation/hard_cases/`` (:mod:`drumgen.bench.stability_cases`) runs on the
 reference DEM with Gear and velocity Verlet and on LAMMPS and LIGGGHTS (velocity Verlet; their
 Gear rows are ``not_applicable``), each through the engine's own ``run``, so the runtime watch
-(:mod:`drumgen.watch`: finite, inside the drum, overlaps, energy within the work bound) guards
+(:mod:`drumgen.engines.watch`: finite, inside the drum, overlaps, energy within the work bound)
+guards
 every row, and the named figure of the case is computed from the run's dump
 (:mod:`drumgen.bench.stability_figures`).
 
@@ -37,7 +38,6 @@ from typing import Any
 
 import pandas as pd
 
-from drumgen.atomic import write_json, write_text
 from drumgen.bench import stability_figures as fig
 from drumgen.bench.stability_cases import (
     ENGINES,
@@ -49,6 +49,16 @@ from drumgen.bench.stability_cases import (
     hard_cases_dir,
     tangential_start,
 )
+from drumgen.core.atomic import write_json, write_text
+from drumgen.core.errors import DtGuardError, EngineError, SceneError
+from drumgen.engines import get_engine
+from drumgen.engines.lammps import contact as cl
+from drumgen.engines.lammps.contact import LawNotExpressible
+from drumgen.engines.liggghts import contact as cg
+from drumgen.engines.settle import start_state, wall_types_of
+from drumgen.model import effects as physics
+from drumgen.model.packing import Packing, make_packing
+from drumgen.scene import derived, load_scene
 
 TABLE_CSV = "stability.csv"
 TABLE_MD = "stability.md"
@@ -94,8 +104,6 @@ def _row(job: Job, **kw: Any) -> dict[str, Any]:
 
 def _variant(scene: Any, job: Job, packing: Any) -> tuple[Any, dict[str, Any]]:
     """The scene as this row runs it, and what the evaluators need to know."""
-    from drumgen import derived, physics
-
     case = job.case
     run = scene.run
     upd: dict[str, Any] = {"integrator": job.integrator}
@@ -132,15 +140,11 @@ def _k_eff(scene: Any, packing: Any, engine: str) -> tuple[float, float]:
     own coefficients), kn sqrt(R*) (LIGGGHTS)."""
     r = float(packing.radius[0])
     if engine == "lammps":
-        from drumgen.contact import lammps as cl
-
         co = cl.coefficients(scene, packing)
         k = co["pairs"][0].K * math.sqrt(cl.effective_radius(r, r))
         kw = co["walls"][0].K * math.sqrt(cl.wall_effective_radius(r, scene.drum.radius))
         return k, kw
     if engine == "liggghts":
-        from drumgen.contact import liggghts as cg
-
         props = cg.pair_coefficients(scene, packing)
         kn = props["kn"]
         nt = kn.shape[0]
@@ -152,9 +156,6 @@ def _k_eff(scene: Any, packing: Any, engine: str) -> tuple[float, float]:
 
 def run_job(job: Job, scene_dir: str, work: str) -> dict[str, Any]:
     """Run one row and judge it (in a worker process)."""
-    from drumgen.errors import SceneError
-    from drumgen.scene import load_scene
-
     case = job.case
     t0 = time.perf_counter()
     path = Path(scene_dir) / case.scene
@@ -178,12 +179,6 @@ def run_job(job: Job, scene_dir: str, work: str) -> dict[str, Any]:
 
 
 def _run_and_judge(job: Job, scene: Any, work: Path, t0: float) -> dict[str, Any]:
-    from drumgen.contact.lammps import LawNotExpressible
-    from drumgen.engines import get_engine
-    from drumgen.errors import DtGuardError, EngineError
-    from drumgen.packing import Packing, make_packing
-    from drumgen.settle import wall_types_of
-
     case = job.case
     packing = (Packing.read(job.start, wall_types_of(scene)) if job.start
                else make_packing(scene))
@@ -261,10 +256,6 @@ def _jobs(selected: list[Case], starts: dict[str, str | None], full: bool) -> li
 
 def _starts(selected: list[Case], scene_dir: Path, work: Path) -> dict[str, str | None]:
     """Settle the scenes that have a [settle] block once (shared by all their rows)."""
-    from drumgen.errors import SceneError
-    from drumgen.scene import load_scene
-    from drumgen.settle import start_state
-
     out: dict[str, str | None] = {}
     done: dict[str, str] = {}
     for c in selected:

@@ -1,6 +1,7 @@
 """The paper's law against each engine's law, term by term, measured on a real configuration.
 
-Beside each deck's fidelity verdict (:mod:`drumgen.contact`), ``drumgen compare`` reports how
+Beside each deck's fidelity verdict (:mod:`drumgen.engines.contact`), ``drumgen compare`` reports
+how
 far the engine's law (with the deck's very coefficients: :mod:`drumgen.engines.reference`'s
 translation) is from the scene's own law on the contacts of the start state with the tier-1
 random velocities. Every contact is evaluated by both law functions of
@@ -19,8 +20,11 @@ from typing import Any
 
 import numpy as np
 
-from drumgen.packing import Packing
+from drumgen.crossval.runs import baseline_scene
+from drumgen.engines.reference import _law_params
+from drumgen.model.packing import Packing
 from drumgen.scene import Scene
+from reference_impl import laws as L
 
 TERMS = ("normal_elastic", "normal_damping", "tangential", "torque")
 
@@ -84,9 +88,6 @@ def law_differences(scene: Scene, engine: str, packing: Packing) -> list[TermDif
     ``packing`` (its velocities as given), pairs and wall."""
     from scipy.spatial import cKDTree
 
-    from drumgen.crossval.runs import baseline_scene
-    from drumgen.engines.reference import _law_params
-    from reference_impl import laws as L
 
     paper_grain, paper_wall, _ = _law_params(scene, packing)
     eng_grain, eng_wall, _ = _law_params(baseline_scene(scene, engine), packing)

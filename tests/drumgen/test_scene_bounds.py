@@ -11,10 +11,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from drumgen import physics, resources, scene_bounds
-from drumgen.errors import DtGuardError, SceneError
-from drumgen.presets import preset_text
+from drumgen.core.errors import DtGuardError, SceneError
+from drumgen.model import effects as physics
+from drumgen.model import resources
+from drumgen.scene import bounds as scene_bounds
 from drumgen.scene import load_scene, scene_from_dict
+from drumgen.scene.presets import preset_text
 
 ROOT = Path(__file__).resolve().parents[2]
 #: committed scenes that are invalid on purpose (hard cases of the validator itself)
@@ -65,7 +67,7 @@ def test_every_bound_is_documented() -> None:
 
 def test_lattice_capacity_counts_the_packing_sites() -> None:
     """The validator's row-by-row count is the packing's own (same arithmetic)."""
-    from drumgen import packing
+    from drumgen.model import packing
 
     rng = np.random.default_rng(3)
     base = tomllib.loads(preset_text("small"))

@@ -11,8 +11,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from drumgen.presets import preset_text
 from drumgen.scene import dump_toml
+from drumgen.scene.presets import preset_text
 
 
 def preset_dict(name: str = "small") -> dict[str, Any]:

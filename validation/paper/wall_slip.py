@@ -26,10 +26,11 @@ events in the dump's span): a surface avalanche leaves the outer shell
 turning with the drum (events' shell median near 1), a bed slipping back on the wall stops
 or reverses it (near or below 0). Rows written before a column was added (points whose
 dumps are gone) leave it empty. Needs the dumps, so
-it runs where the sweep ran (run_sweeps.sh calls it before anything is deleted); the table
-is committed beside sweep.csv. A point whose dumps are gone (a sweep carried across
-sessions, drumgen sweep carry) keeps its row from DEST/wall_slip.csv; a point resumed in a new
-session has only that session's dump, whose frames (step_first .. step_last) are used.
+it runs where the sweep ran (study.py's collect calls it before anything is deleted); the table
+is committed beside sweep.csv. A point whose dumps are gone (a sweep continued elsewhere from
+its committed resumable state, drumgen sweep carry) keeps its row from DEST/wall_slip.csv; a
+point resumed in another folder has only that folder's dump, whose frames (step_first ..
+step_last) are used.
 """
 
 from __future__ import annotations
@@ -41,15 +42,15 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from drumgen.atomic import atomic_path
+from drumgen.core.atomic import atomic_path
 
 MAX_FRAMES = 40
 SHELL_RADII = 4.0
 #: a frame's shell "turns with the drum" when its ratio is at least this: within 10 % of
 #: rigid rotation, a convention (not a physical threshold), printed in the table's column name
 STUCK_RATIO = 0.9
-#: the table's columns, written as a header even when no point is complete yet (a carried
-#: sweep's first chunks), so that the next chunk reads the table back
+#: the table's columns, written as a header even when no point is complete yet, so that the
+#: next collection reads the table back
 COLUMNS = ("point", "froude", "omega_rad_per_s", "shell_turn_ratio", "shell_turn_ratio_sd",
            "shell_turn_ratio_median", f"shell_stuck_fraction_ge{STUCK_RATIO:g}",
            "bed_turn_ratio", "frames", "step_first", "step_last",
@@ -85,8 +86,8 @@ def _event_intervals(run_dir: Path) -> np.ndarray:
 
 
 def point_slip(run_dir: Path) -> dict[str, float]:
-    from drumgen import derived, dumps
-    from drumgen.scene import load_scene
+    from drumgen import dumps
+    from drumgen.scene import derived, load_scene
 
     scene = load_scene(run_dir / "scene.toml")
     manifest = json.loads((run_dir / "manifest.json").read_text())

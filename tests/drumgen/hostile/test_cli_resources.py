@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 from helpers import DELETE, assert_refused, folder_state, scene_with, write_scene
 
-from drumgen import resources
+from drumgen.model import resources
 
 NO_SETTLE = {"settle": DELETE}
 
@@ -122,8 +122,8 @@ def test_sweep_points_beyond_the_budget_are_refused_first(cli, work: Path) -> No
 @pytest.mark.parametrize("preset", ["small", "poeschel1995-spheres", "poeschel1995-clumps"])
 @pytest.mark.parametrize("engine", ["reference", "lammps", "liggghts"])
 def test_presets_pass_the_resource_checks(preset: str, engine: str, tmp_path: Path) -> None:
-    from drumgen.presets import preset_text
     from drumgen.scene import load_scene
+    from drumgen.scene.presets import preset_text
 
     path = tmp_path / "p.toml"
     path.write_text(preset_text(preset))

@@ -12,7 +12,7 @@ import pytest
 from helpers import DELETE, assert_refused, folder_state, scene_with, write_scene
 
 from drumgen import cli as cli_mod
-from drumgen.presets import preset_text
+from drumgen.scene.presets import preset_text
 
 _PRESET = preset_text("small")
 
@@ -78,9 +78,9 @@ def test_scene_file_refused(case: str, cli, work: Path) -> None:
 
 
 def test_scene_file_over_the_size_limit(cli, work: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    from drumgen import input_files
+    from drumgen.scene import loading
 
-    monkeypatch.setattr(input_files, "MAX_SCENE_BYTES", 1000)
+    monkeypatch.setattr(loading, "MAX_SCENE_BYTES", 1000)
     (work / "big.toml").write_text("# padding\n" * 200)
     res = cli("scene", "validate", "big.toml")
     assert_refused(res, "big.toml", "bytes", "1000")
@@ -170,7 +170,7 @@ def test_output_path_refused(case: str, cli, work: Path) -> None:
 def test_an_os_error_is_one_line_naming_the_path(cli, work: Path,
                                                  monkeypatch: pytest.MonkeyPatch) -> None:
     """A full disk while writing: the path and the reason, exit 2, no traceback."""
-    from drumgen import atomic
+    from drumgen.core import atomic
 
     def full(path: Path, text: str) -> None:
         raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(path))
@@ -183,7 +183,7 @@ def test_an_os_error_is_one_line_naming_the_path(cli, work: Path,
 
 def test_an_os_error_without_a_path_names_the_output(cli, work: Path,
                                                      monkeypatch: pytest.MonkeyPatch) -> None:
-    from drumgen import atomic
+    from drumgen.core import atomic
 
     def broken(path: Path, text: str) -> None:
         raise OSError(errno.EROFS, os.strerror(errno.EROFS))
@@ -240,8 +240,8 @@ def test_a_deck_failing_while_rendering_leaves_nothing(cli, work: Path,
                                                        monkeypatch: pytest.MonkeyPatch) -> None:
     """A failure half-way through the deck (after some files are written): --out is not
     created, no staging folder is left, nothing was printed but the error."""
-    from drumgen.engines import lammps_deck
-    from drumgen.errors import DrumgenError
+    from drumgen.core.errors import DrumgenError
+    from drumgen.engines.lammps import deck as lammps_deck
 
     real = lammps_deck.write_json
 

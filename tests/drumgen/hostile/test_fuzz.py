@@ -17,8 +17,10 @@ from helpers import DELETE, dump_text, preset_dict, run_cli, set_key, write_scen
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from drumgen import dumps, physics, resources
-from drumgen.errors import DrumgenError, SceneError
+from drumgen import dumps
+from drumgen.core.errors import DrumgenError, SceneError
+from drumgen.model import effects as physics
+from drumgen.model import resources
 from drumgen.scene import scene_from_dict
 
 FUZZ = settings(max_examples=60, deadline=None, derandomize=True,

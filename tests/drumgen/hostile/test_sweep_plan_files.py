@@ -129,7 +129,7 @@ def test_a_good_plan_passes_the_schema(cli, tmp_path: Path) -> None:
 
 
 def test_committed_plans_pass_the_schema() -> None:
-    from drumgen import sweep_plan
+    from drumgen.sweep import plan as sweep_plan
 
     root = Path(__file__).resolve().parents[3] / "validation"
     plans = sorted(root.rglob("sweep.json"))

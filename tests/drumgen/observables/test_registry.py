@@ -9,10 +9,10 @@ import math
 import numpy as np
 import pytest
 
-from drumgen import scene as scene_mod
+from drumgen.core.errors import DrumgenError
 from drumgen.dumps import Frame
-from drumgen.errors import DrumgenError
 from drumgen.observables import NAMES, REQUIRED_COLUMNS, compute, make, required_columns
+from drumgen.scene import schema as scene_mod
 
 BASE = ("id", "type", "radius", "mass", "x", "y", "z")
 
@@ -20,6 +20,7 @@ BASE = ("id", "type", "radius", "mass", "x", "y", "z")
 def test_names_match_the_scene_schema():
     assert NAMES == scene_mod.OBSERVABLE_NAMES
     assert tuple(REQUIRED_COLUMNS) == NAMES
+    assert REQUIRED_COLUMNS == scene_mod.OBSERVABLE_COLUMNS  # the table the decks read
     extra = set(scene_mod.EXTRA_COLUMNS)
     for name, cols in REQUIRED_COLUMNS.items():
         assert isinstance(cols, frozenset)
