@@ -3,7 +3,8 @@
 Exit codes: 0 success; 1 a comparison or check failed; 2 bad input, a refused run or a path
 that cannot be read or written (one line on stderr, ``error: ...``, no traceback), or a verb
 that is not built yet; 70 an internal error (one line naming the file that holds the
-traceback; ``--debug`` prints it instead); 130 interrupted.
+traceback; ``--debug`` prints it instead); 75 a run or sweep stopped by SIGINT, SIGTERM or
+SIGHUP (resumable: :data:`drumgen.lifecycle.INTERRUPTED_EXIT`); 130 interrupted otherwise.
 """
 
 from __future__ import annotations
@@ -130,8 +131,11 @@ def cmd_deck(args: argparse.Namespace) -> int:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
+    from drumgen.core.staging import check_out_folder
     from drumgen.engines import get_engine
     from drumgen.engines.settle import start_state
+    from drumgen.model import resources
+    from drumgen.model.effects import check_time_step
     from drumgen.scene import load_scene
 
     resume = Path(args.resume) if args.resume else None
@@ -142,21 +146,41 @@ def cmd_run(args: argparse.Namespace) -> int:
         if not args.scene or not args.out:
             return _fail("run: give SCENE and --out DIR (or --resume DIR)")
         scene_path, out = Path(args.scene), Path(args.out)
-    from drumgen.core.staging import check_out_folder
-    from drumgen.model import resources
+    from drumgen.lifecycle import INTERRUPTED_EXIT, Interrupted
 
+    if resume is not None and args.force:
+        return _fail("run: --force empties a folder for a new run; it does not go with --resume")
     check_out_folder(out, "--resume" if resume is not None else "--out")
     scene = load_scene(scene_path)
     engine = get_engine(args.engine)
     resources.check(scene, args.engine, out=out, allow_long=args.allow_long,
                     label=one_line(str(scene_path)))
-    start = start_state(scene)
-    manifest = engine.run(
-        scene, out, scene_path=scene_path, ranks=args.ranks, resume=resume is not None,
-        allow_unstable_dt=args.allow_unstable_dt, progress=not args.quiet,
-        templates=Path(args.templates) if args.templates else None,
-        **({"start": start} if args.engine == "reference" else {"packing": start}),
-    )
+    from drumgen.lifecycle.stop import Stop
+
+    try:
+        with Stop():  # settling: a signal stops it before the run folder is touched
+            start = start_state(scene)
+    except Interrupted as stop:
+        sys.stderr.write(f"error: interrupted by {stop} while settling (nothing written)\n")
+        return INTERRUPTED_EXIT
+    # the dt guard before the run folder exists (the engine applies it again, and warns)
+    check_time_step(scene, start, allow_unstable=args.allow_unstable_dt)
+    hint = f"continue with drumgen run --resume {out} --engine {args.engine}"
+    try:
+        manifest = engine.run(
+            scene, out, scene_path=scene_path, ranks=args.ranks, resume=resume is not None,
+            allow_unstable_dt=args.allow_unstable_dt, progress=not args.quiet,
+            templates=Path(args.templates) if args.templates else None, force=args.force,
+            **({"start": start} if args.engine == "reference" else {"packing": start}),
+        )
+    except Interrupted as stop:
+        sys.stderr.write(f"error: interrupted by {stop} before the first step ({hint})\n")
+        return INTERRUPTED_EXIT
+    if manifest.get("interrupted") and not manifest.get("completed"):
+        got = manifest["interrupted"]
+        sys.stderr.write(f"error: interrupted by {got.get('signal')} at step {got.get('step')} "
+                         f"({hint})\n")
+        return INTERRUPTED_EXIT
     if not manifest.get("completed"):
         return _fail(f"run incomplete: {manifest.get('failure')}")
     print(f"{out}: {manifest['steps']} steps of {manifest['particles']} particles in "
@@ -188,9 +212,14 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
+    from drumgen.lifecycle import INTERRUPTED_EXIT
     from drumgen.sweep import run_sweep
 
-    return run_sweep(args)
+    try:
+        return run_sweep(args)
+    except KeyboardInterrupt:
+        sys.stderr.write("error: sweep interrupted (continue with drumgen sweep --resume)\n")
+        return INTERRUPTED_EXIT
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
@@ -243,11 +272,20 @@ def build_parser() -> argparse.ArgumentParser:
     dk.add_argument("--ranks", type=int, default=1)
     dk.set_defaults(func=cmd_deck)
 
-    rn = sub.add_parser("run", help="run a scene with an engine")
+    rn = sub.add_parser(
+        "run", help="run a scene with an engine",
+        description="Run SCENE with an engine into the run folder DIR (--out DIR), or continue "
+        "the interrupted run in DIR (--resume DIR --engine E). The folder is locked for the "
+        "whole run and owned by it: another run into it is refused unless --force.",
+        epilog="SIGINT, SIGTERM and SIGHUP stop the run at a step boundary after a checkpoint "
+        "(manifest: completed false) with exit code 75; continue it with --resume. Exit codes: "
+        "0 complete, 1 a check failed, 2 bad input or a refused folder, 75 interrupted.")
     rn.add_argument("scene", nargs="?")
     rn.add_argument("--engine", required=True, choices=("reference", "lammps", "liggghts"))
     rn.add_argument("--out", default=None)
     rn.add_argument("--resume", default=None, help="continue an interrupted run in DIR")
+    rn.add_argument("--force", action="store_true",
+                    help="empty --out DIR first when it holds another run")
     rn.add_argument("--ranks", type=int, default=1)
     rn.add_argument("--templates", default=None)
     rn.add_argument("--allow-unstable-dt", action="store_true")

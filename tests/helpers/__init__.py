@@ -1,5 +1,6 @@
-"""Shared builders for tests: scene dicts and files, dumps, run folders, the CLI in-process, and
-the state of a folder (to check that a refused command wrote nothing)."""
+"""Builders shared by several test folders: scene dicts and files, dumps, run folders, the CLI
+in-process, and the state of a folder (to check that a refused command wrote nothing);
+:mod:`tests.helpers.lifecycle` for run folders' lifecycle."""
 
 from __future__ import annotations
 

@@ -126,7 +126,7 @@ OUT_PATHS = {
                            "nope"),
     "run-no-out": (lambda w, s: ["run", s, "--engine", "reference"], "--out"),
     "run-not-a-run-dir": (lambda w, s: ["run", s, "--engine", "reference", "--out",
-                                        _foreign(w)], "not a drumgen run directory"),
+                                        _foreign(w)], "not a drumgen run"),
     "deck-out-file": (lambda w, s: ["deck", s, "--engine", "lammps", "--out", _file(w)],
                       "is a file"),
     "deck-out-under-file": (lambda w, s: ["deck", s, "--engine", "liggghts", "--out",
