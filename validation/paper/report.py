@@ -213,6 +213,8 @@ def similarity_context() -> dict[str, Any]:
             row["delta_hw"] = math.hypot(h0, h1)
             both = bool(row["stationary"]) and bool(ref["stationary"])
             row["agrees"] = (abs(row["delta"]) <= row["delta_hw"]) if both else None
+    out["by_name"] = {row["name"]: row for exp in out["experiments"].values()
+                      for row in exp["rows"]}
     return out
 
 
