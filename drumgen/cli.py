@@ -1,10 +1,10 @@
 """The ``drumgen`` command. Thin: every verb calls the library.
 
 Exit codes: 0 success; 1 a comparison or check failed; 2 bad input, a refused run or a path
-that cannot be read or written (one line on stderr, ``error: ...``, no traceback), or a verb
-that is not built yet; 70 an internal error (one line naming the file that holds the
-traceback; ``--debug`` prints it instead); 75 a run or sweep stopped by SIGINT, SIGTERM or
-SIGHUP (resumable: :data:`drumgen.lifecycle.INTERRUPTED_EXIT`); 130 interrupted otherwise.
+that cannot be read or written (one line on stderr, ``error: ...``, no traceback); 70 an
+internal error (one line naming the file that holds the traceback; ``--debug`` prints it
+instead); 75 a run or sweep stopped by SIGINT, SIGTERM or SIGHUP (resumable:
+:data:`drumgen.lifecycle.INTERRUPTED_EXIT`); 130 interrupted otherwise.
 """
 
 from __future__ import annotations

@@ -45,6 +45,7 @@ from drumgen.engines.watch import EngineMonitor, Watch
 from drumgen.model import clumps as liggghts_clumps
 from drumgen.model import effects as physics
 from drumgen.model.effects import check_time_step
+from drumgen.model.outputs import dump_columns
 from drumgen.model.packing import Packing, unsettled_start
 from drumgen.scene import Scene
 from drumgen.templating import render as render_template
@@ -68,7 +69,7 @@ INT_COLUMNS = frozenset({"id", "type", "mol"})
 #: Columns of the force-evaluation dump (tier-1 cross-validation).
 FORCE_COLUMNS = ("vx", "vy", "vz", "omegaz", "fx", "fy", "fz", "tqz")
 
-#: Smallest periodic z half-width of a mesh deck (m): ENGINES.md, a narrower box can trip
+#: Smallest periodic z half-width of a mesh deck (m): a narrower box can trip (docs/engines.md)
 #: ``assertion failed (region_neighbor_list_I.h:165)``.
 MESH_MIN_HALF_Z = 0.01
 
@@ -161,13 +162,6 @@ def thermo_every(scene: Scene, steps: int) -> int:
 
 
 def _dump_columns(scene: Scene, extra: tuple[str, ...]) -> list[str]:
-    try:
-        from drumgen.model.outputs import dump_columns
-    except ImportError:  # pragma: no cover - the lead's module; fallback keeps decks working
-        from drumgen.scene import ALWAYS_COLUMNS
-
-        base = list(ALWAYS_COLUMNS) + (["mol"] if scene.grains.model == "clumps" else [])
-        return base + [c for c in (*scene.outputs.columns, *extra) if c not in base]
     return dump_columns(scene, extra)
 
 
