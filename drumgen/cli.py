@@ -1,8 +1,10 @@
 """The ``drumgen`` command. Thin: every verb calls the library.
 
-Exit codes: 0 success; 1 a comparison or check failed; 2 bad input (one line on stderr,
-``error: ...``, no traceback); 75 a run or sweep stopped by SIGINT, SIGTERM or SIGHUP
-(resumable: :data:`drumgen.lifecycle.INTERRUPTED_EXIT`).
+Exit codes: 0 success; 1 a comparison or check failed; 2 bad input, a refused run or a path
+that cannot be read or written (one line on stderr, ``error: ...``, no traceback); 70 an
+internal error (one line naming the file that holds the traceback; ``--debug`` prints it
+instead); 75 a run or sweep stopped by SIGINT, SIGTERM or SIGHUP (resumable:
+:data:`drumgen.lifecycle.INTERRUPTED_EXIT`); 130 interrupted otherwise.
 """
 
 from __future__ import annotations
@@ -13,9 +15,13 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from drumgen.core.errors import DrumgenError
+from drumgen.core.messages import one_line
 
 # Each verb imports its library when it runs, not at start-up: `drumgen --help`, `--version` and
 # `scene validate` then start without pandas, matplotlib, scipy, MDAnalysis or the LAMMPS module.
+
+#: Exit codes (README, "Errors and exit codes").
+EXIT_OK, EXIT_FAILED, EXIT_INPUT, EXIT_INTERNAL, EXIT_INTERRUPTED = 0, 1, 2, 70, 130
 
 PRESETS = ("small", "poeschel1995-spheres", "poeschel1995-clumps")
 
@@ -24,13 +30,13 @@ class _Parser(argparse.ArgumentParser):
     """argparse that exits 2 with a one-line ``error:`` message."""
 
     def error(self, message: str) -> None:  # type: ignore[override]
-        sys.stderr.write(f"error: {self.prog}: {message}\n")
-        raise SystemExit(2)
+        sys.stderr.write(f"error: {one_line(f'{self.prog}: {message}')}\n")
+        raise SystemExit(EXIT_INPUT)
 
 
 def _fail(message: str) -> int:
-    sys.stderr.write(f"error: {message}\n")
-    return 2
+    sys.stderr.write(f"error: {one_line(message)}\n")
+    return EXIT_INPUT
 
 
 # --------------------------------------------------------------------------------------
@@ -39,31 +45,41 @@ def _fail(message: str) -> int:
 
 
 def cmd_scene_new(args: argparse.Namespace) -> int:
+    from drumgen.core.atomic import write_text
+    from drumgen.core.staging import check_out_file
     from drumgen.scene.presets import preset_text
 
+    check_out_file(args.out)
     text = preset_text(args.preset)
-    from drumgen.core.atomic import write_text
-
     write_text(Path(args.out), text)
     print(f"wrote {args.out} (preset {args.preset})")
     return 0
 
 
 def cmd_scene_validate(args: argparse.Namespace) -> int:
+    from drumgen.model.resources import summary_lines
     from drumgen.scene import load_scene
 
     scene = load_scene(args.file)
-    print(f"{args.file}: valid scene {scene.name!r} ({scene.grains.model}, "
+    print(f"{one_line(args.file)}: valid scene {scene.name!r} ({scene.grains.model}, "
           f"{scene.grains.n_grains()} grains)")
+    print("estimated cost of a run (drumgen run refuses what this machine cannot do):")
+    print("\n".join(summary_lines(scene)))
     return 0
 
 
 def cmd_scene_explain(args: argparse.Namespace) -> int:
     from drumgen.model.explain import explain_text
+    from drumgen.model.resources import summary_lines
     from drumgen.scene import load_scene
 
     scene = load_scene(args.file)
-    print(explain_text(scene, packing_path=args.packing))
+    text = explain_text(scene, packing_path=args.packing)
+    print(text)
+    print("")
+    print("resources (estimated cost of one run; drumgen run refuses what this machine cannot "
+          "do):")
+    print("\n".join(summary_lines(scene)))
     return 0
 
 
@@ -84,34 +100,49 @@ def cmd_settle(args: argparse.Namespace) -> int:
 
 
 def cmd_deck(args: argparse.Namespace) -> int:
+
+    from drumgen.core.staging import check_out_folder, staged_dir
     from drumgen.engines import get_engine
     from drumgen.scene import load_scene
 
+    out = Path(args.out)
+    check_out_folder(out)
+    if not isinstance(args.ranks, int) or args.ranks < 1:
+        return _fail(f"--ranks: {args.ranks!r} (allowed: an integer >= 1)")
     scene = load_scene(args.scene)
     engine = get_engine(args.engine)
     if args.job:
-        path = engine.write_job(scene, Path(args.scene), Path(args.out), scheduler=args.job,
-                                ranks=args.ranks, templates=args.templates)
-        print(f"wrote {path}")
+        with staged_dir(out) as tmp:
+            path = engine.write_job(scene, Path(args.scene), tmp, scheduler=args.job,
+                                    ranks=args.ranks, templates=args.templates)
+        print(f"wrote {out / path.name}")
         return 0
     from drumgen.engines.decks import write_decks
 
-    decks = write_decks(scene, args.engine, Path(args.out), scene_path=Path(args.scene),
-                        templates=Path(args.templates) if args.templates else None,
-                        settle=not args.no_settle)
+    with staged_dir(out) as tmp:
+        decks = write_decks(scene, args.engine, tmp, scene_path=Path(args.scene),
+                            templates=Path(args.templates) if args.templates else None,
+                            settle=not args.no_settle)
+
+    def shown(path: object) -> str:  # the staging folder's paths as they are now in --out
+        return str(path).replace(str(tmp), str(out))
+
     print(f"fidelity of the {args.engine} deck ({scene.contact.law} law):\n"
           f"{decks.fidelity_table}")
-    print(f"wrote {decks.entry}" + (f" and the settling deck {decks.settle_entry}"
-                                     if decks.settle_entry else ""))
+    print(f"wrote {shown(decks.entry)}" + (f" and the settling deck {shown(decks.settle_entry)}"
+                                           if decks.settle_entry else ""))
     print("run by hand:")
     for line in decks.commands:
-        print(f"  {line}")
+        print(f"  {shown(line)}")
     return 0
 
 
 def cmd_run(args: argparse.Namespace) -> int:
+    from drumgen.core.staging import check_out_folder
     from drumgen.engines import get_engine
     from drumgen.engines.settle import start_state
+    from drumgen.model import resources
+    from drumgen.model.effects import check_time_step
     from drumgen.scene import load_scene
 
     resume = Path(args.resume) if args.resume else None
@@ -126,8 +157,11 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     if resume is not None and args.force:
         return _fail("run: --force empties a folder for a new run; it does not go with --resume")
+    check_out_folder(out, "--resume" if resume is not None else "--out")
     scene = load_scene(scene_path)
     engine = get_engine(args.engine)
+    resources.check(scene, args.engine, out=out, allow_long=args.allow_long,
+                    label=one_line(str(scene_path)))
     from drumgen.lifecycle.stop import Stop
 
     try:
@@ -136,6 +170,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     except Interrupted as stop:
         sys.stderr.write(f"error: interrupted by {stop} while settling (nothing written)\n")
         return INTERRUPTED_EXIT
+    # the dt guard before the run folder exists (the engine applies it again, and warns)
+    check_time_step(scene, start, allow_unstable=args.allow_unstable_dt)
     hint = f"continue with drumgen run --resume {out} --engine {args.engine}"
     try:
         manifest = engine.run(
@@ -289,6 +325,8 @@ def build_parser() -> argparse.ArgumentParser:
     from drumgen.core.version import __version__
 
     p.add_argument("--version", action="version", version=f"drumgen {__version__}")
+    p.add_argument("--debug", action="store_true",
+                   help="print the traceback of an internal error instead of one line")
     sub = p.add_subparsers(dest="verb", required=True, parser_class=_Parser, metavar="VERB")
 
     scene = sub.add_parser("scene", help="create, validate and explain scene files")
@@ -364,6 +402,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="a folder of user deck templates, searched first")
     rn.add_argument("--allow-unstable-dt", action="store_true",
                     help="run even if dt is above the stability limit of the integrator")
+    rn.add_argument("--allow-long", action="store_true",
+                    help="run beyond the step budget (drumgen.model.resources.STEP_BUDGET)")
     rn.add_argument("--quiet", action="store_true", help="no progress bar or progress lines")
     rn.set_defaults(func=cmd_run)
 
@@ -424,6 +464,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="run the points of DIR that are not complete (interrupted ones first)")
     sw.add_argument("--job", default=None, choices=("slurm",),
                     help="write an array job script for this scheduler instead of running")
+    sw.add_argument("--allow-long", action="store_true",
+                    help="points beyond the step budget (drumgen.model.resources.STEP_BUDGET)")
     sw.add_argument("--json", action="store_true", help=argparse.SUPPRESS)
     sw.add_argument("--runs", action="store_true", help=argparse.SUPPRESS)
     sw.set_defaults(func=cmd_sweep)
@@ -441,20 +483,69 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _os_error(exc: OSError, args: argparse.Namespace) -> str:
+    """One line for an OS error: the path (the error's, else the command's output or input)
+    and the reason."""
+    path = exc.filename
+    if path is None:
+        for name in ("out", "resume", "scene", "file", "dir"):
+            value = getattr(args, name, None)
+            if value:
+                path = value
+                break
+    reason = exc.strerror or str(exc) or type(exc).__name__
+    where = f"{path}" + (f" -> {exc.filename2}" if exc.filename2 else "") if path else "(path)"
+    return f"{where}: {reason}"
+
+
+def _crash_report(exc: BaseException) -> str:
+    """Write the traceback of an internal error to a file; return where it is."""
+    import os
+    import tempfile
+    import traceback
+
+    from drumgen.engines.settle import cache_dir
+
+    text = "".join(traceback.format_exception(exc))
+    for folder in (cache_dir() / "crashes", Path(tempfile.gettempdir())):
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+            fd, name = tempfile.mkstemp(prefix="drumgen-crash-", suffix=".txt", dir=folder)
+            with os.fdopen(fd, "w") as fh:
+                fh.write(text)
+            return f"the traceback is in {name}"
+        except OSError:
+            continue
+    return "rerun with --debug for the traceback"
+
+
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command; every failure is one line on stderr and an exit code (module doc)."""
     parser = build_parser()
     args = parser.parse_args(argv)
     func: Callable[[argparse.Namespace], int] = args.func
     from drumgen.core.logs import configure
 
     configure()
+    debug = bool(getattr(args, "debug", False))
     try:
         return func(args)
     except DrumgenError as exc:
-        return _fail(str(exc).splitlines()[0] if str(exc) else type(exc).__name__)
+        return _fail(str(exc) if str(exc) else type(exc).__name__)
     except KeyboardInterrupt:
         sys.stderr.write("error: interrupted\n")
-        return 130
+        return EXIT_INTERRUPTED
+    except OSError as exc:
+        if debug:
+            raise
+        return _fail(_os_error(exc, args))
+    except Exception as exc:  # the boundary: anything else is a bug, reported in one line
+        if debug:
+            raise
+        where = _crash_report(exc)
+        sys.stderr.write(f"error: {one_line(f'internal error ({type(exc).__name__}: {exc})', 300)}"
+                         f"; {where} (exit code {EXIT_INTERNAL})\n")
+        return EXIT_INTERNAL
 
 
 if __name__ == "__main__":

@@ -105,8 +105,10 @@ class Progress:
     def done(self) -> int:
         return self._last
 
-    def close(self) -> None:
-        if self._lines and not self._closed and self._last > self._start:
+    def close(self, *, failed: bool = False) -> None:
+        """End the progress: the final line (work done, time it took) unless the work
+        ``failed`` (a refused or failed command prints its one error line, nothing else)."""
+        if self._lines and not self._closed and self._last > self._start and not failed:
             _logger.info("%s", self.line(final=True))
         self._closed = True
         self._bar.close()
@@ -116,4 +118,4 @@ class Progress:
 
     def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
                  tb: TracebackType | None) -> None:
-        self.close()
+        self.close(failed=exc_type is not None)

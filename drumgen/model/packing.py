@@ -28,11 +28,9 @@ from drumgen.core.atomic import atomic_path
 from drumgen.core.errors import SceneError
 from drumgen.scene import Scene, derived
 
-#: Relative gap between lattice cells (of the largest grain's diameter); the jitter is half of it.
-LATTICE_GAP = 0.05
-
-#: Extra clearance (of the largest reach) between the outermost lattice site and the wall.
-WALL_CLEARANCE = 0.02
+# the lattice's cell gap and wall clearance: defined with the scene's bounds, which count the
+# lattice's sites when a scene is validated
+from drumgen.scene.bounds import LATTICE_GAP, WALL_CLEARANCE
 
 
 @dataclass

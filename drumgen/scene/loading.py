@@ -16,6 +16,15 @@ from typing import Any
 from pydantic import BaseModel, ValidationError
 
 from drumgen.core.errors import SceneError
+from drumgen.core.input_files import (
+    MAX_KEY_PARTS,
+    MAX_SCENE_BYTES,
+    InputFileError,
+    long_dotted_key,
+    read_regular,
+)
+from drumgen.core.messages import escape, fmt
+from drumgen.scene.bounds import BoundError
 from drumgen.scene.derived import hydrostatic_overlap_ratio
 from drumgen.scene.schema import MAX_HYDROSTATIC_OVERLAP, Scene, _FieldError
 
@@ -23,18 +32,28 @@ from drumgen.scene.schema import MAX_HYDROSTATIC_OVERLAP, Scene, _FieldError
 def load_scene(path: str | Path) -> Scene:
     """Read and validate a scene file. Raises :class:`SceneError` with a one-line message."""
     path = Path(path)
-    label = str(path)
+    label = escape(str(path))
     try:
-        raw = path.read_bytes()
-    except OSError as exc:
-        raise SceneError(label, "(file)", f"cannot read: {exc.strerror or exc}") from None
+        raw = read_regular(path, MAX_SCENE_BYTES, "TOML scene file")
+    except InputFileError as exc:
+        problem = str(exc).removeprefix(f"{label}: ")
+        raise SceneError(label, "(file)", problem) from None
     try:
-        data = tomllib.loads(raw.decode("utf-8"))
+        text = raw.decode("utf-8")
     except UnicodeDecodeError:
         raise SceneError(label, "(file)", "not UTF-8 text (a TOML scene file)") from None
+    line = long_dotted_key(text)
+    if line is not None:
+        raise SceneError(label, "(file)", f"line {line}: a dotted key of more than "
+                         f"{MAX_KEY_PARTS} parts (a scene's keys have at most 3)")
+    try:
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        msg = str(exc).splitlines()[0]
+        msg = escape(str(exc).splitlines()[0])
         raise SceneError(label, "(file)", f"not valid TOML: {msg}") from None
+    except RecursionError:
+        raise SceneError(label, "(file)", "nested too deeply (arrays or tables inside each "
+                         "other beyond the parser's limit)") from None
     return scene_from_dict(data, label=label)
 
 
@@ -44,7 +63,12 @@ def scene_from_dict(data: dict[str, Any], *, label: str = "<scene>") -> Scene:
         scene = Scene.model_validate(data)
     except ValidationError as exc:
         field, problem = _first_problem(exc, data)
-        raise SceneError(label, field, problem) from None
+        field = escape(field)
+        if len(field) > 120:  # a hostile key of any length: its start names it
+            field = field[:117] + "..."
+        raise SceneError(label, field, escape(problem)) from None
+    except RecursionError:
+        raise SceneError(label, "(scene)", "nested too deeply") from None
     _physics_checks(scene, label)
     return scene
 
@@ -72,7 +96,7 @@ def _first_problem(exc: ValidationError, data: dict[str, Any]) -> tuple[str, str
     given = err.get("input")
     if etype == "value_error":
         inner = ctx.get("error")
-        if isinstance(inner, _FieldError):
+        if isinstance(inner, _FieldError | BoundError):
             prefix = field + "." if field else ""
             return prefix + inner.field, inner.problem
         return field or "(scene)", str(inner)
@@ -88,6 +112,8 @@ def _first_problem(exc: ValidationError, data: dict[str, Any]) -> tuple[str, str
 
 
 def _show(value: Any) -> str:
+    if isinstance(value, int | float) and not isinstance(value, bool):
+        return fmt(value)
     text = repr(value)
     return text if len(text) <= 60 else text[:57] + "..."
 

@@ -22,6 +22,8 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from drumgen.scene import bounds as scene_bounds
+
 NAME_PATTERN = r"^[A-Za-z0-9_-]{1,64}$"
 
 #: Observables a scene may ask for (drumgen.observables registers exactly these).
@@ -179,7 +181,7 @@ class Grains(_Strict):
     density: PositiveFloat
     shape_2d: Literal["sphere", "disc"] = "sphere"
     thickness: PositiveFloat | None = None
-    explicit: list[ExplicitGrain] | None = None
+    explicit: Annotated[list[ExplicitGrain], Field(min_length=1)] | None = None
     allow_initial_overlap: bool = False
 
     @model_validator(mode="after")
@@ -405,6 +407,7 @@ class Scene(_Strict):
                 )
         elif self.bonds is not None:
             raise _FieldError("bonds", "only allowed with grains.model = 'clumps' (remove it)")
+        scene_bounds.check(self)
         if (self.drum.wall == "none" and self.gravity > 0 and self.effects.gravity is not False
                 and not any(e.fixed for e in (g.explicit or []))):
             raise _FieldError(
@@ -446,14 +449,21 @@ def _check_fits(scene: Scene) -> None:
         largest = largest_l / math.sqrt(2) + largest_l / g.side_to_radius
     if largest >= r_in:
         raise _FieldError(
-            "drum.radius", f"{r_in} m is not larger than the largest grain ({largest:.3g} m)"
+            "drum.radius", f"{r_in:.4g} m is not larger than the largest grain ({largest:.3g} m)"
         )
     fraction = g.count * mean_area / (math.pi * r_in**2)
     if fraction > MAX_AREA_FRACTION:
         raise _FieldError(
             "grains.count",
-            f"{g.count} grains cover {fraction:.2f} of the drum's area "
+            f"{g.count} grains cover {fraction:.3g} of the drum's area "
             f"(too many grains for the drum; allowed: at most {MAX_AREA_FRACTION})",
+        )
+    sites = scene_bounds.lattice_capacity(r_in, largest, g.count)
+    if sites < g.count:
+        raise _FieldError(
+            "grains.count",
+            f"{g.count} grains do not fit on the packing lattice ({sites} sites; too many "
+            "grains for the drum, or grains too large for it)",
         )
 
 
@@ -476,18 +486,15 @@ def _check_explicit(scene: Scene) -> None:
                     f"grain at ({grain.x}, {grain.y}) reaches {dist + reach:.6g} m from the "
                     f"centre, outside the drum (allowed: within drum.radius = {scene.drum.radius})",
                 )
-    if g.model == "spheres" and not g.allow_initial_overlap:
-        pos = [(e.x, e.y, e.radius or 0.0) for e in g.explicit]
-        for i in range(len(pos)):
-            for j in range(i + 1, len(pos)):
-                xi, yi, ri = pos[i]
-                xj, yj, rj = pos[j]
-                if math.hypot(xi - xj, yi - yj) < ri + rj:
-                    raise _FieldError(
-                        f"grains.explicit[{j}]",
-                        f"overlaps explicit grain {i} (allowed: no initial overlap unless "
-                        "grains.allow_initial_overlap = true)",
-                    )
+    if g.model == "spheres" and not g.allow_initial_overlap and len(g.explicit) > 1:
+        pair = scene_bounds.first_overlap([(e.x, e.y, e.radius or 0.0) for e in g.explicit])
+        if pair is not None:
+            i, j = pair
+            raise _FieldError(
+                f"grains.explicit[{j}]",
+                f"overlaps explicit grain {i} (allowed: no initial overlap unless "
+                "grains.allow_initial_overlap = true)",
+            )
 
 
 class _FieldError(ValueError):
