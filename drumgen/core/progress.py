@@ -105,9 +105,11 @@ class Progress:
     def done(self) -> int:
         return self._last
 
-    def close(self, *, failed: bool = False) -> None:
-        """End the progress: the final line (work done, time it took) unless the work
-        ``failed`` (a refused or failed command prints its one error line, nothing else)."""
+    def close(self) -> None:
+        """End the progress: the final line (work done, time it took) unless the work failed
+        inside the ``with`` block (a refused or failed command prints its one error line,
+        nothing else)."""
+        failed = getattr(self, "_failed", False)
         if self._lines and not self._closed and self._last > self._start and not failed:
             _logger.info("%s", self.line(final=True))
         self._closed = True
@@ -118,4 +120,5 @@ class Progress:
 
     def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
                  tb: TracebackType | None) -> None:
-        self.close(failed=exc_type is not None)
+        self._failed = exc_type is not None
+        self.close()
