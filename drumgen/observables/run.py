@@ -118,8 +118,8 @@ def _check_finite(path: Path, index: int, frame: Any) -> None:
                 grain += f" (clump {int(frame['mol'][k])})"
             raise DrumgenError(
                 f"{path}: frame {index} (step {frame.step}): {grain} has {col} = "
-                f"{float(values[k])} and {bad.size - 1} more atoms too (not finite: the run blew up "
-                "there; observables need finite positions)")
+                f"{float(values[k])} and {bad.size - 1} more atoms too (not finite: the run blew "
+                "up there; observables need finite positions)")
 
 
 def _choose(names: Iterable[str] | None, all_: bool, scene_names: Sequence[str]) -> list[str]:
