@@ -282,7 +282,7 @@ def _sweep_action_parser(action: str) -> _Parser:
         "status": "per point: done/running/interrupted, steps, failures; the measured rate and "
                   "the hours left",
         "carry": "copy the small resumable state of a sweep (no dumps) to another folder, to "
-                 "go on in another session with drumgen sweep --resume",
+                 "continue elsewhere with drumgen sweep --resume",
     }
     ap = _Parser(prog=f"drumgen sweep {action}", description=helps[action])
     ap.add_argument("dir", nargs="?", metavar="DIR", help="the sweep folder (its --out)")

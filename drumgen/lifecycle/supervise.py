@@ -3,7 +3,7 @@
 :func:`engine` starts an engine command (``lmp``, ``mpirun ... lmp``, ``stdbuf -oL liggghts``)
 in its own process group and keeps it tied to drumgen:
 
-* a watchdog process (:data:`WATCHDOG`, a few lines of Python in its own session, ignoring the
+* a watchdog process (:data:`WATCHDOG`, a few lines of Python started with setsid, ignoring the
   stop signals) holds the read end of a pipe whose write end only drumgen has; when drumgen
   dies, by any signal, SIGKILL included, the pipe reads end-of-file and the watchdog kills the
   engine's whole process group (SIGTERM, then SIGKILL after :data:`KILL_AFTER_S`): MPI

@@ -57,7 +57,7 @@ def run_cli(*args: str, timeout: float = WAIT_S) -> subprocess.CompletedProcess[
 
 
 def start_cli(*args: str, ignore_sigint: bool = False) -> subprocess.Popen[str]:
-    """Start ``drumgen ARGS`` in its own session (as a batch job or ``cmd &`` would be);
+    """Start ``drumgen ARGS`` with setsid (as a batch job or ``cmd &`` would be);
     ``ignore_sigint``: with SIGINT ignored, as a background job of a script starts."""
     pre = (lambda: signal.signal(signal.SIGINT, signal.SIG_IGN)) if ignore_sigint else None
     return subprocess.Popen(drumgen_cmd(*args), stdout=subprocess.PIPE,
