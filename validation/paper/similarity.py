@@ -148,7 +148,7 @@ def run_one(run: LabelledRun, ref_froude: float) -> int:
     else:
         cmd = [drumgen(), "sweep", str(SCENES / f"{run.scene}.toml"),
                "--vary", vary_spec(run, ref_froude), "--engine", "lammps", "--ranks", "1",
-               "--jobs", "1", "--out", str(out)]
+               "--jobs", "1", "--allow-long", "--out", str(out)]  # a labelled run may be long
     with log.open("a") as fh:
         fh.write(" ".join(cmd) + "\n")
         fh.flush()
