@@ -23,11 +23,21 @@ from __future__ import annotations
 import logging
 import time
 import tomllib
+import warnings
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
 from drumgen.core.atomic import write_text
+from drumgen.crossval.compare import run_compare
+from drumgen.crossval.runs import run
+from drumgen.engines import ENGINES, get_engine
+from drumgen.engines.settle import start_state
+from drumgen.model.explain import explain_text
+from drumgen.observables.run import observe_run
+from drumgen.report.demo import write_page
+from drumgen.scene import dump_toml, load_scene
+from drumgen.scene.presets import preset_text
 
 log = logging.getLogger(__name__)
 
@@ -38,15 +48,11 @@ DURATION_S = 0.5
 DUMP_EVERY = 2500
 #: The tiers that decide at the demo's length (module docstring).
 TIERS = "1,2,3"
-ENGINES = ("reference", "lammps", "liggghts")
 OBSERVABLES = ("theta", "surface_speed", "kinetic_energy", "spacetime", "snapshot")
 
 
 def demo_scene_text() -> str:
     """The `small` preset with the demo's run length and dump interval, as TOML."""
-    from drumgen.scene import dump_toml
-    from drumgen.scene.presets import preset_text
-
     data = tomllib.loads(preset_text("small"))
     data["run"]["duration"] = DURATION_S
     data["outputs"]["dump_every"] = DUMP_EVERY
@@ -58,12 +64,6 @@ def demo_scene_text() -> str:
 
 def _run_one(engine: str, scene_path: str, out: str, packing: Any) -> dict[str, Any]:
     """One engine's run and its observables (in a worker process)."""
-    import warnings
-
-    from drumgen.crossval.runs import run
-    from drumgen.observables.run import observe_run
-    from drumgen.scene import load_scene
-
     t0 = time.perf_counter()
     scene = load_scene(scene_path)
     with warnings.catch_warnings():
@@ -77,8 +77,6 @@ def _run_one(engine: str, scene_path: str, out: str, packing: Any) -> dict[str, 
 
 def _decks(scene: Any, scene_path: Path, packing: Any, out: Path,
            engines: list[str]) -> list[dict[str, Any]]:
-    from drumgen.engines import get_engine
-
     decks = []
     for engine in engines:
         if engine == "reference":
@@ -100,10 +98,6 @@ def _decks(scene: Any, scene_path: Path, packing: Any, out: Path,
 def run_demo(out: Path, *, engines: str = ",".join(ENGINES)) -> int:
     """Run the demo into ``out`` (module docstring); 0 when every step ran and every check
     passed."""
-    from drumgen.crossval.compare import run_compare
-    from drumgen.engines.settle import start_state
-    from drumgen.model.explain import explain_text
-    from drumgen.scene import load_scene
 
     t_start = time.perf_counter()
     timings: dict[str, float] = {}
@@ -147,8 +141,6 @@ def run_demo(out: Path, *, engines: str = ",".join(ENGINES)) -> int:
                 errors[e] = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
                 log.error("demo: %s run failed: %s", e, errors[e])
     timings["runs and observables (in parallel with the checks)"] = time.perf_counter() - t0
-
-    from drumgen.report.demo import write_page
 
     timings["total"] = time.perf_counter() - t_start
     page = write_page(out, scene=scene, explanation=explanation, decks=decks, runs=runs,

@@ -18,6 +18,8 @@ import tomllib
 from pathlib import Path
 from typing import Any
 
+from drumgen.engines import lammps
+from drumgen.engines.settle import start_state
 from drumgen.scene import Scene, scene_from_dict
 from drumgen.scene.presets import preset_text
 
@@ -47,8 +49,6 @@ def run(out_dir: Path, n: int = 2400, ranks: tuple[int, ...] = (1, 2), *,
     were measured). ``full`` runs 4× longer."""
     import shutil
 
-    from drumgen.engines import lammps
-    from drumgen.engines.settle import start_state
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)

@@ -26,7 +26,6 @@ from drumgen.model import effects as physics
 from drumgen.observables.theta import theta_rad
 from drumgen.scene import derived
 
-ENGINES = ("reference", "lammps", "liggghts")
 INTEGRATORS = ("verlet", "gear")
 
 #: Gear rows run at this fraction of Gear's dt_crit (below the guard's warning at 0.5).

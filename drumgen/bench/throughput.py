@@ -24,7 +24,11 @@ from typing import Any
 
 import pandas as pd
 
+from drumgen.bench import lammps_throughput, liggghts_throughput
 from drumgen.core.atomic import atomic_path, write_text
+from drumgen.core.progress import Progress
+from drumgen.engines import lammps, reference
+from drumgen.engines.settle import start_state
 from drumgen.model import effects as physics
 from drumgen.scene import Scene, scene_from_dict
 from drumgen.scene.presets import preset_text
@@ -65,22 +69,16 @@ def bench_scene(n: int, steps: int, *, friction: bool = True, integrator: str = 
 
 
 def _settled(n: int, steps: int) -> Any:
-    from drumgen.engines.settle import start_state
-
     return start_state(bench_scene(n, steps))
 
 
 def _reference(scene: Scene, packing: Any, out: Path) -> dict[str, Any]:
-    from drumgen.engines import reference
-
     if out.exists():
         shutil.rmtree(out)
     return reference.run(scene, out, start=packing, progress=False, track_energy=False)
 
 
 def _lammps(scene: Scene, packing: Any, out: Path, ranks: int = 1) -> dict[str, Any]:
-    from drumgen.engines import lammps
-
     if out.exists():
         shutil.rmtree(out)
     return lammps.run(scene, out, packing=packing, ranks=ranks, progress=False)
@@ -89,8 +87,6 @@ def _lammps(scene: Scene, packing: Any, out: Path, ranks: int = 1) -> dict[str, 
 def run(out: Path, *, full: bool = False, sizes: tuple[int, ...] = SIZES,
         work: float = WORK, parallel: bool = True) -> dict[str, Any]:
     """Run the throughput benchmark into ``out``; returns a summary dict."""
-    from drumgen.core.progress import Progress
-
     out = Path(out)
     load_start = os.getloadavg()[0]
     work = work * (3 if full else 1)
@@ -167,16 +163,12 @@ def _parallel(out: Path) -> dict[str, Any]:
     """LAMMPS and LIGGGHTS decks at 2400 grains on 1 and 2 ranks (their own benchmarks)."""
     res: dict[str, Any] = {}
     try:
-        from drumgen.bench import lammps_throughput
-
         lam = lammps_throughput.run(out / "lammps_ranks")
         res["lammps_2_over_1_ranks"] = lam.get("speedup_2_over_1")
         res["lammps_ranks"] = lam.get("results")
     except Exception as exc:  # a missing engine is reported, not fatal
         res["lammps_ranks_error"] = f"{type(exc).__name__}: {exc}"
     try:
-        from drumgen.bench import liggghts_throughput
-
         lig = liggghts_throughput.run(out / "liggghts_ranks")
         res["liggghts_ranks"] = lig.get("rows")
         res["liggghts_2_over_1_ranks"] = lig.get("speedup_2_over_1_primitive")

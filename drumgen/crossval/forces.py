@@ -33,6 +33,7 @@ from drumgen.core.errors import DrumgenError, EngineError
 from drumgen.engines.lammps import execute, failure_message
 from drumgen.engines.lammps.contact import coefficients, lammps_params, reference_tables
 from drumgen.engines.lammps.data import bond_table
+from drumgen.engines.lammps.deck import FORCES_ENTRY, FORCES_FILE, render_deck
 from drumgen.model.effects import active_effects
 from drumgen.model.packing import Packing, rest_shape
 from drumgen.model.resolve import omega_from_period
@@ -321,7 +322,6 @@ def lammps_forces(scene: Scene, packing: Packing, work: Path, *,
                   templates: Path | None = None) -> dict[str, np.ndarray]:
     """Forces and torques of the LAMMPS deck at its setup (``run 0``), by atom id order:
     columns ``id type x y vx vy omegaz fx fy fz tqz`` of the force dump."""
-    from drumgen.engines.lammps.deck import FORCES_ENTRY, FORCES_FILE, render_deck
 
     deck = render_deck(scene, Path(work), packing, phase="forces", templates=templates)
     out, rc, _ = execute(deck, entry=FORCES_ENTRY, progress=False)

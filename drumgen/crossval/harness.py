@@ -17,7 +17,7 @@ from drumgen.bench.accuracy import small_study
 from drumgen.core.errors import DrumgenError
 from drumgen.crossval import checks as C
 from drumgen.crossval.results import Results
-from drumgen.crossval.runs import ENGINES
+from drumgen.engines import ENGINES
 
 _logger = logging.getLogger(__name__)
 

@@ -30,9 +30,6 @@ from drumgen.engines.rundir import read_manifest
 from drumgen.model.packing import Packing
 from drumgen.scene import Scene, scene_from_dict
 
-ENGINES = ("reference", "lammps", "liggghts")
-#: Engines with a deck (compared against the reference).
-DECK_ENGINES = ("lammps", "liggghts")
 #: Hertz laws whose engine-law variant exists for every deck engine.
 HERTZ_LAWS = ("paper", "lammps", "liggghts")
 

@@ -17,7 +17,10 @@ from types import ModuleType
 
 from drumgen.core.errors import DrumgenError
 
+#: Every engine drumgen runs.
 ENGINES = ("reference", "lammps", "liggghts")
+#: The engines that run a deck (drumgen writes their input files).
+DECK_ENGINES = ("lammps", "liggghts")
 
 
 def get_engine(name: str) -> ModuleType:

@@ -20,6 +20,9 @@ import logging
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from drumgen.engines import get_engine
+from drumgen.engines.lammps.deck import SETTLE_ENTRY, render_deck
+from drumgen.engines.settle import cached_settled, start_state, wall_types_of
 from drumgen.model.packing import Packing, make_packing
 from drumgen.scene import Scene
 
@@ -46,8 +49,6 @@ class Decks:
 
 
 def _start(scene: Scene, settle: bool) -> tuple[Packing, str]:
-    from drumgen.engines.settle import cached_settled, start_state, wall_types_of
-
     if scene.settle is None:
         return make_packing(scene), "packing"
     if settle:
@@ -68,9 +69,6 @@ def write_decks(scene: Scene, engine: str, out: Path, *, scene_path: Path | None
                 templates: Path | None = None, settle: bool = True) -> Decks:
     """Write the main deck of ``engine`` into ``out`` and the settling deck into
     ``out/settle`` (module docstring); ``settle=False`` runs nothing."""
-    from drumgen.engines import get_engine
-    from drumgen.engines.lammps.deck import SETTLE_ENTRY, render_deck
-
     out = Path(out)
     packing, start = _start(scene, settle)
     mod = get_engine(engine)

@@ -37,6 +37,7 @@ from drumgen.engines import rundir
 from drumgen.engines import watch as run_watch
 from drumgen.engines.lammps import contact as cl
 from drumgen.engines.liggghts import contact as cg
+from drumgen.lifecycle.folder import Refused, check_dumps, open_run
 from drumgen.lifecycle.stop import Interrupted, signal_name
 from drumgen.model import effects as physics
 from drumgen.model.clumps import rigid_damping_factors
@@ -334,7 +335,6 @@ def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int =
     (``completed: false``, ``interrupted``).
     ``ranks`` must be 1 (the reference is serial; scale out with LAMMPS on MPI ranks).
     ``track_energy``: keep the energy ledger (``energy.csv``; off in throughput benchmarks)."""
-    from drumgen.lifecycle.folder import open_run
 
     if ranks != 1:
         raise DrumgenError(f"--ranks: {ranks} (the reference engine is serial; allowed: 1; "
@@ -354,8 +354,6 @@ def check_checkpoint(out: Path, manifest: dict[str, Any], scene: Scene) -> bool:
     a one-line :class:`DrumgenError` when the checkpoint is damaged or is not this run's, or
     the dump lacks frames up to it (:func:`drumgen.lifecycle.folder.check_dumps`)."""
     import zipfile
-
-    from drumgen.lifecycle.folder import Refused, check_dumps
 
     path = out / CHECKPOINT_FILE
     if not path.is_file():

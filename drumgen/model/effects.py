@@ -25,6 +25,7 @@ import numpy as np
 
 from drumgen.core.errors import DtGuardError
 from drumgen.model.packing import CLUMP_BONDS, Packing, clump_layout
+from drumgen.model.settled import cached_settled, wall_types_of
 from drumgen.scene import Scene, derived
 from reference_impl.stability import stability_limit
 
@@ -707,7 +708,6 @@ def guard_packing(scene: Scene, packing: Packing | None = None) -> Packing:
     verdict."""
     if packing is not None:
         return packing
-    from drumgen.model.settled import cached_settled, wall_types_of
 
     cached = cached_settled(scene)
     if cached is not None:

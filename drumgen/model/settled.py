@@ -9,18 +9,14 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 from pathlib import Path
 
+from drumgen.core.paths import cache_dir
 from drumgen.model.packing import wall_type
 from drumgen.scene import Scene
 
 #: The engine that settles by default (the cheapest; throughput in docs/engines.md).
 DEFAULT_SETTLER = "lammps"
-
-
-def cache_dir() -> Path:
-    return Path(os.environ.get("DRUMGEN_CACHE", Path.home() / ".cache" / "drumgen"))
 
 
 def settle_key(scene: Scene, engine: str) -> str:

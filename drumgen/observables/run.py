@@ -38,6 +38,7 @@ import pandas as pd
 from drumgen import dumps
 from drumgen.core.atomic import atomic_path, write_text
 from drumgen.core.json_ready import json_ready
+from drumgen.core.progress import Progress
 from drumgen.observables import NAMES, REQUIRED_COLUMNS, compute, plots, segments
 from drumgen.observables.base import Context, DrumgenError, check_columns
 from drumgen.observables.stationarity import METHOD as STATIONARITY_METHOD
@@ -240,9 +241,6 @@ def _counted(frames: Iterable[Any], paths: Sequence[Path], desc: str, enabled: b
     if not enabled:
         yield from frames
         return
-    from drumgen import dumps
-    from drumgen.core.progress import Progress
-
     total = 0
     for p in paths:
         with dumps.read(p, warn=False) as traj:

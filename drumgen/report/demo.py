@@ -13,7 +13,9 @@ from typing import Any
 import pandas as pd
 
 from drumgen.core.atomic import write_text
+from drumgen.observables.plots import QUANTITIES, save
 from drumgen.report.html import data_uri, render
+from drumgen.scene.derived import froude
 
 PAGE = "index.html"
 FIGURES = "figures"
@@ -27,8 +29,6 @@ STYLE = {"reference": {"color": "tab:green", "ls": "--"}, "lammps": {"color": "t
 def theta_per_engine(series: Mapping[str, pd.DataFrame], path: Path) -> Path | None:
     """Θ(t) of every engine's run on one axis."""
     import matplotlib.pyplot as plt
-
-    from drumgen.observables.plots import QUANTITIES, save
 
     runs = {k: v for k, v in series.items() if "theta_deg" in v.columns and len(v)}
     if not runs:
@@ -83,7 +83,6 @@ def write_page(out: Path, *, scene: Any, explanation: str, decks: list[dict[str,
                runs: Mapping[str, dict[str, Any]], errors: Mapping[str, str], checks_dir: Path,
                timings: Mapping[str, float]) -> Path:
     """Write ``out/index.html`` (and its figures in ``out/figures/``); returns its path."""
-    from drumgen.scene.derived import froude
 
     out = Path(out)
     figs = out / FIGURES

@@ -14,6 +14,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from drumgen.report.html import data_uri, render
+
 
 @dataclass
 class Document:
@@ -85,8 +87,6 @@ def to_html(doc: Document) -> str:
     """One self-contained HTML page (images embedded), from ``templates/html/document.html.j2``
     (autoescaped; inline text escaped here, then its ``code`` and **bold** marked up)."""
     from markupsafe import Markup
-
-    from drumgen.report.html import data_uri, render
 
     def inline(text: str) -> Markup:
         return Markup(_inline(str(text)))  # _inline escapes first

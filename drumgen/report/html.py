@@ -10,10 +10,11 @@ from typing import Any
 
 import jinja2
 
+from drumgen.core.templating import builtin_template_dir
+
 
 def environment() -> jinja2.Environment:
     """The environment over the built-in templates folder (its ``html/`` pages)."""
-    from drumgen.core.templating import builtin_template_dir
 
     return jinja2.Environment(
         loader=jinja2.FileSystemLoader(str(builtin_template_dir())),

@@ -8,7 +8,7 @@ import argparse
 
 import pytest
 
-from drumgen.cli import SWEEP_ACTIONS, _sweep_action_parser, build_parser
+from drumgen.cli import SWEEP_ACTIONS, build_parser, sweep_action_parser
 
 
 def _parsers() -> dict[str, argparse.ArgumentParser]:
@@ -23,7 +23,7 @@ def _parsers() -> dict[str, argparse.ArgumentParser]:
 
     walk("", build_parser())
     for action in SWEEP_ACTIONS:
-        out[f"sweep {action}"] = _sweep_action_parser(action)
+        out[f"sweep {action}"] = sweep_action_parser(action)
     return out
 
 
@@ -79,10 +79,8 @@ def test_sweep_actions_name_their_own_arguments(action: str,
     (["sweep", "carry", "sw", "--to", "keep"], {"scene": "carry", "dir": "sw", "to": "keep"}),
 ])
 def test_readme_forms_still_parse(argv: list[str], expected: dict) -> None:
-    from drumgen.cli import cmd_sweep
-
     ns = build_parser().parse_args(argv)
-    assert ns.func is cmd_sweep
+    assert ns.command == "sweep:main"
     for key, value in expected.items():
         assert getattr(ns, key) == value, key
 

@@ -52,6 +52,9 @@ from drumgen.engines.lammps.deck import (
 )
 from drumgen.engines.lammps.log import LammpsOutput, OutputParser
 from drumgen.engines.watch import EngineMonitor, Watch
+from drumgen.lifecycle import supervise
+from drumgen.lifecycle.folder import Refused, check_dumps, open_run
+from drumgen.lifecycle.stop import signal_name
 from drumgen.model.effects import check_time_step
 from drumgen.model.packing import Packing, unsettled_start
 from drumgen.model.resolve import settling_stage
@@ -139,7 +142,6 @@ def execute(deck: Deck, *, entry: str | None = None, ranks: int = 1, log: str = 
     its own process group, ended when drumgen dies); a stop request creates ``stop_file``
     (the run deck's halt) or, without one, ends it. Returns (parsed output, exit code, wall
     seconds); the output's ``stopped_by`` is the signal of a stop request, or None."""
-    from drumgen.lifecycle import supervise
 
     cmd = command(entry or deck.entry.name, ranks=ranks, log=log)
     parser = OutputParser(deck.commands())
@@ -333,7 +335,6 @@ def check_restart(out: Path, manifest: dict[str, Any], scene: Scene) -> bool:
     readable one does not match the run (atom count, step), or when the dump lacks frames up
     to it (:func:`drumgen.lifecycle.folder.check_dumps`). A damaged file beside a readable one
     (killed while writing it) is passed over: the two alternate for that reason."""
-    from drumgen.lifecycle.folder import Refused, check_dumps
 
     present = [out / n for n in RESTART_FILES if (out / n).exists()]
     if not present and int(manifest.get("steps") or 0) == 0:
@@ -365,7 +366,6 @@ def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int =
     empties a folder holding another run, ``resume`` continues from the newest restart file
     after checking it; LAMMPS runs supervised, and SIGINT, SIGTERM and SIGHUP halt it at a
     step boundary where it writes a restart file (``completed: false``, ``interrupted``)."""
-    from drumgen.lifecycle.folder import open_run
 
     out = Path(out)
     command("in.drum", ranks=ranks)  # validates ranks and finds the binaries before any work
@@ -379,8 +379,6 @@ def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int =
 
 def _run(scene: Scene, folder: Any, *, ranks: int, allow_unstable_dt: bool, progress: bool,
          templates: Path | None, packing: Packing | None) -> dict[str, Any]:
-    from drumgen.lifecycle.stop import signal_name
-
     out = folder.dir
     resume = folder.resume
     if packing is None:

@@ -12,6 +12,7 @@ import pytest
 from helpers.cli import DELETE, assert_refused, folder_state, scene_with, write_scene
 
 from drumgen import cli as cli_mod
+from drumgen.cli.commands import scene as scene_command
 from drumgen.scene.presets import preset_text
 
 _PRESET = preset_text("small")
@@ -170,12 +171,10 @@ def test_output_path_refused(case: str, cli, work: Path) -> None:
 def test_an_os_error_is_one_line_naming_the_path(cli, work: Path,
                                                  monkeypatch: pytest.MonkeyPatch) -> None:
     """A full disk while writing: the path and the reason, exit 2, no traceback."""
-    from drumgen.core import atomic
-
     def full(path: Path, text: str) -> None:
         raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(path))
 
-    monkeypatch.setattr(atomic, "write_text", full)
+    monkeypatch.setattr(scene_command, "write_text", full)
     res = cli("scene", "new", "--preset", "small", "--out", "s.toml")
     assert_refused(res, "s.toml", "No space left on device")
     assert not (work / "s.toml").exists()
@@ -183,12 +182,10 @@ def test_an_os_error_is_one_line_naming_the_path(cli, work: Path,
 
 def test_an_os_error_without_a_path_names_the_output(cli, work: Path,
                                                      monkeypatch: pytest.MonkeyPatch) -> None:
-    from drumgen.core import atomic
-
     def broken(path: Path, text: str) -> None:
         raise OSError(errno.EROFS, os.strerror(errno.EROFS))
 
-    monkeypatch.setattr(atomic, "write_text", broken)
+    monkeypatch.setattr(scene_command, "write_text", broken)
     res = cli("scene", "new", "--preset", "small", "--out", "s.toml")
     assert_refused(res, "s.toml", "Read-only file system")
 
@@ -198,7 +195,7 @@ def test_an_internal_error_is_one_line_with_its_own_code(cli, work: Path, tmp_pa
     def bug(args: object) -> int:
         raise ZeroDivisionError("float division by zero")
 
-    monkeypatch.setattr(cli_mod, "cmd_scene_validate", bug)
+    monkeypatch.setattr(scene_command, "validate", bug)
     res = cli("scene", "validate", _scene(work))
     assert_refused(res, "internal error", "ZeroDivisionError", "traceback is in",
                    code=cli_mod.EXIT_INTERNAL)
@@ -211,7 +208,7 @@ def test_debug_prints_the_traceback(cli, work: Path, monkeypatch: pytest.MonkeyP
     def bug(args: object) -> int:
         raise ZeroDivisionError("float division by zero")
 
-    monkeypatch.setattr(cli_mod, "cmd_scene_validate", bug)
+    monkeypatch.setattr(scene_command, "validate", bug)
     with pytest.raises(ZeroDivisionError):
         cli("--debug", "scene", "validate", _scene(work))
 
@@ -221,7 +218,7 @@ def test_a_recursion_error_is_an_internal_error_not_3000_lines(cli, work: Path,
     def deep(args: object) -> int:
         return deep(args)
 
-    monkeypatch.setattr(cli_mod, "cmd_scene_validate", deep)
+    monkeypatch.setattr(scene_command, "validate", deep)
     res = cli("scene", "validate", _scene(work))
     assert_refused(res, "RecursionError", code=cli_mod.EXIT_INTERNAL)
 

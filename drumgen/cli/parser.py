@@ -1,29 +1,22 @@
-"""The ``drumgen`` command. Thin: every verb calls the library.
-
-Exit codes: 0 success; 1 a comparison or check failed; 2 bad input, a refused run or a path
-that cannot be read or written (one line on stderr, ``error: ...``, no traceback); 70 an
-internal error (one line naming the file that holds the traceback; ``--debug`` prints it
-instead); 75 a run or sweep stopped by SIGINT, SIGTERM or SIGHUP (resumable:
-:data:`drumgen.lifecycle.INTERRUPTED_EXIT`); 130 interrupted otherwise.
-"""
+"""The parser of ``drumgen``: every verb, its options and help, and the command that runs it
+(``command="module:function"`` of :mod:`drumgen.cli.commands`, loaded by :mod:`drumgen.cli.main`
+only when that verb runs)."""
 
 from __future__ import annotations
 
 import argparse
 import sys
-from collections.abc import Callable, Sequence
-from pathlib import Path
 
-from drumgen.core.errors import DrumgenError
+from drumgen.cli.exits import EXIT_INPUT
 from drumgen.core.messages import one_line
+from drumgen.core.version import __version__
+from drumgen.engines import DECK_ENGINES, ENGINES
 
-# Each verb imports its library when it runs, not at start-up: `drumgen --help`, `--version` and
-# `scene validate` then start without pandas, matplotlib, scipy, MDAnalysis or the LAMMPS module.
-
-#: Exit codes (README, "Errors and exit codes").
-EXIT_OK, EXIT_FAILED, EXIT_INPUT, EXIT_INTERNAL, EXIT_INTERRUPTED = 0, 1, 2, 70, 130
-
+#: The presets of ``drumgen scene new``.
 PRESETS = ("small", "poeschel1995-spheres", "poeschel1995-clumps")
+
+#: What the command is: the first line of the description of ``drumgen --help``.
+DESCRIPTION = "The drumgen command: scenes, decks, runs, observables, comparisons and sweeps."
 
 
 class _Parser(argparse.ArgumentParser):
@@ -33,219 +26,6 @@ class _Parser(argparse.ArgumentParser):
         sys.stderr.write(f"error: {one_line(f'{self.prog}: {message}')}\n")
         raise SystemExit(EXIT_INPUT)
 
-
-def _fail(message: str) -> int:
-    sys.stderr.write(f"error: {one_line(message)}\n")
-    return EXIT_INPUT
-
-
-# --------------------------------------------------------------------------------------
-# scene
-# --------------------------------------------------------------------------------------
-
-
-def cmd_scene_new(args: argparse.Namespace) -> int:
-    from drumgen.core.atomic import write_text
-    from drumgen.core.staging import check_out_file
-    from drumgen.scene.presets import preset_text
-
-    check_out_file(args.out)
-    text = preset_text(args.preset)
-    write_text(Path(args.out), text)
-    print(f"wrote {args.out} (preset {args.preset})")
-    return 0
-
-
-def cmd_scene_validate(args: argparse.Namespace) -> int:
-    from drumgen.model.resources import summary_lines
-    from drumgen.scene import load_scene
-
-    scene = load_scene(args.file)
-    print(f"{one_line(args.file)}: valid scene {scene.name!r} ({scene.grains.model}, "
-          f"{scene.grains.n_grains()} grains)")
-    print("estimated cost of a run (drumgen run refuses what this machine cannot do):")
-    print("\n".join(summary_lines(scene)))
-    return 0
-
-
-def cmd_scene_explain(args: argparse.Namespace) -> int:
-    from drumgen.model.explain import explain_text
-    from drumgen.model.resources import summary_lines
-    from drumgen.scene import load_scene
-
-    scene = load_scene(args.file)
-    text = explain_text(scene, packing_path=args.packing)
-    print(text)
-    print("")
-    print("resources (estimated cost of one run; drumgen run refuses what this machine cannot "
-          "do):")
-    print("\n".join(summary_lines(scene)))
-    return 0
-
-
-# --------------------------------------------------------------------------------------
-# engines
-# --------------------------------------------------------------------------------------
-
-
-def cmd_settle(args: argparse.Namespace) -> int:
-    from drumgen.engines.settle import settle
-    from drumgen.scene import load_scene
-
-    scene = load_scene(args.scene)
-    path = settle(scene, scene_path=Path(args.scene), out=Path(args.out) if args.out else None,
-                  engine=args.engine, force=args.force)
-    print(f"settled state: {path}")
-    return 0
-
-
-def cmd_deck(args: argparse.Namespace) -> int:
-
-    from drumgen.core.staging import check_out_folder, staged_dir
-    from drumgen.engines import get_engine
-    from drumgen.scene import load_scene
-
-    out = Path(args.out)
-    check_out_folder(out)
-    if not isinstance(args.ranks, int) or args.ranks < 1:
-        return _fail(f"--ranks: {args.ranks!r} (allowed: an integer >= 1)")
-    scene = load_scene(args.scene)
-    engine = get_engine(args.engine)
-    if args.job:
-        with staged_dir(out) as tmp:
-            path = engine.write_job(scene, Path(args.scene), tmp, scheduler=args.job,
-                                    ranks=args.ranks, templates=args.templates)
-        print(f"wrote {out / path.name}")
-        return 0
-    from drumgen.engines.decks import write_decks
-
-    with staged_dir(out) as tmp:
-        decks = write_decks(scene, args.engine, tmp, scene_path=Path(args.scene),
-                            templates=Path(args.templates) if args.templates else None,
-                            settle=not args.no_settle)
-
-    def shown(path: object) -> str:  # the staging folder's paths as they are now in --out
-        return str(path).replace(str(tmp), str(out))
-
-    print(f"fidelity of the {args.engine} deck ({scene.contact.law} law):\n"
-          f"{decks.fidelity_table}")
-    print(f"wrote {shown(decks.entry)}" + (f" and the settling deck {shown(decks.settle_entry)}"
-                                           if decks.settle_entry else ""))
-    print("run by hand:")
-    for line in decks.commands:
-        print(f"  {shown(line)}")
-    return 0
-
-
-def cmd_run(args: argparse.Namespace) -> int:
-    from drumgen.core.staging import check_out_folder
-    from drumgen.engines import get_engine
-    from drumgen.engines.settle import start_state
-    from drumgen.model import resources
-    from drumgen.model.effects import check_time_step
-    from drumgen.scene import load_scene
-
-    resume = Path(args.resume) if args.resume else None
-    if resume is not None:
-        scene_path = resume / "scene.toml"
-        out = resume
-    else:
-        if not args.scene or not args.out:
-            return _fail("run: give SCENE and --out DIR (or --resume DIR)")
-        scene_path, out = Path(args.scene), Path(args.out)
-    from drumgen.lifecycle import INTERRUPTED_EXIT, Interrupted
-
-    if resume is not None and args.force:
-        return _fail("run: --force empties a folder for a new run; it does not go with --resume")
-    check_out_folder(out, "--resume" if resume is not None else "--out")
-    scene = load_scene(scene_path)
-    engine = get_engine(args.engine)
-    resources.check(scene, args.engine, out=out, allow_long=args.allow_long,
-                    label=one_line(str(scene_path)))
-    from drumgen.lifecycle.stop import Stop
-
-    try:
-        with Stop():  # settling: a signal stops it before the run folder is touched
-            start = start_state(scene)
-    except Interrupted as stop:
-        sys.stderr.write(f"error: interrupted by {stop} while settling (nothing written)\n")
-        return INTERRUPTED_EXIT
-    # the dt guard before the run folder exists (the engine applies it again, and warns)
-    check_time_step(scene, start, allow_unstable=args.allow_unstable_dt)
-    hint = f"continue with drumgen run --resume {out} --engine {args.engine}"
-    try:
-        manifest = engine.run(
-            scene, out, scene_path=scene_path, ranks=args.ranks, resume=resume is not None,
-            allow_unstable_dt=args.allow_unstable_dt, progress=not args.quiet,
-            templates=Path(args.templates) if args.templates else None, force=args.force,
-            **({"start": start} if args.engine == "reference" else {"packing": start}),
-        )
-    except Interrupted as stop:
-        sys.stderr.write(f"error: interrupted by {stop} before the first step ({hint})\n")
-        return INTERRUPTED_EXIT
-    if manifest.get("interrupted") and not manifest.get("completed"):
-        got = manifest["interrupted"]
-        sys.stderr.write(f"error: interrupted by {got.get('signal')} at step {got.get('step')} "
-                         f"({hint})\n")
-        return INTERRUPTED_EXIT
-    if not manifest.get("completed"):
-        return _fail(f"run incomplete: {manifest.get('failure')}")
-    print(f"{out}: {manifest['steps']} steps of {manifest['particles']} particles in "
-          f"{manifest['wall_s']:.1f} s ({manifest['particle_steps_per_s']:.3g} particle-steps/s)")
-    return 0
-
-
-def cmd_observe(args: argparse.Namespace) -> int:
-    from drumgen.observables.run import observe_run
-
-    _df, summary = observe_run(Path(args.dir), names=args.names, all_=args.all,
-                               progress=not args.quiet)
-    print(f"{args.dir}: wrote observables.csv, summary.json and plots "
-          f"({', '.join(sorted(summary.get('observables', [])))})")
-    return 0
-
-
-def cmd_compare(args: argparse.Namespace) -> int:
-    from drumgen.crossval.compare import run_compare
-
-    ok = run_compare(Path(args.scene), [e.strip() for e in args.engines.split(",") if e.strip()],
-                     Path(args.out), tiers=args.tiers)
-    return 0 if ok else 1
-
-
-def cmd_bench(args: argparse.Namespace) -> int:
-    from drumgen.bench import run_bench
-
-    return run_bench(args.what, Path(args.out), full=args.full)
-
-
-def cmd_sweep(args: argparse.Namespace) -> int:
-    from drumgen.lifecycle import INTERRUPTED_EXIT
-    from drumgen.sweep import run_sweep
-
-    try:
-        return run_sweep(args)
-    except KeyboardInterrupt:
-        sys.stderr.write("error: sweep interrupted (continue with drumgen sweep --resume)\n")
-        return INTERRUPTED_EXIT
-
-
-def cmd_demo(args: argparse.Namespace) -> int:
-    from drumgen.demo import run_demo
-    from drumgen.report.demo import PAGE
-
-    code = run_demo(Path(args.out), engines=args.engines)
-    print(f"page: {Path(args.out) / PAGE}")
-    return code
-
-
-# --------------------------------------------------------------------------------------
-# parser
-# --------------------------------------------------------------------------------------
-
-
-ENGINES = ("reference", "lammps", "liggghts")
-DECK_ENGINES = ("lammps", "liggghts")
 
 VARY_HELP = """\
 --vary grammar (one --vary is one axis; several span their Cartesian product):
@@ -274,7 +54,7 @@ examples:
 SWEEP_ACTIONS = ("collect", "status", "carry")
 
 
-def _sweep_action_parser(action: str) -> _Parser:
+def sweep_action_parser(action: str) -> _Parser:
     """The parser of ``drumgen sweep ACTION DIR ...`` (its own arguments and help)."""
     helps = {
         "collect": "collect a sweep: sweep.csv (one row per point), fit.json (Theta - Theta_c "
@@ -309,11 +89,11 @@ class _SweepParser(_Parser):
         args = list(sys.argv[1:] if args is None else args)
         if args and args[0] in SWEEP_ACTIONS:
             action = args[0]
-            sub = _sweep_action_parser(action).parse_args(args[1:])
+            sub = sweep_action_parser(action).parse_args(args[1:])
             ns = argparse.Namespace() if namespace is None else namespace
             defaults = {"scene": action, "dir": None, "vary": [], "engine": "lammps",
                         "ranks": 1, "jobs": None, "out": None, "resume": None, "job": None,
-                        "json": False, "runs": False, "to": None, "func": cmd_sweep}
+                        "json": False, "runs": False, "to": None, "command": "sweep:main"}
             for key, value in {**defaults, **vars(sub)}.items():
                 setattr(ns, key, value)
             return ns, []
@@ -321,9 +101,8 @@ class _SweepParser(_Parser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="drumgen", description=__doc__.splitlines()[0])
-    from drumgen.core.version import __version__
-
+    """The ``drumgen`` parser; each verb's namespace names its command (``args.command``)."""
+    p = _Parser(prog="drumgen", description=DESCRIPTION)
     p.add_argument("--version", action="version", version=f"drumgen {__version__}")
     p.add_argument("--debug", action="store_true",
                    help="print the traceback of an internal error instead of one line")
@@ -336,15 +115,15 @@ def build_parser() -> argparse.ArgumentParser:
                      help="which preset: small (about 200 spheres, the demo's), "
                           "poeschel1995-spheres or poeschel1995-clumps (the paper's)")
     new.add_argument("--out", required=True, metavar="FILE", help="the scene file to write")
-    new.set_defaults(func=cmd_scene_new)
+    new.set_defaults(command="scene:new")
     val = ssub.add_parser("validate", help="check a scene file")
     val.add_argument("file", metavar="FILE", help="the scene file (TOML)")
-    val.set_defaults(func=cmd_scene_validate)
+    val.set_defaults(command="scene:validate")
     exp = ssub.add_parser("explain", help="print effects, derived quantities and dt limits")
     exp.add_argument("file", metavar="FILE", help="the scene file (TOML)")
     exp.add_argument("--packing", default=None, metavar="DUMP",
                      help="a packing/settled dump for the dt limits")
-    exp.set_defaults(func=cmd_scene_explain)
+    exp.set_defaults(command="scene:explain")
 
     st = sub.add_parser("settle", help="settle the packing under gravity (shared start state)")
     st.add_argument("scene", metavar="SCENE", help="the scene file (TOML)")
@@ -354,7 +133,7 @@ def build_parser() -> argparse.ArgumentParser:
     st.add_argument("--engine", default="lammps", choices=("lammps", "reference"),
                     help="the engine that settles (default: lammps)")
     st.add_argument("--force", action="store_true", help="recompute even if cached")
-    st.set_defaults(func=cmd_settle)
+    st.set_defaults(command="settle:main")
 
     dk = sub.add_parser("deck", help="render an engine deck and the settling deck beside it",
                         description="Write the main deck of an engine into --out (its data "
@@ -376,7 +155,7 @@ def build_parser() -> argparse.ArgumentParser:
     dk.add_argument("--no-settle", action="store_true",
                     help="run nothing: the main deck starts from a state settled earlier if "
                          "there is one, else from the generated packing")
-    dk.set_defaults(func=cmd_deck)
+    dk.set_defaults(command="deck:main")
 
     rn = sub.add_parser(
         "run", help="run a scene with an engine",
@@ -405,7 +184,7 @@ def build_parser() -> argparse.ArgumentParser:
     rn.add_argument("--allow-long", action="store_true",
                     help="run beyond the step budget (drumgen.model.resources.STEP_BUDGET)")
     rn.add_argument("--quiet", action="store_true", help="no progress bar or progress lines")
-    rn.set_defaults(func=cmd_run)
+    rn.set_defaults(command="run:main")
 
     ob = sub.add_parser("observe", help="compute observables of a run directory")
     ob.add_argument("dir", metavar="DIR", help="the run folder (drumgen run --out DIR)")
@@ -414,7 +193,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="the observables to compute (default: the scene's "
                          "outputs.observables), e.g. theta surface_speed spacetime")
     ob.add_argument("--quiet", action="store_true", help="no progress bar or progress lines")
-    ob.set_defaults(func=cmd_observe)
+    ob.set_defaults(command="observe:main")
 
     cp = sub.add_parser("compare", help="cross-validate engines on one scene")
     cp.add_argument("scene", metavar="SCENE", help="the scene file (TOML)")
@@ -426,7 +205,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="comma-separated tiers: 1 forces, 2 few-body cases against closed "
                          "forms, 3 short trajectories step by step, 4 steady ensembles with a "
                          "power check (default: 1,2,3,4)")
-    cp.set_defaults(func=cmd_compare)
+    cp.set_defaults(command="compare:main")
 
     bn = sub.add_parser("bench", help="benchmarks: throughput, accuracy, stability, dumps")
     bn.add_argument("what", choices=("throughput", "accuracy", "stability", "dumps"),
@@ -435,7 +214,7 @@ def build_parser() -> argparse.ArgumentParser:
     bn.add_argument("--full", action="store_true",
                     help="the full sizes (slow: stability's full hard-case table, the largest "
                          "throughput sizes) instead of the CI sizes")
-    bn.set_defaults(func=cmd_bench)
+    bn.set_defaults(command="bench:main")
 
     sub._parser_class = _SweepParser  # this verb's own parser class (argparse has no kwarg)
     sw = sub.add_parser("sweep", help="parameter sweeps (resumable; cluster job scripts)",
@@ -468,7 +247,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="points beyond the step budget (drumgen.model.resources.STEP_BUDGET)")
     sw.add_argument("--json", action="store_true", help=argparse.SUPPRESS)
     sw.add_argument("--runs", action="store_true", help=argparse.SUPPRESS)
-    sw.set_defaults(func=cmd_sweep)
+    sw.set_defaults(command="sweep:main")
     sub._parser_class = _Parser
 
     dm = sub.add_parser("demo", help="the whole pipeline on the small preset in a few minutes",
@@ -479,74 +258,5 @@ def build_parser() -> argparse.ArgumentParser:
                     help="the output folder (default: demo_out)")
     dm.add_argument("--engines", default="reference,lammps,liggghts", metavar="LIST",
                     help="comma-separated engines (default: reference,lammps,liggghts)")
-    dm.set_defaults(func=cmd_demo)
+    dm.set_defaults(command="demo:main")
     return p
-
-
-def _os_error(exc: OSError, args: argparse.Namespace) -> str:
-    """One line for an OS error: the path (the error's, else the command's output or input)
-    and the reason."""
-    path = exc.filename
-    if path is None:
-        for name in ("out", "resume", "scene", "file", "dir"):
-            value = getattr(args, name, None)
-            if value:
-                path = value
-                break
-    reason = exc.strerror or str(exc) or type(exc).__name__
-    where = f"{path}" + (f" -> {exc.filename2}" if exc.filename2 else "") if path else "(path)"
-    return f"{where}: {reason}"
-
-
-def _crash_report(exc: BaseException) -> str:
-    """Write the traceback of an internal error to a file; return where it is."""
-    import os
-    import tempfile
-    import traceback
-
-    from drumgen.engines.settle import cache_dir
-
-    text = "".join(traceback.format_exception(exc))
-    for folder in (cache_dir() / "crashes", Path(tempfile.gettempdir())):
-        try:
-            folder.mkdir(parents=True, exist_ok=True)
-            fd, name = tempfile.mkstemp(prefix="drumgen-crash-", suffix=".txt", dir=folder)
-            with os.fdopen(fd, "w") as fh:
-                fh.write(text)
-            return f"the traceback is in {name}"
-        except OSError:
-            continue
-    return "rerun with --debug for the traceback"
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command; every failure is one line on stderr and an exit code (module doc)."""
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    func: Callable[[argparse.Namespace], int] = args.func
-    from drumgen.core.logs import configure
-
-    configure()
-    debug = bool(getattr(args, "debug", False))
-    try:
-        return func(args)
-    except DrumgenError as exc:
-        return _fail(str(exc) if str(exc) else type(exc).__name__)
-    except KeyboardInterrupt:
-        sys.stderr.write("error: interrupted\n")
-        return EXIT_INTERRUPTED
-    except OSError as exc:
-        if debug:
-            raise
-        return _fail(_os_error(exc, args))
-    except Exception as exc:  # the boundary: anything else is a bug, reported in one line
-        if debug:
-            raise
-        where = _crash_report(exc)
-        sys.stderr.write(f"error: {one_line(f'internal error ({type(exc).__name__}: {exc})', 300)}"
-                         f"; {where} (exit code {EXIT_INTERNAL})\n")
-        return EXIT_INTERNAL
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

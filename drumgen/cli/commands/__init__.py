@@ -1,0 +1,2 @@
+"""The verbs of ``drumgen``, one module each; each function takes the parsed arguments and
+returns the exit code (:mod:`drumgen.cli.exits`)."""
