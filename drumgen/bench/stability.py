@@ -57,6 +57,7 @@ from drumgen.engines.lammps.contact import LawNotExpressible
 from drumgen.engines.liggghts import contact as cg
 from drumgen.engines.settle import start_state, wall_types_of
 from drumgen.model import effects as physics
+from drumgen.model.atom_types import atom_types
 from drumgen.model.packing import Packing, make_packing
 from drumgen.scene import derived, load_scene
 
@@ -148,7 +149,7 @@ def _k_eff(scene: Any, packing: Any, engine: str) -> tuple[float, float]:
         props = cg.pair_coefficients(scene, packing)
         kn = props["kn"]
         nt = kn.shape[0]
-        col = (cg.wall_type(scene) or nt) - 1
+        col = (atom_types(scene).wall_type or nt) - 1
         return float(kn[0, 0]) * math.sqrt(r / 2.0), float(kn[0, col]) * math.sqrt(r)
     wc = scene.drum.wall_contact
     return scene.contact.youngs, wc.youngs if wc is not None else scene.contact.youngs

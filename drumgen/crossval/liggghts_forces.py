@@ -27,7 +27,8 @@ from drumgen.crossval.forces import (
     setup_evaluation,
 )
 from drumgen.engines.liggghts import force_evaluation
-from drumgen.engines.liggghts.contact import n_types, normal_model, pair_coefficients, wall_type
+from drumgen.engines.liggghts.contact import normal_model, pair_coefficients
+from drumgen.model.atom_types import atom_types
 from drumgen.model.clumps import bond_table, clump_model
 from drumgen.model.effects import active_effects
 from drumgen.model.resolve import omega_from_period
@@ -76,11 +77,11 @@ def reference_tables(scene: Scene, packing: Packing) -> tuple[dict, dict | None]
     """``contact`` ``{(type_i, type_j): params}`` over every type pair of the deck and
     ``wall_contact`` ``{grain type: params}`` for the smooth wall (None otherwise)."""
     co = pair_coefficients(scene, packing)
-    nt = n_types(scene)
+    nt = atom_types(scene).material_types
     pairs = {(i + 1, j + 1): _params(scene, co, i, j) for i in range(nt) for j in range(i, nt)}
     walls = None
     if scene.drum.wall == "smooth":
-        wt = wall_type(scene)
+        wt = atom_types(scene).wall_type
         assert wt is not None
         walls = {t: _params(scene, co, t - 1, wt - 1) for t in range(1, wt)}
     return pairs, walls

@@ -40,16 +40,15 @@ from drumgen.engines.liggghts import contact as cg
 from drumgen.lifecycle.folder import Refused, check_dumps, open_run
 from drumgen.lifecycle.stop import Interrupted, signal_name
 from drumgen.model import effects as physics
+from drumgen.model.atom_types import atom_types
 from drumgen.model.clumps import rigid_damping_factors
 from drumgen.model.outputs import dump_columns
 from drumgen.model.packing import (
     CLUMP_BONDS,
     Packing,
     make_packing,
-    n_grain_types,
     rest_shape,
     unsettled_start,
-    wall_type,
 )
 from drumgen.model.resolve import omega_from_period, settling_stage
 from drumgen.model.resolve import skin as neighbour_skin
@@ -140,7 +139,7 @@ def _law_params(scene: Scene, packing: Packing) -> tuple[Any, Any, str]:
         wall_t = None
         conv = "exact"
         if scene.drum.wall == "smooth":
-            wt = cg.wall_type(scene)
+            wt = atom_types(scene).wall_type
             types = sorted({int(t) for t in packing.type[packing.grain_mask]})
             col = (wt or nt) - 1
             wall_t = {t: gp(t - 1, col, wall_friction) for t in types}
@@ -221,8 +220,8 @@ def _rough_wall_table(scene: Scene, grain: Any, wall_params: Any) -> dict[tuple[
     """Per-type-pair params for spheres with a rough wall: grain types with each other by the
     grains' law, with the wall spheres' type by the wall's own (``drum.wall_contact``), as the
     decks have it."""
-    nt = n_grain_types(scene)
-    wt = wall_type(scene)
+    nt = atom_types(scene).grain_types
+    wt = atom_types(scene).sphere_wall_type
     assert wt is not None
     table = {(i, j): grain for i in range(1, nt + 1) for j in range(i, nt + 1)}
     table.update({(i, wt): wall_params for i in range(1, nt + 1)})
@@ -245,7 +244,7 @@ def _clump_contact_table(scene: Scene, packing: Packing, grain: Any, wall_params
         table = dict(grain)
     else:
         table = {(1, 1): grain, (1, 2): grain, (2, 2): grain}
-        wt = wall_type(scene)
+        wt = atom_types(scene).sphere_wall_type
         if wt is not None and wall_params is not None and not isinstance(wall_params, dict):
             table.update({(1, wt): wall_params, (2, wt): wall_params, (wt, wt): wall_params})
     if body_masses:

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from drumgen.scene import Scene
 
 
-def n_grain_types(scene: Scene) -> int:
+def _n_grain_types(scene: Scene) -> int:
     """Number of atom types used by grains (the wall, if any, takes the next one)."""
     if scene.grains.model == "clumps":
         return 2
@@ -48,7 +48,7 @@ class AtomTypes:
 
 def atom_types(scene: Scene) -> AtomTypes:
     """The :class:`AtomTypes` of ``scene``."""
-    nt = n_grain_types(scene)
+    nt = _n_grain_types(scene)
     wall = scene.drum.wall
     return AtomTypes(grain_types=nt, wall_type=None if wall == "none" else nt + 1,
                      wall_spheres=wall == "rough")

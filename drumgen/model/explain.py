@@ -7,7 +7,8 @@ import math
 from pathlib import Path
 
 from drumgen.model import effects as physics
-from drumgen.model.packing import Packing, wall_type
+from drumgen.model.atom_types import atom_types
+from drumgen.model.packing import Packing
 from drumgen.model.rate_groups import RateGroups, rate_groups
 from drumgen.model.settled import cached_settled
 from drumgen.scene import Scene, derived
@@ -68,7 +69,7 @@ def _packing(scene: Scene, packing_path: str | Path | None) -> tuple[Packing | N
         packing_path = cached_settled(scene)
     if packing_path is None:
         return None, ""
-    wt = wall_type(scene)
+    wt = atom_types(scene).sphere_wall_type
     return Packing.read(packing_path, [wt] if wt else []), str(packing_path)
 
 

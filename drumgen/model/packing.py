@@ -26,6 +26,7 @@ import numpy as np
 from drumgen import dumps
 from drumgen.core.atomic import atomic_path
 from drumgen.core.errors import SceneError
+from drumgen.model.atom_types import atom_types
 from drumgen.scene import Scene, derived
 
 # the lattice's cell gap and wall clearance: defined with the scene's bounds, which count the
@@ -115,18 +116,6 @@ def box_for(scene: Scene) -> np.ndarray:
     return np.array([[-half, half], [-half, half], [-zhalf, zhalf]], dtype=float)
 
 
-def n_grain_types(scene: Scene) -> int:
-    """Number of atom types used by grains (wall spheres take the next one)."""
-    if scene.grains.model == "clumps":
-        return 2
-    return max(1, scene.contact.radius_levels)
-
-
-def wall_type(scene: Scene) -> int | None:
-    """Atom type of rough-wall spheres, or None without a rough wall."""
-    return n_grain_types(scene) + 1 if scene.drum.wall == "rough" else None
-
-
 def radius_levels(scene: Scene) -> np.ndarray | None:
     """The N snapped radii (m) of ``contact.radius_levels``: equally spaced over the truncated
     range [mean − t sd, mean + t sd] (their centres), or None when levels are off."""
@@ -170,7 +159,7 @@ def make_packing(scene: Scene, *, label: str = "<scene>") -> Packing:
         id=spheres["id"], type=spheres["type"], mol=spheres["mol"], radius=spheres["radius"],
         mass=mass, x=spheres["x"], y=spheres["y"], vx=spheres["vx"], vy=spheres["vy"],
         omegaz=spheres["omegaz"], fixed=spheres["fixed"],
-        wall_types=[t] if (t := wall_type(scene)) else [], box=box_for(scene),
+        wall_types=[t] if (t := atom_types(scene).sphere_wall_type) else [], box=box_for(scene),
     )
 
 
@@ -362,7 +351,7 @@ def _append_wall_ring(scene: Scene, spheres: dict[str, np.ndarray]) -> dict[str,
     ring = scene.drum.radius + r_w
     count = max(3, round(2 * math.pi * ring / scene.drum.ring_spacing))
     phi = 2 * math.pi * np.arange(count) / count
-    wt = wall_type(scene)
+    wt = atom_types(scene).sphere_wall_type
     assert wt is not None
     wall = {
         "x": ring * np.cos(phi), "y": ring * np.sin(phi),

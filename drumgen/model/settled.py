@@ -12,7 +12,7 @@ import json
 from pathlib import Path
 
 from drumgen.core.paths import cache_dir
-from drumgen.model.packing import wall_type
+from drumgen.model.atom_types import atom_types
 from drumgen.scene import Scene
 
 #: The engine that settles by default (the cheapest; throughput in docs/engines.md).
@@ -36,7 +36,7 @@ def settle_key(scene: Scene, engine: str) -> str:
 
 
 def wall_types_of(scene: Scene) -> list[int]:
-    wt = wall_type(scene)
+    wt = atom_types(scene).sphere_wall_type
     return [wt] if wt else []
 
 

@@ -41,8 +41,9 @@ import numpy as np
 
 from drumgen.core.errors import DrumgenError
 from drumgen.engines.contact import Fidelity
+from drumgen.model.atom_types import atom_types
 from drumgen.model.effects import _contact_pairs, active_effects
-from drumgen.model.packing import n_grain_types, radius_levels, wall_type
+from drumgen.model.packing import radius_levels
 from drumgen.scene import derived
 from reference_impl.laws import LammpsParams, LinearParams
 
@@ -152,7 +153,7 @@ def type_radii(scene: Scene, packing: Packing) -> dict[int, float]:
     """The radius (m) that each grain atom type's K is made for: the level radius with radius
     levels, the mean radius R̄ otherwise; clumps: the mean corner and middle radii of the packing
     (unused by the linear law)."""
-    nt = n_grain_types(scene)
+    nt = atom_types(scene).grain_types
     levels = radius_levels(scene)
     if levels is not None:
         return {t + 1: float(levels[t]) for t in range(nt)}
@@ -179,8 +180,8 @@ def coefficients(scene: Scene, packing: Packing) -> dict[str, Any]:
     floor = c.normal_force_floor == "zero"
     grain = _terms(scene, c.params(), wall=False)
     radii = type_radii(scene, packing)
-    nt = n_grain_types(scene)
-    wt = wall_type(scene)
+    nt = atom_types(scene).grain_types
+    wt = atom_types(scene).sphere_wall_type
     wc = scene.drum.wall_contact
     wall_terms = _terms(scene, wc, wall=True) if wc is not None else None
     levels = radius_levels(scene) is not None

@@ -23,10 +23,11 @@ from drumgen.engines._deck import Deck
 from drumgen.engines.contact import Fidelity, fidelity_table
 from drumgen.engines.lammps import contact as catalogue
 from drumgen.engines.lammps.data import EXTRAS_SECTION, BondTable, bond_table, write_data
+from drumgen.model.atom_types import atom_types
 from drumgen.model.clumps import rigid_damping_factors
 from drumgen.model.effects import _contact_pairs, active_effects
 from drumgen.model.outputs import dump_columns, thermo_every
-from drumgen.model.packing import Packing, n_grain_types, wall_type
+from drumgen.model.packing import Packing
 from drumgen.model.resolve import drum_rotation, settling_stage
 from drumgen.model.resolve import skin as neighbour_skin
 from drumgen.scene import Scene, derived
@@ -113,7 +114,7 @@ def rigid_meff_ratio(scene: Scene, packing: Packing, i: np.ndarray, j: np.ndarra
                      ) -> np.ndarray:
     """Per contact (atom indices ``i``, ``j`` of the packing): the deck's dashpot mass
     factor x m_eff(bodies) over the scene's m_eff(spheres) (1 = exact)."""
-    nt = n_grain_types(scene) + (1 if wall_type(scene) else 0)
+    nt = atom_types(scene).atom_types
     factors = rigid_damping_factors(scene, nt)
     grain = packing.grain_mask
     body = np.zeros(packing.n)
@@ -194,7 +195,7 @@ def context(scene: Scene, packing: Packing, *, phase: str = "run", resume: bool 
     eff = active_effects(scene)
     coeffs = catalogue.coefficients(scene, packing)
     clumps = scene.grains.model == "clumps"
-    wt = wall_type(scene)
+    wt = atom_types(scene).sphere_wall_type
     settle = phase == "settle"
     if settle:
         stage = settling_stage(scene)
@@ -244,7 +245,7 @@ def context(scene: Scene, packing: Packing, *, phase: str = "run", resume: bool 
         "n_atoms": packing.n,
         "n_grains": scene.grains.n_grains(),
         "n_wall": int((~grain).sum()),
-        "n_grain_types": n_grain_types(scene),
+        "n_grain_types": atom_types(scene).grain_types,
         "wall_type": wt,
         "fixed_ids": fixed_ids,
         "mass_rule": ("disc: m = pi r^2 t rho" if scene.grains.shape_2d == "disc"

@@ -45,6 +45,7 @@ from drumgen.engines.liggghts.log import LogState, parse_version
 from drumgen.engines.watch import EngineMonitor, Watch
 from drumgen.model import clumps as liggghts_clumps
 from drumgen.model import effects as physics
+from drumgen.model.atom_types import atom_types
 from drumgen.model.effects import check_time_step
 from drumgen.model.outputs import dump_columns, thermo_every
 from drumgen.model.packing import Packing, unsettled_start
@@ -388,7 +389,7 @@ def _run(scene: Scene, out: Path, *, scene_path: Path | None, ranks: int,
         _logger.warning("warning: %s", warning)
     deck = render(scene, out, scene_path=scene_path, templates=templates, packing=packing,
                   print_fidelity=progress)
-    wall_types = [catalogue.wall_type(scene)] if scene.drum.wall == "rough" else []
+    wall_types = [t] if (t := atom_types(scene).sphere_wall_type) else []
     manifest = rundir.base_manifest(
         scene, ENGINE, version(), deck=deck.entry.name, ranks=ranks, particles=packing.n,
         wall_types=wall_types, dt_crit_s=report.dt_crit, fidelity=FIDELITY_FILE,

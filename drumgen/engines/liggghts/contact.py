@@ -41,8 +41,9 @@ import numpy as np
 from drumgen.engines.contact import Fidelity
 from drumgen.engines.liggghts.mesh import mesh_spec
 from drumgen.model import effects as physics
+from drumgen.model.atom_types import atom_types
 from drumgen.model.clumps import clump_model, mean_clump_masses, rigid_damping_factors
-from drumgen.model.packing import n_grain_types, radius_levels
+from drumgen.model.packing import radius_levels
 from drumgen.scene import derived
 
 if TYPE_CHECKING:
@@ -74,15 +75,6 @@ def normal_model(scene: Scene) -> str:
     return scene.engines.liggghts.normal_model
 
 
-def n_types(scene: Scene) -> int:
-    """Number of atom types in the deck: the grain types plus one wall type (the primitive or
-    mesh wall's material type, or the rough wall's spheres) when the drum has a wall."""
-    return n_grain_types(scene) + (0 if scene.drum.wall == "none" else 1)
-
-
-def wall_type(scene: Scene) -> int | None:
-    """Atom type of the wall (primitive, mesh or ring spheres), None without a wall."""
-    return None if scene.drum.wall == "none" else n_grain_types(scene) + 1
 
 
 def type_radii(scene: Scene) -> np.ndarray:
@@ -227,7 +219,7 @@ def _pair_laws(scene: Scene) -> list[list[PairLaw]]:
     wc = scene.drum.wall_contact
     radii = type_radii(scene)
     t = radii.size
-    nt = n_types(scene)
+    nt = atom_types(scene).material_types
     damping_on = scene.effects.damping is not False
     g_n = c.gamma_n if eff.has("normal_damping") else 0.0
     fric = eff.has("tangential_force")
@@ -302,8 +294,8 @@ def coefficients(scene: Scene, packing: Packing) -> dict[str, Any]:
     return {
         "normal_model": normal_model(scene),
         "limit_force": scene.contact.normal_force_floor == "zero",
-        "n_types": n_types(scene),
-        "wall_type": wall_type(scene),
+        "n_types": atom_types(scene).material_types,
+        "wall_type": atom_types(scene).wall_type,
         "properties": {k: v.tolist() for k, v in props.items()},
         "xi_ref": reference_overlap(scene, packing),
         "type_radii": type_radii(scene).tolist(),
