@@ -195,12 +195,9 @@ def _run_and_judge(job: Job, scene: Any, work: Path, t0: float) -> dict[str, Any
     engine = get_engine(job.engine)
     base = {"dt_s": info["dt"], "steps": info["steps"]}
     try:
-        if job.engine == "reference":
-            manifest = engine.run(scene_v, out, start=packing, allow_unstable_dt=allow,
-                                  progress=False, track_energy=case.rotating)
-        else:
-            manifest = engine.run(scene_v, out, packing=packing, allow_unstable_dt=allow,
-                                  progress=False)
+        extra = {"track_energy": case.rotating} if job.engine == "reference" else {}
+        manifest = engine.run(scene_v, out, packing=packing, allow_unstable_dt=allow,
+                              progress=False, **extra)
     except DtGuardError as exc:
         msg = str(exc)
         ok = "exceeds the critical time step" in msg and info["binding"] in msg

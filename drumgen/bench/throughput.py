@@ -75,7 +75,7 @@ def _settled(n: int, steps: int) -> Any:
 def _reference(scene: Scene, packing: Any, out: Path) -> dict[str, Any]:
     if out.exists():
         shutil.rmtree(out)
-    return reference.run(scene, out, start=packing, progress=False, track_energy=False)
+    return reference.run(scene, out, packing=packing, progress=False, track_energy=False)
 
 
 def _lammps(scene: Scene, packing: Any, out: Path, ranks: int = 1) -> dict[str, Any]:

@@ -90,11 +90,8 @@ def run(engine: str, scene: Scene, out: Path, packing: Packing, *,
     mod = get_engine(engine)
     quiet = io.StringIO()
     with contextlib.redirect_stdout(quiet):
-        if engine == "reference":
-            manifest = mod.run(scene, Path(out), start=packing, progress=False,
-                               track_energy=track_energy)
-        else:
-            manifest = mod.run(scene, Path(out), packing=packing, progress=False)
+        extra = {"track_energy": track_energy} if engine == "reference" else {}
+        manifest = mod.run(scene, Path(out), packing=packing, progress=False, **extra)
     if not manifest.get("completed"):
         raise EngineError(f"{engine}: run in {out} incomplete "
                           f"({manifest.get('failure') or 'no completion marker'})")

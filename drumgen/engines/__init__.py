@@ -1,21 +1,21 @@
-"""Engines: one module per engine with the same face.
+"""Engines: one module per engine with the same face (:mod:`drumgen.engines.base`).
 
-Each engine module provides
-- ``render(scene, out, *, scene_path=None, templates=None) -> Deck`` (deck engines only),
-- ``run(scene, out, *, scene_path=None, ranks=1, resume=False, allow_unstable_dt=False,
-  progress=True, templates=None) -> dict`` (the manifest),
-- ``settle(scene, packing, out_path) -> Path`` (engines that can settle),
-- ``write_job(scene, scene_path, out, scheduler, ranks, templates) -> Path`` (deck engines),
-- ``version() -> str``.
+Every engine module provides ``ENGINE`` (its name), ``version() -> str`` and
+``run(scene, out, *, scene_path, ranks, resume, allow_unstable_dt, progress, templates,
+packing, force) -> dict`` (the manifest); the deck engines ``render(scene, out, ...) -> Deck``
+and ``write_job(...) -> Path``; the engines that settle ``settle(scene, packing, out_path)``.
 Every run fills the run directory of :mod:`drumgen.engines.rundir`.
 """
 
 from __future__ import annotations
 
 import importlib
-from types import ModuleType
+from typing import TYPE_CHECKING, cast
 
 from drumgen.core.errors import DrumgenError
+
+if TYPE_CHECKING:
+    from drumgen.engines.base import Engine
 
 #: Every engine drumgen runs.
 ENGINES = ("reference", "lammps", "liggghts")
@@ -23,8 +23,9 @@ ENGINES = ("reference", "lammps", "liggghts")
 DECK_ENGINES = ("lammps", "liggghts")
 
 
-def get_engine(name: str) -> ModuleType:
-    """The engine module ``name`` (one of :data:`ENGINES`)."""
+def get_engine(name: str) -> Engine:
+    """The engine module ``name`` (one of :data:`ENGINES`), which has the face of
+    :class:`drumgen.engines.base.Engine`."""
     if name not in ENGINES:
         raise DrumgenError(f"--engine: unknown engine {name!r} (allowed: {', '.join(ENGINES)})")
-    return importlib.import_module(f"drumgen.engines.{name}")
+    return cast("Engine", importlib.import_module(f"drumgen.engines.{name}"))

@@ -323,11 +323,11 @@ def frame_arrays(sim: Any, packing: Packing) -> dict[str, np.ndarray]:
 
 def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int = 1,
         resume: bool = False, allow_unstable_dt: bool = False, progress: bool = True,
-        templates: Path | None = None, start: Packing | None = None,
-        extra_columns: tuple[str, ...] = (), track_energy: bool = True,
-        force: bool = False) -> dict[str, Any]:
+        templates: Path | None = None, packing: Packing | None = None,
+        force: bool = False, extra_columns: tuple[str, ...] = (),
+        track_energy: bool = True) -> dict[str, Any]:
     """Run ``scene`` with the reference DEM into the run directory ``out``; returns the
-    manifest. ``start``: the initial state (default: the shared settled state). The folder's
+    manifest. ``packing``: the start state (default: the scene's unsettled start). The folder's
     lifecycle (:mod:`drumgen.lifecycle`): locked and owned by this run, ``force`` empties a
     folder holding another run, ``resume`` continues from the checkpoint after checking it;
     SIGINT, SIGTERM and SIGHUP stop after a complete step and a checkpoint
@@ -344,7 +344,7 @@ def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int =
         if folder.manifest is not None and folder.manifest.get("completed"):
             return folder.manifest
         return _run(scene, folder, allow_unstable_dt=allow_unstable_dt, progress=progress,
-                    start=start, extra_columns=extra_columns, track_energy=track_energy)
+                    start=packing, extra_columns=extra_columns, track_energy=track_energy)
 
 
 def check_checkpoint(out: Path, manifest: dict[str, Any], scene: Scene) -> bool:

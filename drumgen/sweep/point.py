@@ -10,7 +10,7 @@ each task of the Slurm array job runs on a cluster. For point K of the plan in `
   removed and the point starts again (LIGGGHTS writes no restart files);
 * ``new``: run from the sweep's start state (``DIR/start.dump``, the settled packing of the
   base scene shared by every point, or the point's own start) with
-  ``engine.run(scene, out, packing=...)`` (reference: ``start=...``).
+  ``engine.run(scene, out, packing=...)``.
 
 After the run the point's manifest gains a ``sweep`` entry (the plan's name for the point and
 its varied values), and a completed point is observed (:func:`drumgen.observables.run.
@@ -158,12 +158,11 @@ def _run_locked(plan: sweep_plan.Plan, p: dict[str, Any], out: Path, ranks: int 
     resume = state == sweep_plan.PARTIAL and can_resume(plan.engine, engine, out)
     if state == sweep_plan.PARTIAL and not resume:
         shutil.rmtree(out)
-    start_kw = {"start": packing} if plan.engine == "reference" else {"packing": packing}
     path = plan.progress_path(p) if progress_file else None
     with progress_to_file(path, (engine,)):
         manifest = engine.run(scene, out, scene_path=scene_path,
                               ranks=plan.ranks if ranks is None else ranks, resume=resume,
-                              progress=False, **start_kw)
+                              progress=False, packing=packing)
     manifest = dict(manifest)
     manifest["sweep"] = {"point": p["name"], "index": p["index"], "values": p["values"],
                          "sweep_dir": str(plan.dir.resolve())}

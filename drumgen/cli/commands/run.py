@@ -49,8 +49,7 @@ def main(args: argparse.Namespace) -> int:
             scene, out, scene_path=scene_path, ranks=args.ranks, resume=resume is not None,
             allow_unstable_dt=args.allow_unstable_dt, progress=not args.quiet,
             templates=Path(args.templates) if args.templates else None, force=args.force,
-            **({"start": start} if args.engine == "reference" else {"packing": start}),
-        )
+            packing=start)
     except Interrupted as stop:
         sys.stderr.write(f"error: interrupted by {stop} before the first step ({hint})\n")
         return INTERRUPTED_EXIT

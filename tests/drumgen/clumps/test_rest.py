@@ -64,7 +64,7 @@ def test_reference_grain_at_rest(body: str, tmp_path: Path) -> None:
 
     scene = _scene(body)
     pk = cs.rest_packing(scene)
-    m = reference.run(scene, tmp_path / "r", start=pk, progress=False)
+    m = reference.run(scene, tmp_path / "r", packing=pk, progress=False)
     assert m["completed"], m["failure"]
     last = _last_frame(tmp_path / "r" / m["dumps"][0])
     assert last.step == STEPS

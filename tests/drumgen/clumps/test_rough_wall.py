@@ -72,7 +72,7 @@ def _run(engine: str, scene, start: Packing, out: Path):  # type: ignore[no-unty
     from drumgen.engines import lammps, reference
 
     if engine == "reference":
-        m = reference.run(scene, out, start=start, progress=False)
+        m = reference.run(scene, out, packing=start, progress=False)
     else:
         m = lammps.run(scene, out, packing=start, progress=False)
     assert m["completed"], m["failure"]

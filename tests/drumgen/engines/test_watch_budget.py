@@ -151,7 +151,7 @@ def test_stretched_clump_is_not_stopped(tmp_path: Path) -> None:
     st = _moved_corner(probe, 0.05 * cs.SIDE)
     dt_crit = physics.critical_time_step(probe, st).dt_crit
     scene = _undamped_clump(0.5 * dt_crit, 3000)
-    man = ref.run(scene, tmp_path / "r", start=st, progress=False)
+    man = ref.run(scene, tmp_path / "r", packing=st, progress=False)
     assert man["completed"] is True, man.get("failure")
     budget = man["watch"]["energy_budget_J"]
     springs, _ = _closed_form(scene, 0.05 * cs.SIDE)
@@ -186,7 +186,7 @@ def test_energy_injecting_clump_is_stopped(tmp_path: Path) -> None:
     assert "kinetic energy" in msg, msg
     assert "work bound" in msg
     with np.errstate(all="ignore"):
-        man = ref.run(scene, tmp_path / "r", start=st, progress=False, allow_unstable_dt=True)
+        man = ref.run(scene, tmp_path / "r", packing=st, progress=False, allow_unstable_dt=True)
     assert man["completed"] is False
     assert man["failure"].startswith("watch: step ")
 
@@ -226,7 +226,7 @@ def test_stable_large_step_collision_is_not_stopped(tmp_path: Path) -> None:
         off = u * 1.1 * dt  # the first contact step falls at another phase of the overlap
         st = pk.with_state(pk.x + np.array([-off, off]), pk.y.copy(), pk.vx.copy(),
                            pk.vy.copy(), pk.omegaz.copy())
-        man = ref.run(scene, tmp_path / f"r{k}", start=st, progress=False)
+        man = ref.run(scene, tmp_path / f"r{k}", packing=st, progress=False)
         assert man["completed"] is True, man.get("failure")
         gains.append(_ke_series(tmp_path / f"r{k}" / "dump.drum")[-1] / ke0 - 1.0)
     tol = man["watch"]["energy_tolerance"]
@@ -258,7 +258,7 @@ def test_gear_collision_gain_is_below_its_term(tmp_path: Path) -> None:
         off = u * 1.1 * dt
         st = pk.with_state(pk.x + np.array([-off, off]), pk.y.copy(), pk.vx.copy(),
                            pk.vy.copy(), pk.omegaz.copy())
-        man = ref.run(scene, tmp_path / f"g{k}", start=st, progress=False,
+        man = ref.run(scene, tmp_path / f"g{k}", packing=st, progress=False,
                       allow_unstable_dt=True)
         assert man["completed"] is True, man.get("failure")
         gains.append(_ke_series(tmp_path / f"g{k}" / "dump.drum")[-1] / ke0 - 1.0)
@@ -294,10 +294,10 @@ def test_unstable_step_is_stopped(tmp_path: Path) -> None:
     probe, omega = _resting(1e-7, 10)
     pk = make_packing(probe)
     stable, _ = _resting(1.3 / _omega_guard(probe, pk), 2000)
-    man = ref.run(stable, tmp_path / "ok", start=pk, progress=False)
+    man = ref.run(stable, tmp_path / "ok", packing=pk, progress=False)
     assert man["completed"] is True, man.get("failure")
     unstable, _ = _resting(2.5 / omega, 2000)
-    man = ref.run(unstable, tmp_path / "bad", start=pk, progress=False, allow_unstable_dt=True)
+    man = ref.run(unstable, tmp_path / "bad", packing=pk, progress=False, allow_unstable_dt=True)
     assert man["watch"]["energy_tolerance"]["rel_tol"] == w.ENERGY_REL_FLOOR
     assert man["completed"] is False
     assert man["failure"].startswith(f"watch: step {w.WATCH_EVERY}: grain 1: kinetic energy")
