@@ -32,7 +32,7 @@ import numpy as np
 from drumgen.core.errors import DrumgenError
 from drumgen.core.progress import Progress
 from drumgen.core.version import __version__
-from drumgen.dumps import DumpWriter, truncate_after
+from drumgen.dumps import DumpWriter, truncate_from
 from drumgen.engines import rundir
 from drumgen.engines import watch as run_watch
 from drumgen.engines.lammps import contact as cl
@@ -410,7 +410,7 @@ def _run(scene: Scene, folder: Any, *, allow_unstable_dt: bool, progress: bool,
         with np.load(ck_path) as data:
             ck = {k: data[k] for k in data.files}
         sim = Simulation.from_checkpoint(system, integrator, ck)
-        truncate_after(dump_path, sim.step)
+        truncate_from(dump_path, sim.step + 1)
         _truncate_csv(energy_path, sim.step)
         writer = DumpWriter(dump_path, columns, append=True)
         energy_fh = open(energy_path, "a")  # noqa: SIM115 - closed below

@@ -61,8 +61,6 @@ The thresholds and what was checked go into the run manifest under ``watch``
 from __future__ import annotations
 
 import math
-import os
-import re
 import time
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field
@@ -72,6 +70,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from drumgen.core.errors import DrumgenError
+from drumgen.dumps.tail import DumpTail
 from drumgen.model import effects as physics
 from drumgen.model.packing import CLUMP_BONDS, rest_shape
 from drumgen.model.rough_wall import pocket_radius_of, ring_count
@@ -725,99 +724,8 @@ def sim_arrays(sim: Any, packing: Packing) -> dict[str, np.ndarray]:
 
 
 # --------------------------------------------------------------------------------------
-# Deck engines: the dump tail and the output monitor
+# Deck engines: the output monitor (the dump's tail: drumgen.dumps.tail)
 # --------------------------------------------------------------------------------------
-
-_ITEM_TIMESTEP = b"ITEM: TIMESTEP"
-
-
-class DumpTail:
-    """Reads the complete frames appended to a LAMMPS text dump since the last call (a frame
-    is complete once all of its atom lines, each ending in a newline, are in the file).
-    ``start_offset``: the byte at which reading starts (a resumed run's first frame: the
-    frames before it are neither read nor parsed)."""
-
-    def __init__(self, path: Path, start_offset: int = 0) -> None:
-        self.path = Path(path)
-        self.start_offset = int(start_offset)
-        self._offset = self.start_offset
-        self._buf = b""
-
-    def new_frames(self) -> list[tuple[int, float | None, dict[str, np.ndarray]]]:
-        """(step, time or None, columns) of each newly completed frame, in file order."""
-        try:
-            size = os.path.getsize(self.path)
-        except OSError:
-            return []
-        if size < self._offset:  # truncated below where reading began: start over
-            self._offset, self._buf = 0, b""
-        if size > self._offset:
-            with open(self.path, "rb") as fh:
-                fh.seek(self._offset)
-                self._buf += fh.read(size - self._offset)
-            self._offset = size
-        frames = []
-        while True:
-            got = self._one()
-            if got is None:
-                break
-            frames.append(got)
-        return frames
-
-    def _one(self) -> tuple[int, float | None, dict[str, np.ndarray]] | None:
-        buf = self._buf
-        start = buf.find(_ITEM_TIMESTEP)
-        if start < 0:
-            return None
-        # an ITEM: TIME block (and UNITS) may precede TIMESTEP
-        head_start = start
-        for item in (b"ITEM: TIME\n", b"ITEM: UNITS\n"):
-            k = buf.rfind(item, 0, head_start)
-            if k >= 0 and buf.count(b"\n", k, head_start) == 2:
-                head_start = k
-        lines_needed = 9  # TIMESTEP, n, NUMBER, n, BOX, 3 bounds, ATOMS header
-        pos = start
-        header: list[bytes] = []
-        for _ in range(lines_needed):
-            nl = buf.find(b"\n", pos)
-            if nl < 0:
-                return None
-            header.append(buf[pos:nl])
-            pos = nl + 1
-        try:
-            step = int(header[1])
-            natoms = int(header[3])
-        except ValueError:
-            raise DrumgenError(f"{self.path}: malformed dump frame header near byte "
-                               f"{self._offset - len(buf) + start}") from None
-        if not header[8].startswith(b"ITEM: ATOMS"):
-            raise DrumgenError(f"{self.path}: dump frame at step {step} has no ITEM: ATOMS line")
-        names = header[8].decode().split()[2:]
-        end = pos
-        for _ in range(natoms):
-            nl = buf.find(b"\n", end)
-            if nl < 0:
-                return None
-            end = nl + 1
-        t = None
-        if head_start < start:
-            m = re.search(rb"ITEM: TIME\n([^\n]*)\n", buf[head_start:start])
-            if m:
-                try:
-                    t = float(m.group(1))
-                except ValueError:
-                    t = None
-        block = buf[pos:end]
-        self._buf = buf[end:]
-        vals = np.array(block.split(), dtype=float) if natoms else np.zeros(0)
-        if vals.size != natoms * len(names):
-            raise DrumgenError(f"{self.path}: dump frame at step {step} has {vals.size} values "
-                               f"(expected {natoms} atoms x {len(names)} columns)")
-        table = vals.reshape(natoms, len(names))
-        cols = {name: table[:, k] for k, name in enumerate(names)}
-        if "id" in cols:
-            cols["id"] = cols["id"].astype(np.int64)
-        return step, t, cols
 
 
 class EngineMonitor:

@@ -586,7 +586,7 @@ def test_fast_and_fallback_parsers_agree(monkeypatch: pytest.MonkeyPatch) -> Non
     """The direct pandas C reader and read_csv give the same bits."""
     with _read(DATA / "liggghts_discs.dump") as traj:
         fast = [traj[k] for k in range(len(traj))]
-    monkeypatch.setattr(dumps, "_TextReader", None)
+    monkeypatch.setattr(dumps.parse, "_TextReader", None)
     with _read(DATA / "liggghts_discs.dump") as traj:
         for k, f in enumerate(fast):
             _same_frame(traj[k], f)

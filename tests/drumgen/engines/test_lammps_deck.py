@@ -381,63 +381,6 @@ def test_deck_locates_a_command(tmp_path: Path) -> None:
     assert deck.locate("no such command") is None
 
 
-def test_truncate_dump_cuts_before_the_restart_step(tmp_path: Path) -> None:
-    from drumgen import dumps
-
-    path = tmp_path / "d.dump"
-    frames = [dumps.Frame(step=s, columns={"id": np.array([1]), "x": np.array([0.5 * s])},
-                          box=np.zeros((3, 2)), time=s * 1e-6) for s in (0, 100, 200, 300)]
-    dumps.write(path, frames, columns=["id", "x"])
-    with open(path, "a") as f:
-        f.write("ITEM: TIMESTEP\n400\nITEM: NUMB")  # a partial frame of a killed run
-    lammps.truncate_dump(path, 200)
-    with dumps.read(path) as traj:
-        assert list(traj.steps) == [0, 100]
-
-
-def _truncated_forward(data: bytes, step: int) -> bytes:
-    """The cut as first written: the whole dump in memory, its first frame header with
-    timestep >= ``step`` found from the start (the reference for the backward scan)."""
-    for m in re.finditer(rb"(?m)^(?:ITEM: UNITS\n[^\n]*\n)?(?:ITEM: TIME\n[^\n]*\n)?"
-                         rb"ITEM: TIMESTEP\n(\d+)\n", data):
-        if int(m.group(1)) >= step:
-            return data[:m.start()]
-    return data
-
-
-@pytest.mark.parametrize("block", [1, 7, 64, 4096, lammps.TRUNCATE_BLOCK])
-def test_truncate_dump_reading_backwards_cuts_where_the_whole_file_read_does(
-        tmp_path: Path, block: int) -> None:
-    """Dumps with and without UNITS/TIME lines before each frame, every restart step (before
-    the first frame, on a frame, between frames, after the last) and a partial last frame cut
-    anywhere: the backward scan in blocks of ``block`` bytes (1 byte: every header crosses a
-    block boundary) leaves exactly the bytes the forward whole-file cut leaves."""
-    rng = np.random.default_rng(7)
-    for case in range(12):
-        frames = []
-        for s in range(0, 1000 * (case + 4), 1000):
-            lines = []
-            if case % 3 == 1:
-                lines += ["ITEM: UNITS", "si"]
-            if case % 3 != 0:
-                lines += ["ITEM: TIME", f"{s * 2e-6:.6g}"]
-            lines += ["ITEM: TIMESTEP", str(s), "ITEM: NUMBER OF ATOMS", "2",
-                      "ITEM: BOX BOUNDS ff ff pp", "-1 1", "-1 1", "-0.1 0.1",
-                      "ITEM: ATOMS id x"]
-            lines += [f"{i} {x:.17g}" for i, x in enumerate(rng.normal(size=2), 1)]
-            frames.append(("\n".join(lines) + "\n").encode())
-        whole = b"".join(frames[:-1])  # steps 0 ... 1000 (case + 2)
-        # a killed run's last frame, written up to any byte of it
-        partial = whole + frames[-1][:int(rng.integers(1, len(frames[-1])))]
-        for data in (whole, partial):
-            for step in (-1, 0, 1, 999, 1000, 1500, 1000 * (case + 2), 1000 * (case + 3),
-                         10 ** 6):
-                path = tmp_path / "d.dump"
-                path.write_bytes(data)
-                lammps.truncate_dump(path, step, block=block)
-                assert path.read_bytes() == _truncated_forward(data, step), (case, step)
-
-
 def test_paper_and_lammps_laws_give_the_same_commands(tmp_path: Path) -> None:
     """The paper's law is mapped onto LAMMPS's law with the same coefficients (only comments and
     verdicts differ), so tier 1 compares a paper scene's deck against the reference running

@@ -202,38 +202,6 @@ def test_first_violation_is_kept() -> None:
     assert watch.failure == first
 
 
-def _write(path: Path, steps, n=2, append=False) -> None:  # type: ignore[no-untyped-def]
-    cols = ["id", "type", "radius", "mass", "x", "y", "z", "vx", "vy", "omegaz"]
-    with DumpWriter(path, cols, append=append) as dw:
-        for s in steps:
-            arrays = {c: np.zeros(n) for c in cols}
-            arrays["id"] = np.arange(1, n + 1)
-            arrays["type"] = np.ones(n, int)
-            arrays["x"] = np.array([float(s), -1.0])
-            dw.write_frame(s, np.zeros((3, 2)), arrays, time=s * 1e-6)
-
-
-def test_dump_tail_returns_complete_frames_once(tmp_path: Path) -> None:
-    path = tmp_path / "dump.drum"
-    tail = w.DumpTail(path)
-    assert tail.new_frames() == []
-    _write(path, [0, 10])
-    got = tail.new_frames()
-    assert [g[0] for g in got] == [0, 10]
-    assert got[1][1] == pytest.approx(1e-5)
-    np.testing.assert_array_equal(got[1][2]["x"], [10.0, -1.0])
-    assert tail.new_frames() == []
-    # a frame written in two pieces is returned only once it is complete
-    _write(tmp_path / "one.drum", [20])
-    blob = (tmp_path / "one.drum").read_bytes()
-    with open(path, "ab") as fh:
-        fh.write(blob[:-5])
-    assert tail.new_frames() == []
-    with open(path, "ab") as fh:
-        fh.write(blob[-5:])
-    assert [g[0] for g in tail.new_frames()] == [20]
-
-
 def test_monitor_catches_nan_in_thermo(tmp_path: Path) -> None:
     scene = _pair_scene()
     pk = make_packing(scene)

@@ -131,9 +131,9 @@ def test_a_deleted_dump_is_refused(partial: Path, capsys: pytest.CaptureFixture[
 def test_a_dump_cut_before_the_checkpoint_is_refused(partial: Path,
                                                      capsys: pytest.CaptureFixture[str]
                                                      ) -> None:
-    from drumgen.dumps import truncate_after
+    from drumgen.dumps import truncate_from
 
-    truncate_after(partial / "dump.drum", 1000)  # the checkpoint is at 4000 (the run's end)
+    truncate_from(partial / "dump.drum", 1001)  # the checkpoint is at 4000 (the run's end)
     _refused(capsys, ["run", "--resume", str(partial), "--engine", "reference", "--quiet"],
              partial, "frames are missing")
 
