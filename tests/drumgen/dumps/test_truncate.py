@@ -39,8 +39,9 @@ def test_truncate_from_reading_backwards_cuts_where_the_whole_file_read_does(
         tmp_path: Path, block: int) -> None:
     """Dumps with and without UNITS/TIME lines before each frame, every restart step (before
     the first frame, on a frame, between frames, after the last) and a partial last frame cut
-    anywhere (dropped, as the reader's scanner drops it): the backward scan in blocks of ``block`` bytes (1 byte: every header crosses a
-    block boundary) leaves exactly the bytes the forward whole-file cut leaves."""
+    anywhere: the backward scan in blocks of ``block`` bytes (1 byte: every header crosses a
+    block boundary) leaves exactly the complete frames before the step that the whole-file
+    reader finds (without a partial frame: the bytes the forward cut by headers leaves)."""
     rng = np.random.default_rng(7)
     for case in range(12):
         frames = []
