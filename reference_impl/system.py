@@ -721,6 +721,7 @@ class System:
     ) -> None:
         p = particles
         self.particles = p
+        self.wall = wall  # the smooth drum (None without one)
         self.n = p.n
         self.radius = p.radius
         self.mass = p.mass

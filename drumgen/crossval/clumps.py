@@ -49,25 +49,27 @@ from drumgen.crossval.forces import (
     random_state,
     transition_speed,
 )
-from drumgen.crossval.liggghts_forces import _scales, reference_particles, reference_tables
+from drumgen.crossval.liggghts_forces import _scales, reference_tables
 from drumgen.crossval.runs import frames, run, with_updates
 from drumgen.crossval.tier1 import ratios
 from drumgen.engines.lammps.contact import coefficients, lammps_params
 from drumgen.engines.lammps.deck import rigid_coefficients
-from drumgen.engines.reference import build_integrator, build_system
-from drumgen.model.clumps import bond_table, clump_model
+from drumgen.engines.reference import (
+    DECK_ORDER,
+    build_integrator,
+    build_system,
+    reference_bonds,
+    reference_system,
+)
+from drumgen.model.bonds import clump_bonds
+from drumgen.model.clumps import clump_model
 from drumgen.model.effects import active_effects
 from drumgen.model.packing import Packing
-from drumgen.model.resolve import omega_from_period
-from drumgen.model.resolve import skin as neighbour_skin
-from drumgen.scene import Scene, derived
+from drumgen.scene import Scene
 from reference_impl import laws as L
-from reference_impl.bonds import Bonds
 from reference_impl.neighbours import cell_list_pairs
 from reference_impl.rigid import RigidClumpSystem
 from reference_impl.simulation import Simulation
-from reference_impl.system import FREE, PRESCRIBED, Particles, System
-from reference_impl.walls import RigidRotation, SmoothDrum
 
 #: Tier 3: the largest allowed |Δx| between the reference and LAMMPS over the run, in mean
 #: corner radii (1e-12 R, as for spheres; the spheres model reaches 4.5e-16 R after 1000 steps).
@@ -283,14 +285,11 @@ def liggghts_rigid_reference_forces(scene: Scene, packing: Packing) -> Reference
     if scene.drum.wall == "smooth":
         raise DrumgenError("tier 1 (liggghts, rigid): drum.wall = 'smooth' (allowed: rough, "
                            "none; fix wall/gran's body-mass m_eff has no reference counterpart)")
-    eff = active_effects(scene)
     pair_table, _ = reference_tables(scene, packing)
-    parts, prescribed = reference_particles(scene, packing, rotation=True)
-    mass = np.where(~packing.grain_mask, np.inf, packing.mass)
-    gravity = (0.0, -scene.gravity) if "gravity" in eff else None
-    system = System(parts, contact=pair_table, gravity=gravity, prescribed=prescribed,
-                    skin=neighbour_skin(scene), rotation=False,
-                    exclude_same_mol=True, order=("pair", "bonds", "wall", "gravity"))
+    system = reference_system(scene, packing, contact=pair_table, wall_contact=None,
+                              convention="exact", rotation=False, exclude_same_mol=True,
+                              order=DECK_ORDER, carry_omega=True)
+    mass = system.particles.mass
     rigid = RigidClumpSystem(system, meff="bodies")
     st = rigid.initial_state()
     rigid.compute_forces(st, scene.run.dt, setup=True)
@@ -458,7 +457,7 @@ def liggghts_bonds_system(scene: Scene, packing: Packing) -> Any:
     bonds variant and LIGGGHTS's own law: the deck's contact coefficients per type pair
     (:func:`drumgen.crossval.liggghts_forces.reference_tables`), ``bond_style harmonic``
     F = 2K (r0 − r) = α (r0 − r) with the deck's rest lengths
-    (:func:`drumgen.model.clumps.bond_table`: the start state's distances) and no bond
+    (:func:`drumgen.model.bonds.clump_bonds`: the start state's distances) and no bond
     damping, the rough ring prescribed (``fix move rotate``), gravity; summed in the deck's order
     (pair, bonds, wall, gravity). The same system as the LIGGGHTS tier 1
     (:func:`drumgen.crossval.liggghts_forces.liggghts_reference_forces`)."""
@@ -467,34 +466,11 @@ def liggghts_bonds_system(scene: Scene, packing: Packing) -> Any:
         raise DrumgenError(f"LIGGGHTS clump variant {clump_model(scene)!r} (allowed: bonds)")
     eff = active_effects(scene)
     pair_table, wall_table = reference_tables(scene, packing)
-    g = packing.grain_mask
-    wall = ~g
     rotation = "rotation" in eff
-    x = np.column_stack([packing.x, packing.y])
-    parts = Particles(x=x, radius=packing.radius, mass=np.where(wall, np.inf, packing.mass),
-                      v=np.column_stack([packing.vx, packing.vy]),
-                      omega=packing.omegaz if rotation else None, type=packing.type,
-                      mol=packing.mol, motion=np.where(wall, PRESCRIBED, FREE).astype(np.int8),
-                      inertia_factor=derived.inertia_factor(scene))
-    om = scene.drum.omega if "drum_rotation" in eff else 0.0
-    drum = None
-    if scene.drum.wall == "smooth":
-        drum = SmoothDrum(R=scene.drum.radius, omega=om, convention="liggghts_primitive")
-    prescribed = None
-    if wall.any():
-        idx = np.flatnonzero(wall)
-        prescribed = RigidRotation(index=idx, x0=x[idx], omega=omega_from_period(om))
-    table = bond_table(scene, packing)
-    pos = {int(a): k for k, a in enumerate(packing.id)}
-    bi = np.array([pos[int(a)] for a in table.rows[:, 0]])
-    bj = np.array([pos[int(b)] for b in table.rows[:, 1]])
-    bonds = Bonds.create(bi, bj, table.rest_lengths[table.rows[:, 2] - 1],
-                         2.0 * table.stiffness, np.zeros(bi.size))
-    gravity = (0.0, -scene.gravity) if "gravity" in eff else None
-    return System(parts, contact=pair_table, wall=drum, wall_contact=wall_table,
-                  gravity=gravity, bonds=bonds, prescribed=prescribed,
-                  skin=neighbour_skin(scene), rotation=rotation,
-                  order=("pair", "bonds", "wall", "gravity"), track_energy=False)
+    bonds = reference_bonds(clump_bonds(scene, packing, eff), rest="start", damped=False)
+    return reference_system(scene, packing, contact=pair_table, wall_contact=wall_table,
+                            convention="liggghts_primitive", bonds=bonds, rotation=rotation,
+                            order=DECK_ORDER)
 
 
 def reference_positions(scene: Scene, packing: Packing, steps: int, every: int, *,

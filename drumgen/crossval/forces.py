@@ -32,19 +32,15 @@ from drumgen import dumps
 from drumgen.core.errors import DrumgenError, EngineError
 from drumgen.engines.lammps import execute, failure_message
 from drumgen.engines.lammps.contact import coefficients, lammps_params, reference_tables
-from drumgen.engines.lammps.data import bond_table
 from drumgen.engines.lammps.deck import FORCES_ENTRY, FORCES_FILE, render_deck
+from drumgen.engines.reference import DECK_ORDER, reference_bonds, reference_system
+from drumgen.model.bonds import clump_bonds
 from drumgen.model.effects import active_effects
-from drumgen.model.packing import Packing, rest_shape
-from drumgen.model.resolve import omega_from_period
-from drumgen.model.resolve import skin as neighbour_skin
-from drumgen.scene import Scene, derived
+from drumgen.model.packing import Packing
+from drumgen.scene import Scene
 from reference_impl import laws as L
-from reference_impl.bonds import Bonds
 from reference_impl.laws import effective_mass, effective_radius
 from reference_impl.neighbours import cell_list_pairs
-from reference_impl.system import FREE, PRESCRIBED, Particles, System
-from reference_impl.walls import RigidRotation, SmoothDrum
 
 EPS = float(np.finfo(float).eps)
 
@@ -201,19 +197,13 @@ def bond_indices(packing: Packing, rows: np.ndarray) -> tuple[np.ndarray, np.nda
             np.array([pos[int(b)] for b in rows[:, 1]]))
 
 
-def setup_evaluation(scene: Scene, parts: Any, pair_table: dict, wall_table: dict | None,
-                     drum: Any, bonds: Any, prescribed: Any, gravity: tuple | None,
-                     rotation: bool) -> tuple[Any, np.ndarray, np.ndarray, np.ndarray]:
-    """One force evaluation of the reference at set-up (step 0, as an engine's ``run 0``), in
-    the engines' order of terms: the state, F_x, F_y (N) and the torque τ_z (N m; zeros
-    without rotation)."""
-    system = System(parts, contact=pair_table, wall=drum, wall_contact=wall_table,
-                    gravity=gravity, bonds=bonds, prescribed=prescribed,
-                    skin=neighbour_skin(scene), rotation=rotation,
-                    order=("pair", "bonds", "wall", "gravity"))
+def setup_evaluation(scene: Scene, system: Any
+                     ) -> tuple[Any, np.ndarray, np.ndarray, np.ndarray]:
+    """One force evaluation of ``system`` at set-up (step 0, as an engine's ``run 0``): the
+    state, F_x, F_y (N) and the torque τ_z (N m; zeros without rotation)."""
     st = system.initial_state()
     system.compute_forces(st, scene.run.dt, setup=True)
-    tq = st.T.copy() if st.T is not None else np.zeros(parts.x.shape[0])
+    tq = st.T.copy() if st.T is not None else np.zeros(system.n)
     return st, st.F[0].copy(), st.F[1].copy(), tq
 
 
@@ -226,38 +216,20 @@ def lammps_reference_forces(scene: Scene, packing: Packing) -> ReferenceForces:
     pair_table, wall_table = reference_tables(coeffs)
     g = packing.grain_mask
     wall = ~g
-    mass = np.where(wall, np.inf, packing.mass)  # fix freeze: infinitely heavy wall spheres
-    motion = np.where(wall, PRESCRIBED, FREE).astype(np.int8)
     rotation = "rotation" in eff
-    x = np.column_stack([packing.x, packing.y])
-    v = np.column_stack([packing.vx, packing.vy])
-    omega = packing.omegaz if rotation else None
-    parts = Particles(x=x, radius=packing.radius, mass=mass, v=v, omega=omega,
-                      type=packing.type, mol=packing.mol, motion=motion,
-                      inertia_factor=derived.inertia_factor(scene))
-    drum = None
-    if scene.drum.wall == "smooth":
-        drum = SmoothDrum(R=scene.drum.radius, omega=scene.drum.omega, convention="lammps")
-    prescribed = None
-    if wall.any():
-        idx = np.flatnonzero(wall)
-        # LAMMPS's fix move rotate turns at 2π/period with the deck's period 2π/|Ω|
-        prescribed = RigidRotation(index=idx, x0=x[idx],
-                                   omega=omega_from_period(scene.drum.omega))
     bonds = None
-    table = None
     if scene.grains.model == "clumps":
-        table = bond_table(scene, packing)
-        bi, bj = bond_indices(packing, table.rows)
-        xr, yr = rest_shape(scene, packing)
-        # r0 as bpm/spring computes it at the first setup: sqrt(dx dx + dy dy + dz dz)
-        dxr, dyr = xr[bi] - xr[bj], yr[bi] - yr[bj]
-        rest = np.sqrt(dxr * dxr + dyr * dyr + 0.0 * 0.0)
-        gam = np.array(table.gamma)[table.rows[:, 2] - 1]
-        bonds = Bonds.create(bi, bj, rest, table.alpha, gam)
-    gravity = (0.0, -scene.gravity) if "gravity" in eff else None
-    st, fx, fy, tq = setup_evaluation(scene, parts, pair_table, wall_table, drum, bonds,
-                                      prescribed, gravity, rotation)
+        # r0 as bpm/spring computes it at the first setup from the deck's rest-shape state
+        bonds = reference_bonds(clump_bonds(scene, packing, eff))
+    # fix freeze / fix move rotate: infinitely heavy wall spheres turned at 2π/period with the
+    # deck's period 2π/|Ω|; the region wall in LAMMPS's convention; the deck's order of terms
+    system = reference_system(scene, packing, contact=pair_table, wall_contact=wall_table,
+                              convention="lammps", bonds=bonds, rotation=rotation,
+                              order=DECK_ORDER)
+    st, fx, fy, tq = setup_evaluation(scene, system)
+    parts, drum = system.particles, system.wall
+    x, v, mass = parts.x, parts.v, parts.mass
+    omega = packing.omegaz if rotation else None
 
     # --- the scales: Σ|term| per atom, and the contact counts ---------------------------
     n = packing.n
@@ -307,7 +279,7 @@ def lammps_reference_forces(scene: Scene, packing: Packing) -> ReferenceForces:
         fb, dx, dy = bonds.forces(st.X, st.V)
         mag = np.abs(fb) * np.hypot(dx, dy)
         sf += np.bincount(bonds.i, mag, n) + np.bincount(bonds.j, mag, n)
-    if gravity is not None:
+    if "gravity" in eff:
         sf += np.where(g, packing.mass * scene.gravity, 0.0)
     return ReferenceForces(fx, fy, tq, sf, st_, n_pairs, n_wall, sliding, viscous,
                            0 if bonds is None else int(bonds.i.size))

@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from drumgen.crossval.runs import baseline_scene
-from drumgen.engines.reference import _law_params
+from drumgen.engines.reference import scene_contact_law
 from drumgen.model.packing import Packing
 from drumgen.scene import Scene
 from reference_impl import laws as L
@@ -89,8 +89,8 @@ def law_differences(scene: Scene, engine: str, packing: Packing) -> list[TermDif
     from scipy.spatial import cKDTree
 
 
-    paper_grain, paper_wall, _ = _law_params(scene, packing)
-    eng_grain, eng_wall, _ = _law_params(baseline_scene(scene, engine), packing)
+    paper_grain, paper_wall, _ = scene_contact_law(scene, packing)
+    eng_grain, eng_wall, _ = scene_contact_law(baseline_scene(scene, engine), packing)
     law_p = L.get_law(next(iter(paper_grain.values())) if isinstance(paper_grain, dict)
                       else paper_grain)
     first = next(iter(eng_grain.values())) if isinstance(eng_grain, dict) else eng_grain

@@ -21,22 +21,18 @@ from drumgen import dumps
 from drumgen.core.errors import DrumgenError
 from drumgen.crossval.forces import (
     ReferenceForces,
-    bond_indices,
     compare,
     random_state,
     setup_evaluation,
 )
 from drumgen.engines.liggghts import force_evaluation
 from drumgen.engines.liggghts.contact import normal_model, pair_coefficients
+from drumgen.engines.reference import DECK_ORDER, reference_bonds, reference_system
 from drumgen.model.atom_types import atom_types
-from drumgen.model.clumps import bond_table, clump_model
+from drumgen.model.bonds import clump_bonds
+from drumgen.model.clumps import clump_model
 from drumgen.model.effects import active_effects
-from drumgen.model.resolve import omega_from_period
-from drumgen.scene import derived
 from reference_impl import laws as L
-from reference_impl.bonds import Bonds
-from reference_impl.system import FREE, PRESCRIBED, Particles
-from reference_impl.walls import RigidRotation, SmoothDrum
 
 if TYPE_CHECKING:
     from drumgen.crossval.forces import ForceCheck, ReferenceForces
@@ -87,56 +83,27 @@ def reference_tables(scene: Scene, packing: Packing) -> tuple[dict, dict | None]
     return pairs, walls
 
 
-def reference_particles(scene: Scene, packing: Packing, *, rotation: bool) -> tuple[Any, Any]:
-    """The reference's particles of ``packing`` (wall spheres prescribed, infinite mass) and
-    the rough ring's prescribed rotation (None without wall spheres), as the LIGGGHTS deck
-    moves it: Ω recovered from the period 2π/|Ω| that ``fix move rotate`` is given."""
-    eff = active_effects(scene)
-    wall = ~packing.grain_mask
-    mass = np.where(wall, np.inf, packing.mass)
-    motion = np.where(wall, PRESCRIBED, FREE).astype(np.int8)
-    x = np.column_stack([packing.x, packing.y])
-    v = np.column_stack([packing.vx, packing.vy])
-    parts = Particles(x=x, radius=packing.radius, mass=mass, v=v,
-                      omega=packing.omegaz if rotation else None,
-                      type=packing.type, mol=packing.mol, motion=motion,
-                      inertia_factor=derived.inertia_factor(scene))
-    prescribed = None
-    if wall.any():
-        idx = np.flatnonzero(wall)
-        om = scene.drum.omega if "drum_rotation" in eff else 0.0
-        prescribed = RigidRotation(index=idx, x0=x[idx], omega=omega_from_period(om))
-    return parts, prescribed
-
-
 def liggghts_reference_forces(scene: Scene, packing: Packing) -> ReferenceForces:
     """The reference's forces and torques of one setup evaluation with the LIGGGHTS deck's law
     and coefficients, and the per-atom scales Σ|term| of the bound."""
     _check_supported(scene)
     eff = active_effects(scene)
     pair_table, wall_table = reference_tables(scene, packing)
-    mass = np.where(~packing.grain_mask, np.inf, packing.mass)
     rotation = "rotation" in eff
     omega = packing.omegaz if rotation else None
-    parts, prescribed = reference_particles(scene, packing, rotation=rotation)
-    drum = None
-    if scene.drum.wall == "smooth":
-        drum = SmoothDrum(R=scene.drum.radius,
-                          omega=scene.drum.omega if "drum_rotation" in eff else 0.0,
-                          convention="liggghts_primitive")
     bonds = None
     if scene.grains.model == "clumps":
         if clump_model(scene) == "rigid":
             raise DrumgenError("tier 1 (liggghts): rigid clumps have no reference counterpart "
                                "in a single force evaluation")
-        table = bond_table(scene, packing)
-        bi, bj = bond_indices(packing, table.rows)
-        rest = table.rest_lengths[table.rows[:, 2] - 1]
-        # harmonic: F = 2K (r0 - r) = alpha (r0 - r); no bond damping in LIGGGHTS
-        bonds = Bonds.create(bi, bj, rest, 2.0 * table.stiffness, np.zeros(bi.size))
-    gravity = (0.0, -scene.gravity) if "gravity" in eff else None
-    st, fx, fy, tq = setup_evaluation(scene, parts, pair_table, wall_table, drum, bonds,
-                                      prescribed, gravity, rotation)
+        # harmonic: F = 2K (r0 - r) = alpha (r0 - r), r0 the start lengths; no bond damping
+        bonds = reference_bonds(clump_bonds(scene, packing, eff), rest="start", damped=False)
+    # the wall's spheres turned as fix move rotate turns them; fix wall/gran's primitive wall
+    system = reference_system(scene, packing, contact=pair_table, wall_contact=wall_table,
+                              convention="liggghts_primitive", bonds=bonds, rotation=rotation,
+                              order=DECK_ORDER)
+    st, fx, fy, tq = setup_evaluation(scene, system)
+    mass, drum = system.particles.mass, system.wall
     scales = _scales(scene, packing, pair_table, wall_table, drum, mass, omega, bonds, st, L)
     return ReferenceForces(fx, fy, tq, *scales)
 

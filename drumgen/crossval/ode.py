@@ -5,7 +5,7 @@ force function (one law, its coefficients, the wall's geometry), integrated by a
 m_i ẍ_i = F_i(x, v, ω),   I_i ω̇_i = τ_i(x, v, ω)
 
 with F and τ from :class:`reference_impl.system.System` built from the scene (the reference
-engine's law translation, :func:`drumgen.engines.reference._law_params`). The smooth wall's
+engine's law translation, :func:`drumgen.engines.reference.scene_contact_law`). The smooth wall's
 velocity is the exact Ω ẑ × (contact point) for LAMMPS's law (the region's finite-difference
 velocity equals Ω except at setup) and Ω ẑ × (grain centre) for LIGGGHTS's primitive wall; both
 are what a DEM step of vanishing length sees.
@@ -25,13 +25,9 @@ from typing import Any
 import numpy as np
 
 from drumgen.core.errors import DrumgenError
-from drumgen.engines.reference import _law_params
-from drumgen.model import effects as physics
+from drumgen.engines.reference import reference_system, scene_contact_law
 from drumgen.model.packing import Packing
-from drumgen.model.resolve import skin as neighbour_skin
-from drumgen.scene import Scene, derived
-from reference_impl.system import FREE, Particles, System
-from reference_impl.walls import SmoothDrum
+from drumgen.scene import Scene
 
 RTOL = 1e-12
 ATOL_X = 1e-18
@@ -52,22 +48,12 @@ def sub_packing(packing: Packing, index: np.ndarray) -> Packing:
 def ode_system(scene: Scene, packing: Packing) -> Any:
     """The reference's :class:`~reference_impl.system.System` of ``scene`` on ``packing`` with
     the wall velocity of a vanishing step (module docstring)."""
-    eff = physics.active_effects(scene)
-    rot = eff.has("rotation")
-    parts = Particles(
-        x=np.column_stack([packing.x, packing.y]), radius=packing.radius, mass=packing.mass,
-        v=np.column_stack([packing.vx, packing.vy]), omega=packing.omegaz if rot else None,
-        type=packing.type, mol=packing.mol, motion=np.full(packing.n, FREE),
-        inertia_factor=derived.inertia_factor(scene))
-    grain, wall_params, convention = _law_params(scene, packing)
-    wall = None
-    if eff.has("smooth_wall"):
-        conv = "exact" if convention == "lammps" else convention
-        omega = scene.drum.omega if eff.has("drum_rotation") else 0.0
-        wall = SmoothDrum(scene.drum.radius, omega=omega, convention=conv)
-    gravity = (0.0, -scene.gravity) if eff.has("gravity") else None
-    return System(parts, contact=grain, wall=wall, wall_contact=wall_params if wall else None,
-                  gravity=gravity, skin=neighbour_skin(scene), rotation=rot)
+    if not packing.grain_mask.all() or packing.fixed.any():
+        raise DrumgenError("the ODE tier solves free grains only (no wall spheres, no fixed "
+                           "grains)")
+    grain, wall_params, convention = scene_contact_law(scene, packing)
+    return reference_system(scene, packing, contact=grain, wall_contact=wall_params,
+                            convention="exact" if convention == "lammps" else convention)
 
 
 @dataclass(frozen=True)

@@ -41,13 +41,12 @@ from drumgen.lifecycle.folder import Refused, check_dumps, open_run
 from drumgen.lifecycle.stop import Interrupted, signal_name
 from drumgen.model import effects as physics
 from drumgen.model.atom_types import atom_types
+from drumgen.model.bonds import ClumpBonds, clump_bonds
 from drumgen.model.clumps import rigid_damping_factors
 from drumgen.model.outputs import dump_columns
 from drumgen.model.packing import (
-    CLUMP_BONDS,
     Packing,
     make_packing,
-    rest_shape,
     unsettled_start,
 )
 from drumgen.model.resolve import omega_from_period, settling_stage
@@ -84,7 +83,7 @@ def version() -> str:
 # --------------------------------------------------------------------------------------
 
 
-def _law_params(scene: Scene, packing: Packing) -> tuple[Any, Any, str]:
+def scene_contact_law(scene: Scene, packing: Packing) -> tuple[Any, Any, str]:
     """(grain contact params or {(ti, tj): params}, wall params or {type: params}, convention)."""
     eff = physics.active_effects(scene)
     c = scene.contact
@@ -155,9 +154,72 @@ def is_rigid(scene: Scene) -> bool:
     return scene.grains.model == "clumps" and scene.grains.clump_body == "rigid"
 
 
+#: The deck engines' order of the force terms of one evaluation (the tiers sum in it).
+DECK_ORDER = ("pair", "bonds", "wall", "gravity")
+
+
+def reference_particles(scene: Scene, packing: Packing, *, rotation: bool
+                        ) -> tuple[Particles, list[RigidRotation]]:
+    """The reference's particles of ``packing`` and what moves them by prescription: the wall's
+    spheres (infinitely heavy) turned as the decks turn them, at the rate a drive given the
+    period 2π/|Ω| turns at (:func:`drumgen.model.resolve.omega_from_period`), and fixed grains
+    held in place (a rigid rotation at rate 0). ``rotation``: the grains carry ω (rad/s)."""
+    wall_mask = ~packing.grain_mask
+    motion = np.where(wall_mask, PRESCRIBED, FREE).astype(np.int64)
+    fixed_grains = packing.fixed & packing.grain_mask
+    if fixed_grains.any():
+        motion[fixed_grains] = PRESCRIBED
+    x = np.column_stack([packing.x, packing.y])
+    parts = Particles(
+        x=x, radius=packing.radius, mass=np.where(wall_mask, np.inf, packing.mass),
+        v=np.column_stack([packing.vx, packing.vy]),
+        omega=packing.omegaz if rotation else None,
+        type=packing.type, mol=packing.mol, motion=motion,
+        inertia_factor=derived.inertia_factor(scene),
+    )
+    prescribed = []
+    if wall_mask.any():
+        idx = np.flatnonzero(wall_mask)
+        prescribed.append(RigidRotation(idx, x[idx], omega=omega_from_period(scene.drum.omega)))
+    if fixed_grains.any():
+        idx = np.flatnonzero(fixed_grains)
+        prescribed.append(RigidRotation(idx, x[idx], omega=0.0))
+    return parts, prescribed
+
+
+def reference_system(scene: Scene, packing: Packing, *, contact: Any, wall_contact: Any,
+                     convention: str, bonds: Any = None, rotation: bool | None = None,
+                     order: tuple[str, ...] | None = None, exclude_same_mol: bool = False,
+                     track_energy: bool = False, carry_omega: bool | None = None) -> System:
+    """The :class:`reference_impl.system.System` of ``scene`` on ``packing`` with the contact
+    law given: ``contact`` (grain params, or params per type pair), ``wall_contact`` (the
+    smooth wall's, per grain type or one) in the wall ``convention`` of
+    :class:`reference_impl.walls.SmoothDrum`; ``bonds`` (a
+    :class:`reference_impl.bonds.Bonds` or None); ``rotation`` (default: the scene's rotation
+    effect); ``carry_omega``: the particles carry the packing's ω (default: ``rotation``; rigid
+    bodies carry it for their own turning); ``order``: the order of force terms (default the
+    reference's own; the tiers pass :data:`DECK_ORDER`). The one builder of a reference
+    system: the engine's own law (:func:`build_system`) and every tier's engine-law variant go
+    through it."""
+    eff = physics.active_effects(scene)
+    rot = eff.has("rotation") if rotation is None else rotation
+    parts, prescribed = reference_particles(scene, packing,
+                                            rotation=rot if carry_omega is None else carry_omega)
+    wall = None
+    if eff.has("smooth_wall"):
+        wall = SmoothDrum(scene.drum.radius, omega=scene.drum.omega, convention=convention)
+    gravity = (0.0, -scene.gravity) if eff.has("gravity") else None
+    extra = {} if order is None else {"order": order}
+    return System(parts, contact=contact, wall=wall,
+                  wall_contact=wall_contact if wall else None, gravity=gravity, bonds=bonds,
+                  prescribed=prescribed or None, skin=neighbour_skin(scene), rotation=rot,
+                  exclude_same_mol=exclude_same_mol, track_energy=track_energy, **extra)
+
+
 def build_system(scene: Scene, packing: Packing, *, track_energy: bool = True,
                  rigid_meff: str = "spheres", rigid_rotation: str = "exact") -> Any:
-    """The :class:`reference_impl.system.System` of a scene started from ``packing``.
+    """The :class:`reference_impl.system.System` of a scene started from ``packing``, with the
+    scene's own contact law.
 
     Clumps: deformable grains (``grains.clump_body = "springs"``, the paper's) get the eight
     damped springs per grain and keep the contacts between spheres of one grain; rigid grains
@@ -167,47 +229,19 @@ def build_system(scene: Scene, packing: Packing, *, track_energy: bool = True,
     (``rigid_rotation = "exact"``) or by LAMMPS's Richardson iteration (``"richardson"``)."""
     eff = physics.active_effects(scene)
     rigid = is_rigid(scene)
-    wall_mask = ~packing.grain_mask
-    motion = np.where(wall_mask, PRESCRIBED, FREE).astype(np.int64)
-    fixed_grains = packing.fixed & packing.grain_mask
-    if fixed_grains.any():
-        motion[fixed_grains] = PRESCRIBED
-    mass = np.where(wall_mask, np.inf, packing.mass)
-    rot = eff.has("rotation")
-    parts = Particles(
-        x=np.column_stack([packing.x, packing.y]), radius=packing.radius, mass=mass,
-        v=np.column_stack([packing.vx, packing.vy]),
-        omega=packing.omegaz if rot or rigid else None,
-        type=packing.type, mol=packing.mol, motion=motion,
-        inertia_factor=derived.inertia_factor(scene),
-    )
-    grain, wall_params, convention = _law_params(scene, packing)
+    grain, wall_params, convention = scene_contact_law(scene, packing)
     if scene.grains.model == "spheres" and eff.has("rough_wall") and not isinstance(grain, dict):
         grain = _rough_wall_table(scene, grain, wall_params)
     if scene.grains.model == "clumps":
         grain = _clump_contact_table(scene, packing, grain, wall_params, rigid and (
             rigid_meff == "bodies"))
-    wall = None
-    if eff.has("smooth_wall"):
-        wall = SmoothDrum(scene.drum.radius, omega=scene.drum.omega, convention=convention)
-    prescribed = []
-    if wall_mask.any():
-        idx = np.flatnonzero(wall_mask)
-        prescribed.append(RigidRotation(idx, np.column_stack([packing.x[idx], packing.y[idx]]),
-                                        omega=omega_from_period(scene.drum.omega)))
-    if fixed_grains.any():
-        # explicit fixed grains are held in place: a rigid "rotation" at zero rate
-        idx = np.flatnonzero(fixed_grains)
-        prescribed.append(RigidRotation(idx, np.column_stack([packing.x[idx], packing.y[idx]]),
-                                        omega=0.0))
     bonds = None
     if eff.has("bonds") and not rigid:
-        bonds = _bonds(scene, packing, eff)
-    gravity = (0.0, -scene.gravity) if eff.has("gravity") else None
-    system = System(parts, contact=grain, wall=wall, wall_contact=wall_params if wall else None,
-                    gravity=gravity, bonds=bonds, prescribed=prescribed or None,
-                    skin=neighbour_skin(scene),
-                    rotation=rot, exclude_same_mol=rigid, track_energy=track_energy)
+        bonds = reference_bonds(clump_bonds(scene, packing, eff))
+    system = reference_system(scene, packing, contact=grain, wall_contact=wall_params,
+                              convention=convention, bonds=bonds, exclude_same_mol=rigid,
+                              track_energy=track_energy,
+                              carry_omega=eff.has("rotation") or rigid)
     if rigid:
         if scene.run.integrator != "verlet":
             raise DrumgenError(f"run.integrator: {scene.run.integrator!r} with rigid clumps "
@@ -258,34 +292,14 @@ def _clump_contact_table(scene: Scene, packing: Packing, grain: Any, wall_params
     return table
 
 
-def _bonds(scene: Scene, packing: Packing, eff: physics.Effects) -> Any:
-    """The clumps' springs: α (C − r) + γ_b v_rel along each bond, γ_b = γ_Sp m/2 with m the
-    corner's mass (edges) or the scene's choice (spokes). Rest lengths C from each grain's rest
-    shape (:func:`drumgen.model.packing.rest_shape`: a settled start state is deformed),
-    computed as √(dx dx + dy dy) from the rest-shape positions, as LAMMPS's bpm/spring takes r0
-    and as :class:`reference_impl.bonds.Bonds` measures r, so a grain at rest shape feels no
-    spring force at all."""
-    assert scene.bonds is not None
-    gsp = scene.bonds.gamma_sp if eff.has("bond_damping") else 0.0
-    xr, yr = rest_shape(scene, packing)
-    ii, jj, rest, gam = [], [], [], []
-    for m in np.unique(packing.mol[packing.mol > 0]):
-        members = np.flatnonzero(packing.mol == m)
-        members = members[np.argsort(packing.id[members], kind="stable")]
-        for a, b, frac in CLUMP_BONDS:
-            ia, ib = members[a], members[b]
-            ii.append(ia)
-            jj.append(ib)
-            dx, dy = xr[ia] - xr[ib], yr[ia] - yr[ib]
-            rest.append(math.sqrt(dx * dx + dy * dy))
-            if frac == 1.0:
-                m_i = packing.mass[ia]
-            else:
-                m_i = packing.mass[ia] if scene.grains.spoke_damping_mass == "corner" else (
-                    packing.mass[ib])
-            gam.append(gsp * m_i / 2.0)
-    return Bonds.create(np.array(ii), np.array(jj), np.array(rest), scene.bonds.alpha,
-                        np.array(gam))
+def reference_bonds(bonds: ClumpBonds, *, rest: str = "rest", damped: bool = True) -> Bonds:
+    """The reference's springs α (C − r) + γ_b v_rel of ``bonds``: C their rest-shape lengths
+    (``rest="rest"``: the scene's springs, as LAMMPS's ``bpm/spring``) or their start lengths
+    (``"start"``: LIGGGHTS's ``harmonic`` bonds); γ_b as derived, or 0 (``damped=False``:
+    LIGGGHTS has no damped bond style)."""
+    lengths = bonds.rest if rest == "rest" else bonds.start
+    gamma = bonds.gamma if damped else np.zeros(bonds.gamma.size)
+    return Bonds.create(bonds.index_a, bonds.index_b, lengths, bonds.alpha, gamma)
 
 
 def build_integrator(scene: Scene, dt: float | None = None) -> Any:

@@ -72,7 +72,7 @@ import numpy as np
 from drumgen.core.errors import DrumgenError
 from drumgen.dumps.tail import DumpTail
 from drumgen.model import effects as physics
-from drumgen.model.packing import CLUMP_BONDS, rest_shape
+from drumgen.model.bonds import clump_bonds
 from drumgen.model.rough_wall import pocket_radius_of, ring_count
 from drumgen.scene import derived
 
@@ -243,30 +243,20 @@ def clump_springs(scene: Scene, packing: Packing, rest: str = "rest_shape") -> S
     ``packing``; None without springs (spheres, rigid clumps, or the bonds effect off).
     Rest lengths C = √(dx dx + dy dy) of (``rest``) ``"rest_shape"``: each grain rebuilt at its
     rest shape (:func:`drumgen.model.packing.rest_shape`; the reference and LAMMPS's
-    bpm/spring), or ``"start"``: the packing's own distances (LIGGGHTS's harmonic bonds,
-    :func:`drumgen.model.clumps.bond_table`: no spring energy at the start)."""
+    bpm/spring), or ``"start"``: the packing's own distances (LIGGGHTS's harmonic bonds: no
+    spring energy at the start); both from :func:`drumgen.model.bonds.clump_bonds`."""
     if rest not in SPRING_RESTS:
         raise DrumgenError(f"watch: spring rest lengths {rest!r} (allowed: "
                            f"{', '.join(SPRING_RESTS)})")
 
     if scene.grains.model != "clumps" or scene.grains.clump_body == "rigid":
         return None
-    if not physics.active_effects(scene).has("bonds"):
+    eff = physics.active_effects(scene)
+    if not eff.has("bonds"):
         return None
-    assert scene.bonds is not None
-
-    xr, yr = rest_shape(scene, packing) if rest == "rest_shape" else (packing.x, packing.y)
-    ii: list[int] = []
-    jj: list[int] = []
-    for m in np.unique(packing.mol[packing.mol > 0]):
-        members = np.flatnonzero(packing.mol == m)
-        members = members[np.argsort(packing.id[members], kind="stable")]
-        for a, b, _frac in CLUMP_BONDS:
-            ii.append(int(members[a]))
-            jj.append(int(members[b]))
-    i, j = np.array(ii, np.int64), np.array(jj, np.int64)
-    dx, dy = xr[i] - xr[j], yr[i] - yr[j]
-    return Springs(i=i, j=j, rest=np.sqrt(dx * dx + dy * dy), alpha=float(scene.bonds.alpha))
+    bonds = clump_bonds(scene, packing, eff)
+    return Springs(i=bonds.index_a, j=bonds.index_b,
+                   rest=bonds.rest if rest == "rest_shape" else bonds.start, alpha=bonds.alpha)
 
 
 def integrator_energy_error(method: str, omega_dt: float, interval: float) -> float:

@@ -18,7 +18,6 @@ Two variants (``clump_model``), both approximations of the paper's damped spring
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -26,11 +25,10 @@ import numpy as np
 
 from drumgen.core.atomic import atomic_path
 from drumgen.core.errors import SceneError
-from drumgen.model.packing import clump_bonds
+from drumgen.model.bonds import BondTable
 from drumgen.scene import derived
 
 if TYPE_CHECKING:
-    from drumgen.model.packing import Packing
     from drumgen.scene import Scene
 
 CLUMP_MODELS = ("bonds", "rigid")
@@ -52,34 +50,6 @@ def clump_model(scene: Scene) -> str:
         raise SceneError("<scene>", "engines.liggghts.clump_model",
                          f"{value!r} (allowed: {', '.join(CLUMP_MODELS)})")
     return value
-
-
-@dataclass(frozen=True)
-class BondTable:
-    """Bonds of the packing: ``rows`` (n, 3) of (id_a, id_b, bond type), ``rest_lengths`` (m)
-    per bond type (index type − 1), ``stiffness`` K = α/2 (N/m)."""
-
-    rows: np.ndarray
-    rest_lengths: np.ndarray
-    stiffness: float
-
-
-def bond_table(scene: Scene, packing: Packing) -> BondTable:
-    """One bond type per distinct rest length (the packing's distances as LIGGGHTS computes
-    them, exact floats: a grain at rest has no bond force at all)."""
-    assert scene.bonds is not None
-    raw = clump_bonds(packing)
-    index = {int(i): k for k, i in enumerate(packing.id)}
-    a = np.array([index[int(i)] for i in raw[:, 0]], dtype=np.int64)
-    b = np.array([index[int(i)] for i in raw[:, 1]], dtype=np.int64)
-    # LIGGGHTS's bond_harmonic: r = sqrt(dx*dx + dy*dy + dz*dz); the same operations here make
-    # r - r0 exactly 0 at rest (np.hypot may differ by an ulp).
-    dx = packing.x[a] - packing.x[b]
-    dy = packing.y[a] - packing.y[b]
-    r0 = np.sqrt(dx * dx + dy * dy + 0.0 * 0.0)
-    lengths, inverse = np.unique(r0, return_inverse=True)
-    rows = np.column_stack([raw[:, 0], raw[:, 1], inverse + 1]).astype(np.int64)
-    return BondTable(rows=rows, rest_lengths=lengths, stiffness=0.5 * scene.bonds.alpha)
 
 
 def write_bond_coeffs(path: Path, table: BondTable) -> Path:

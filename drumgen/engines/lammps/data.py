@@ -19,14 +19,11 @@ Sections (``read_data data.drum fix extras NULL DrumgenAtomExtras``):
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
-
 from drumgen.core.atomic import atomic_path
-from drumgen.model.effects import active_effects
-from drumgen.model.packing import CLUMP_BONDS, Packing, rest_shape
+from drumgen.model.bonds import BondTable
+from drumgen.model.packing import Packing, rest_shape
 from drumgen.scene import Scene
 
 #: The ``read_data`` section read by ``fix property/atom`` (a name LAMMPS does not use itself).
@@ -36,47 +33,6 @@ EXTRAS_SECTION = "DrumgenAtomExtras"
 def g17(v: float) -> str:
     """A float with 17 significant digits (exact round trip)."""
     return f"{float(v):.17g}"
-
-
-@dataclass(frozen=True)
-class BondTable:
-    """The bonds of a clump packing: ``rows`` (n, 3) of (atom a, atom b, bond type), ``gamma``
-    (N s/m) per bond type (index 0 = type 1), ``kind`` per type ("edge" | "spoke" | "edge+spoke"),
-    ``alpha`` (N/m)."""
-
-    rows: np.ndarray
-    gamma: list[float]
-    kind: list[str]
-    alpha: float
-
-
-def bond_table(scene: Scene, packing: Packing) -> BondTable:
-    """Bonds of every clump with their damping γ_b = γ_Sp m_i / 2 (N s/m): m_i is the corner mass
-    on edges and, on spokes, the corner or middle mass as ``grains.spoke_damping_mass`` says;
-    γ_b = 0 without bond damping. Bond types are the distinct γ_b values in order of appearance."""
-    assert scene.bonds is not None
-    damped = "bond_damping" in active_effects(scene)
-    gamma_sp = scene.bonds.gamma_sp if damped else 0.0
-    types: dict[float, int] = {}
-    kinds: list[set[str]] = []
-    rows = []
-    for m in np.unique(packing.mol[packing.mol > 0]):
-        sel = np.flatnonzero(packing.mol == m)
-        sel = sel[np.argsort(packing.id[sel])]
-        ids, masses = packing.id[sel], packing.mass[sel]
-        for a, b, frac in CLUMP_BONDS:
-            edge = frac == 1.0
-            mass = masses[a] if edge or scene.grains.spoke_damping_mass == "corner" else masses[4]
-            gam = gamma_sp * mass / 2.0
-            if gam not in types:
-                types[gam] = len(types) + 1
-                kinds.append(set())
-            kinds[types[gam] - 1].add("edge" if edge else "spoke")
-            rows.append((ids[a], ids[b], types[gam]))
-    return BondTable(
-        rows=np.array(rows, dtype=np.int64).reshape(-1, 3),
-        gamma=list(types), kind=["+".join(sorted(k)) for k in kinds], alpha=scene.bonds.alpha,
-    )
 
 
 def write_data(path: Path, scene: Scene, packing: Packing, *, n_types: int,

@@ -22,8 +22,9 @@ from drumgen.core.templating import render as render_template
 from drumgen.engines._deck import Deck
 from drumgen.engines.contact import Fidelity, fidelity_table
 from drumgen.engines.lammps import contact as catalogue
-from drumgen.engines.lammps.data import EXTRAS_SECTION, BondTable, bond_table, write_data
+from drumgen.engines.lammps.data import EXTRAS_SECTION, write_data
 from drumgen.model.atom_types import atom_types
+from drumgen.model.bonds import BondTable, clump_bonds, typed
 from drumgen.model.clumps import rigid_damping_factors
 from drumgen.model.effects import _contact_pairs, active_effects
 from drumgen.model.outputs import dump_columns, thermo_every
@@ -87,7 +88,7 @@ def data_bonds(scene: Scene, packing: Packing) -> BondTable | None:
     rigid clumps (molecule ids, no Bonds section), None for spheres."""
     if scene.grains.model != "clumps":
         return None
-    table = bond_table(scene, packing)
+    table = typed(clump_bonds(scene, packing, active_effects(scene)), "gamma")
     if is_rigid(scene):
         return replace(table, rows=table.rows[:0], gamma=[], kind=[])
     return table
@@ -221,7 +222,7 @@ def context(scene: Scene, packing: Packing, *, phase: str = "run", resume: bool 
     includes = ["contact.in"] + (["bonds.in"] if clumps and not rigid else [])
     bonds = None
     if clumps and not rigid:
-        table = bond_table(scene, packing)
+        table = typed(clump_bonds(scene, packing, eff), "gamma")
         bonds = {"alpha": table.alpha, "gamma": table.gamma, "kind": table.kind}
     if rigid:
         coeffs = rigid_coefficients(scene, coeffs)

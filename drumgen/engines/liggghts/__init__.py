@@ -46,6 +46,7 @@ from drumgen.engines.watch import EngineMonitor, Watch
 from drumgen.model import clumps as liggghts_clumps
 from drumgen.model import effects as physics
 from drumgen.model.atom_types import atom_types
+from drumgen.model.bonds import clump_bonds, typed
 from drumgen.model.effects import check_time_step
 from drumgen.model.outputs import dump_columns, thermo_every
 from drumgen.model.packing import Packing, unsettled_start
@@ -194,7 +195,7 @@ def deck_context(scene: Scene, packing: Packing, *, steps: int | None = None,
     box = _box(scene, packing, mesh)
     clumps = scene.grains.model == "clumps"
     variant = liggghts_clumps.clump_model(scene) if clumps else None
-    bonds = liggghts_clumps.bond_table(scene, packing) if variant == "bonds" else None
+    bonds = typed(clump_bonds(scene, packing, eff), "start") if variant == "bonds" else None
     layout = liggghts_data.DataLayout(
         dimension=dimension(scene), atom_style=atom_style(scene), n_types=coeffs["n_types"],
         box=box, bond_types=0 if bonds is None else int(bonds.rest_lengths.size))

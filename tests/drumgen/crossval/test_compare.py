@@ -131,6 +131,7 @@ def test_a_wrong_coefficient_in_the_deck_fails_with_exit_1(
     reference keeps the right K; tier 1 (forces 1e-6 relative, ~1e9 eps) and tier 3 (grains
     displaced by ~1e-6 of their overlaps, far above 1e-12 R) fail, and the CLI exits 1
     printing them."""
+    from drumgen.crossval import forces
     from drumgen.engines import lammps
     from drumgen.engines.lammps import deck as lammps_deck
 
@@ -143,6 +144,7 @@ def test_a_wrong_coefficient_in_the_deck_fails_with_exit_1(
 
     monkeypatch.setattr(lammps_deck, "render_deck", wrong)
     monkeypatch.setattr(lammps, "render_deck", wrong)
+    monkeypatch.setattr(forces, "render_deck", wrong)  # tier 1's forces deck
     out = tmp_path / "cmp"
     rc, stdout, _ = _run(["compare", str(tiny), "--engines", "reference,lammps", "--out",
                           str(out), "--tiers", "1,3"], capsys)

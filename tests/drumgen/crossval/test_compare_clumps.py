@@ -216,6 +216,7 @@ def test_a_wrong_coefficient_in_the_clump_deck_fails_with_exit_1(
     and tier 3 (1000 steps with spheres displaced by ~1e-6 of their overlaps, decades above
     1e-12 R) fail, and the CLI exits 1 printing them. (The settled start state comes from the
     cache of the passing test, or is settled with the same wrong deck: it is only the start.)"""
+    from drumgen.crossval import forces
     from drumgen.engines import lammps
     from drumgen.engines.lammps import deck as lammps_deck
 
@@ -229,6 +230,7 @@ def test_a_wrong_coefficient_in_the_clump_deck_fails_with_exit_1(
 
     monkeypatch.setattr(lammps_deck, "render_deck", wrong)
     monkeypatch.setattr(lammps, "render_deck", wrong)
+    monkeypatch.setattr(forces, "render_deck", wrong)  # tier 1's forces deck
     out = tmp_path / "cmp"
     rc, stdout, _ = _run(["compare", str(springs), "--engines", "reference,lammps", "--out",
                           str(out), "--tiers", "1,3"], capsys)

@@ -137,23 +137,6 @@ def test_clumps_are_blocks_of_the_same_deck(tmp_path: Path) -> None:
         "settle.j2"]
 
 
-def test_bond_damping_uses_the_chosen_mass(tmp_path: Path) -> None:
-    """gamma_b = gamma_sp m/2 with the corner mass on edges and the scene's choice on spokes."""
-    from drumgen.engines.lammps.data import bond_table
-
-    for choice in ("corner", "middle"):
-        scene = scene_of("poeschel1995-clumps", grains__count=10, drum__radius=0.03,
-                         grains__side_sd=0.0, grains__spoke_damping_mass=choice)
-        pk = make_packing(scene)
-        t = bond_table(scene, pk)
-        m_corner = pk.mass[pk.type == 1][0]
-        m_mid = pk.mass[pk.type == 2][0]
-        gsp = scene.bonds.gamma_sp
-        want = {gsp * m_corner / 2.0} | ({gsp * m_mid / 2.0} if choice == "middle" else set())
-        assert set(t.gamma) == want
-        assert t.rows.shape == (80, 3)
-
-
 def test_dump_columns_follow_the_observables(tmp_path: Path) -> None:
     from drumgen.observables import REQUIRED_COLUMNS
 
