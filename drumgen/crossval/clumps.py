@@ -247,7 +247,7 @@ def rigid_reference_forces(scene: Scene, packing: Packing) -> ReferenceForces:
     sf = np.zeros(n)
     wall_contacts = 0
     if i.size:
-        coeffs = rigid_coefficients(scene, coefficients(scene, packing))
+        coeffs = rigid_coefficients(scene, coefficients(scene, packing, active_effects(scene)))
         params = lammps_params(coeffs, packing.type[i], packing.type[j])
         body = np.where(g, 0.0, np.inf)
         for m in np.unique(packing.mol[packing.mol > 0]):

@@ -113,7 +113,8 @@ def transition_speed(scene: Scene, packing: Packing) -> float | None:
     """The median over the packing's touching grain pairs of μ F_el / (γ_S m_eff) (m/s): the
     tangential speed at which a contact of the resting bed leaves the viscous branch for the
     Coulomb cap. None without friction or without contacts."""
-    if "tangential_force" not in active_effects(scene):
+    eff = active_effects(scene)
+    if "tangential_force" not in eff:
         return None
     g = np.flatnonzero(packing.grain_mask)
     x = np.column_stack([packing.x[g], packing.y[g]])
@@ -124,7 +125,8 @@ def transition_speed(scene: Scene, packing: Packing) -> float | None:
     if not keep.any():
         return None
     i, j, xi = i[keep], j[keep], xi[keep]
-    params = lammps_params(coefficients(scene, packing), packing.type[g][i], packing.type[g][j])
+    params = lammps_params(coefficients(scene, packing, eff), packing.type[g][i],
+                           packing.type[g][j])
     f_el = params.K * np.sqrt(xi * effective_radius(r[i], r[j])) * xi
     m_eff = effective_mass(packing.mass[g][i], packing.mass[g][j])
     return float(np.median(params.mu * f_el / (params.x_t * params.eta * m_eff)))
@@ -212,7 +214,7 @@ def lammps_reference_forces(scene: Scene, packing: Packing) -> ReferenceForces:
     coefficients (step 0, region wall velocity 0 as LAMMPS has it at setup), plus the per-atom
     scales of the bound."""
     eff = active_effects(scene)
-    coeffs = coefficients(scene, packing)
+    coeffs = coefficients(scene, packing, eff)
     pair_table, wall_table = reference_tables(coeffs)
     g = packing.grain_mask
     wall = ~g

@@ -108,7 +108,7 @@ def scene_contact_law(scene: Scene, packing: Packing) -> tuple[Any, Any, str]:
             Y=wc.youngs, gamma_n=wc.gamma_n if damping else 0.0, floor=floor)
         return grain, wall, "exact"
     if law == "lammps":
-        coeffs = cl.coefficients(scene, packing)
+        coeffs = cl.coefficients(scene, packing, eff)
         fl = "zero" if coeffs["limit_damping"] else "none"
 
         def lp(p: Any, fric: bool) -> Any:

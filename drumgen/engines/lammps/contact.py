@@ -42,7 +42,7 @@ import numpy as np
 from drumgen.core.errors import DrumgenError
 from drumgen.engines.contact import Fidelity
 from drumgen.model.atom_types import atom_types
-from drumgen.model.effects import _contact_pairs, active_effects
+from drumgen.model.effects import Effects, _contact_pairs, active_effects
 from drumgen.model.packing import radius_levels
 from drumgen.scene import derived
 from reference_impl.laws import LammpsParams, LinearParams
@@ -115,14 +115,13 @@ def hertz_k(youngs: float, r_eff: float) -> float:
     return youngs / math.sqrt(r_eff)
 
 
-def _check_expressible(scene: Scene) -> None:
+def _check_expressible(scene: Scene, eff: Effects) -> None:
     law = scene.contact.law
     if law == "liggghts":
         raise LawNotExpressible(
             "contact.law: 'liggghts' (dashpots scaled by sqrt(R* xi), contact radius R - xi/2 in "
             "v_t) is not expressible in LAMMPS (allowed with --engine lammps: paper, lammps, "
             "linear)")
-    eff = active_effects(scene)
     if "tangential_force" in eff and "normal_damping" not in eff:
         raise LawNotExpressible(
             f"contact.gamma_n: {scene.contact.gamma_n} (or effects.damping = false) with "
@@ -138,9 +137,8 @@ def _check_expressible(scene: Scene) -> None:
                 "mu > 0)")
 
 
-def _terms(scene: Scene, params: ContactParams, *, wall: bool) -> dict[str, Any]:
-    """eta, x_t, mu of one contact kind from the active effects."""
-    eff = active_effects(scene)
+def _terms(eff: Effects, params: ContactParams, *, wall: bool) -> dict[str, Any]:
+    """eta, x_t, mu of one contact kind from the active effects ``eff``."""
     damping = "normal_damping" in eff
     friction = ("wall_tangential_force" if wall else "tangential_force") in eff
     eta = params.gamma_n if damping else 0.0
@@ -166,24 +164,29 @@ def type_radii(scene: Scene, packing: Packing) -> dict[int, float]:
     return {1: scene.grains.mean_radius()}
 
 
-def coefficients(scene: Scene, packing: Packing) -> dict[str, Any]:
+def coefficients(scene: Scene, packing: Packing, effects: Effects | None = None
+                 ) -> dict[str, Any]:
     """What the LAMMPS templates need for the contact law (all numbers SI).
 
     Keys: ``model`` ("hertz" | "hooke"), ``law`` (the scene's), ``friction`` (grain pairs have a
     tangential force), ``wall_friction``, ``limit_damping``, ``pairs`` (list of
     :class:`PairCoeff`, every type pair i <= j including the wall type), ``walls`` (list of
-    :class:`WallCoeff`, smooth wall only), ``n_types``, ``wall_type``, ``type_radii``."""
-    _check_expressible(scene)
+    :class:`WallCoeff`, smooth wall only), ``n_types``, ``wall_type``, ``type_radii``.
+    ``effects``: the scene's active effects, as the deck resolved them (default: derived from
+    the scene)."""
+    if effects is None:
+        effects = active_effects(scene)
+    _check_expressible(scene, effects)
     c = scene.contact
     law = c.law
     model = "hooke" if law == "linear" else "hertz"
     floor = c.normal_force_floor == "zero"
-    grain = _terms(scene, c.params(), wall=False)
+    grain = _terms(effects, c.params(), wall=False)
     radii = type_radii(scene, packing)
     nt = atom_types(scene).grain_types
     wt = atom_types(scene).sphere_wall_type
     wc = scene.drum.wall_contact
-    wall_terms = _terms(scene, wc, wall=True) if wc is not None else None
+    wall_terms = _terms(effects, wc, wall=True) if wc is not None else None
     levels = radius_levels(scene) is not None
 
     def stiffness(youngs: float, r_i: float, r_j: float) -> float:
@@ -328,7 +331,8 @@ def _spread(ratio: np.ndarray) -> tuple[float, str]:
                               f"[{ratio.min():.6g}, {ratio.max():.6g}]")
 
 
-def fidelity(scene: Scene, packing: Packing) -> list[Fidelity]:
+def fidelity(scene: Scene, packing: Packing, effects: Effects | None = None
+             ) -> list[Fidelity]:
     """The verdicts of the LAMMPS deck for the scene's law, evaluated on ``packing``.
 
     Terms: normal_elastic, wall_elastic, normal_damping, normal_force_floor, tangential,
@@ -341,8 +345,8 @@ def fidelity(scene: Scene, packing: Packing) -> list[Fidelity]:
                          "LIGGGHTS's law (sqrt(R* xi) dashpots, contact radius R - xi/2 in v_t) "
                          "has no LAMMPS granular equivalent")]
 
-    coeffs = coefficients(scene, packing)
-    eff = active_effects(scene)
+    eff = active_effects(scene) if effects is None else effects
+    coeffs = coefficients(scene, packing, eff)
     rows: list[Fidelity] = []
     r_bar = scene.grains.mean_radius()
     i, j, xi = _near_pairs(packing, 0.0)

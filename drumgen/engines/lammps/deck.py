@@ -26,7 +26,7 @@ from drumgen.engines.lammps.data import EXTRAS_SECTION, write_data
 from drumgen.model.atom_types import atom_types
 from drumgen.model.bonds import BondTable, clump_bonds, typed
 from drumgen.model.clumps import rigid_damping_factors
-from drumgen.model.effects import _contact_pairs, active_effects
+from drumgen.model.effects import Effects, _contact_pairs, active_effects
 from drumgen.model.outputs import dump_columns, thermo_every
 from drumgen.model.packing import Packing
 from drumgen.model.resolve import drum_rotation, settling_stage
@@ -83,12 +83,12 @@ def is_rigid(scene: Scene) -> bool:
     return scene.grains.model == "clumps" and scene.grains.clump_body == "rigid"
 
 
-def data_bonds(scene: Scene, packing: Packing) -> BondTable | None:
+def data_bonds(scene: Scene, packing: Packing, effects: Effects) -> BondTable | None:
     """The bonds written to the data file: the springs of deformable clumps, an empty table for
     rigid clumps (molecule ids, no Bonds section), None for spheres."""
     if scene.grains.model != "clumps":
         return None
-    table = typed(clump_bonds(scene, packing, active_effects(scene)), "gamma")
+    table = typed(clump_bonds(scene, packing, effects), "gamma")
     if is_rigid(scene):
         return replace(table, rows=table.rows[:0], gamma=[], kind=[])
     return table
@@ -189,12 +189,12 @@ def _rigid_dashpot(scene: Scene, packing: Packing) -> Fidelity:
 
 
 def context(scene: Scene, packing: Packing, *, phase: str = "run", resume: bool = False,
-            restart_file: str | None = None) -> dict[str, Any]:
+            restart_file: str | None = None, effects: Effects | None = None) -> dict[str, Any]:
     """The template context of a deck. ``phase``: "run" (the drum turns as the scene says),
     "settle" (drum at rest, settle dt and duration, write the settled state) or "forces" (the run
     deck with ``run 0`` and a force dump: tier-1 cross-validation)."""
-    eff = active_effects(scene)
-    coeffs = catalogue.coefficients(scene, packing)
+    eff = active_effects(scene) if effects is None else effects
+    coeffs = catalogue.coefficients(scene, packing, eff)
     clumps = scene.grains.model == "clumps"
     wt = atom_types(scene).sphere_wall_type
     settle = phase == "settle"
@@ -311,7 +311,9 @@ def render_deck(scene: Scene, out: Path, packing: Packing, *, phase: str = "run"
     ``fidelity.json``. Returns the :class:`Deck`."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    ctx = context(scene, packing, phase=phase, resume=resume, restart_file=restart_file)
+    eff = active_effects(scene)  # once per deck: the context, the data file and the verdicts
+    ctx = context(scene, packing, phase=phase, resume=resume, restart_file=restart_file,
+                  effects=eff)
     if phase == "settle":
         template, entry = "lammps/settle.j2", SETTLE_ENTRY
     elif phase == "forces":
@@ -324,11 +326,11 @@ def render_deck(scene: Scene, out: Path, packing: Packing, *, phase: str = "run"
         write_text(out / "bonds.in", render_template("lammps/bonds.in.j2", ctx, templates))
     data = ()
     if write_data_file and not resume:
-        table = data_bonds(scene, packing)
+        table = data_bonds(scene, packing, eff)
         write_data(out / DATA_FILE, scene, packing, n_types=ctx["contact"]["n_types"], bonds=table,
                    zero_wall_velocity=phase == "settle")
         data = (DATA_FILE,)
-    rows = tuple(catalogue.fidelity(scene, packing))
+    rows = tuple(catalogue.fidelity(scene, packing, eff))
     if ctx["rigid"]:
         rows = (*rows, *rigid_fidelity(scene, packing))
     write_json(out / FIDELITY_FILE, {"engine": "lammps", "law": scene.contact.law,
