@@ -49,7 +49,7 @@ from drumgen.model.packing import (
     make_packing,
     unsettled_start,
 )
-from drumgen.model.resolve import omega_from_period, settling_stage
+from drumgen.model.resolve import omega_from_period, resolve, settling_stage
 from drumgen.model.resolve import skin as neighbour_skin
 from drumgen.scene import Scene, derived
 from reference_impl import laws
@@ -83,9 +83,10 @@ def version() -> str:
 # --------------------------------------------------------------------------------------
 
 
-def scene_contact_law(scene: Scene, packing: Packing) -> tuple[Any, Any, str]:
+def scene_contact_law(scene: Scene, packing: Packing, effects: physics.Effects | None = None
+                      ) -> tuple[Any, Any, str]:
     """(grain contact params or {(ti, tj): params}, wall params or {type: params}, convention)."""
-    eff = physics.active_effects(scene)
+    eff = physics.active_effects(scene) if effects is None else effects
     c = scene.contact
     wc = scene.drum.wall_contact
     floor = c.normal_force_floor
@@ -190,7 +191,8 @@ def reference_particles(scene: Scene, packing: Packing, *, rotation: bool
 def reference_system(scene: Scene, packing: Packing, *, contact: Any, wall_contact: Any,
                      convention: str, bonds: Any = None, rotation: bool | None = None,
                      order: tuple[str, ...] | None = None, exclude_same_mol: bool = False,
-                     track_energy: bool = False, carry_omega: bool | None = None) -> System:
+                     track_energy: bool = False, carry_omega: bool | None = None,
+                     effects: physics.Effects | None = None) -> System:
     """The :class:`reference_impl.system.System` of ``scene`` on ``packing`` with the contact
     law given: ``contact`` (grain params, or params per type pair), ``wall_contact`` (the
     smooth wall's, per grain type or one) in the wall ``convention`` of
@@ -200,8 +202,8 @@ def reference_system(scene: Scene, packing: Packing, *, contact: Any, wall_conta
     bodies carry it for their own turning); ``order``: the order of force terms (default the
     reference's own; the tiers pass :data:`DECK_ORDER`). The one builder of a reference
     system: the engine's own law (:func:`build_system`) and every tier's engine-law variant go
-    through it."""
-    eff = physics.active_effects(scene)
+    through it. ``effects``: the scene's active effects if resolved already."""
+    eff = physics.active_effects(scene) if effects is None else effects
     rot = eff.has("rotation") if rotation is None else rotation
     parts, prescribed = reference_particles(scene, packing,
                                             rotation=rot if carry_omega is None else carry_omega)
@@ -217,7 +219,8 @@ def reference_system(scene: Scene, packing: Packing, *, contact: Any, wall_conta
 
 
 def build_system(scene: Scene, packing: Packing, *, track_energy: bool = True,
-                 rigid_meff: str = "spheres", rigid_rotation: str = "exact") -> Any:
+                 rigid_meff: str = "spheres", rigid_rotation: str = "exact",
+                 effects: physics.Effects | None = None) -> Any:
     """The :class:`reference_impl.system.System` of a scene started from ``packing``, with the
     scene's own contact law.
 
@@ -226,10 +229,11 @@ def build_system(scene: Scene, packing: Packing, *, track_energy: bool = True,
     (``"rigid"``) get a :class:`reference_impl.rigid.RigidClumpSystem` (no springs, contacts
     inside a grain excluded) with m_eff from the spheres (``rigid_meff = "spheres"``, the scene's
     law) or from the bodies (``"bodies"``, what LAMMPS and LIGGGHTS compute), turned exactly
-    (``rigid_rotation = "exact"``) or by LAMMPS's Richardson iteration (``"richardson"``)."""
-    eff = physics.active_effects(scene)
+    (``rigid_rotation = "exact"``) or by LAMMPS's Richardson iteration (``"richardson"``).
+    ``effects``: the scene's active effects if resolved already."""
+    eff = physics.active_effects(scene) if effects is None else effects
     rigid = is_rigid(scene)
-    grain, wall_params, convention = scene_contact_law(scene, packing)
+    grain, wall_params, convention = scene_contact_law(scene, packing, eff)
     if scene.grains.model == "spheres" and eff.has("rough_wall") and not isinstance(grain, dict):
         grain = _rough_wall_table(scene, grain, wall_params)
     if scene.grains.model == "clumps":
@@ -241,7 +245,7 @@ def build_system(scene: Scene, packing: Packing, *, track_energy: bool = True,
     system = reference_system(scene, packing, contact=grain, wall_contact=wall_params,
                               convention=convention, bonds=bonds, exclude_same_mol=rigid,
                               track_energy=track_energy,
-                              carry_omega=eff.has("rotation") or rigid)
+                              carry_omega=eff.has("rotation") or rigid, effects=eff)
     if rigid:
         if scene.run.integrator != "verlet":
             raise DrumgenError(f"run.integrator: {scene.run.integrator!r} with rigid clumps "
@@ -408,11 +412,12 @@ def _run(scene: Scene, folder: Any, *, allow_unstable_dt: bool, progress: bool,
     resume = folder.resume
     if start is None:
         start = unsettled_start(scene)
-    _report, warning = physics.check_time_step(scene, start, allow_unstable=allow_unstable_dt)
+    model = resolve(scene, start)  # once: the dt guard, the effects, the system
+    _report, warning = model.check_time_step(allow_unstable=allow_unstable_dt)
     if warning:
         _logger.warning("warning: %s", warning)
     columns = dump_columns(scene, extra_columns)
-    system = build_system(scene, start, track_energy=track_energy)
+    system = build_system(scene, start, track_energy=track_energy, effects=model.effects)
     integrator = build_integrator(scene)
     ck_path = out / CHECKPOINT_FILE
     dump_path = out / DUMP_FILE
@@ -434,7 +439,7 @@ def _run(scene: Scene, folder: Any, *, allow_unstable_dt: bool, progress: bool,
         manifest = rundir.base_manifest(
             scene, ENGINE, version(), particles=start.n, wall_types=list(start.wall_types),
             dumps=[DUMP_FILE], energy=ENERGY_FILE, integrator=type(integrator).__name__,
-            effects=physics.active_effects(scene).names(), reference_effects=system.effects)
+            effects=model.effects.names(), reference_effects=system.effects)
         rundir.write_manifest(out, manifest)
         writer = DumpWriter(dump_path, columns)
         energy_fh = open(energy_path, "w")  # noqa: SIM115 - closed below
