@@ -40,7 +40,6 @@ import pandas as pd
 
 from drumgen.bench import stability_figures as fig
 from drumgen.bench.stability_cases import (
-    ENGINES,
     GEAR_DT_FRACTION,
     INTEGRATORS,
     OUTCOMES,
@@ -51,7 +50,7 @@ from drumgen.bench.stability_cases import (
 )
 from drumgen.core.atomic import write_json, write_text
 from drumgen.core.errors import DtGuardError, EngineError, SceneError
-from drumgen.engines import get_engine
+from drumgen.engines import ENGINES, get_engine
 from drumgen.engines.lammps import contact as cl
 from drumgen.engines.lammps.contact import LawNotExpressible
 from drumgen.engines.liggghts import contact as cg

@@ -27,6 +27,7 @@ from drumgen.core.errors import DtGuardError
 from drumgen.model.packing import CLUMP_BONDS, Packing, clump_layout
 from drumgen.model.settled import cached_settled, wall_types_of
 from drumgen.scene import Scene, derived
+from reference_impl.neighbours import cell_list_pairs
 from reference_impl.stability import stability_limit
 
 if TYPE_CHECKING:
@@ -573,34 +574,10 @@ def reference_bed(scene: Scene) -> Packing:
 
 
 def _contact_pairs(x: np.ndarray, y: np.ndarray, r: np.ndarray, gap: float) -> np.ndarray:
-    """Pairs (i<j) with r_i + r_j − d > −gap, by a cell list (O(N))."""
-    cell = 2.0 * r.max() + gap
-    cx = np.floor((x - x.min()) / cell).astype(np.int64)
-    cy = np.floor((y - y.min()) / cell).astype(np.int64)
-    ncx = int(cx.max()) + 1
-    key = cy * ncx + cx
-    order = np.argsort(key, kind="stable")
-    out = []
-    for dx, dy in ((0, 0), (1, 0), (-1, 1), (0, 1), (1, 1)):
-        nkey = (cy + dy) * ncx + (cx + dx)
-        skey = key[order]
-        lo = np.searchsorted(skey, nkey, "left")
-        hi = np.searchsorted(skey, nkey, "right")
-        counts = hi - lo
-        src = np.repeat(np.arange(x.size), counts)
-        starts = np.repeat(lo, counts)
-        offs = np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
-        dst = order[starts + offs]
-        valid = (cx[src] + dx >= 0) & (cx[src] + dx < ncx)
-        src, dst = src[valid], dst[valid]
-        if dx == 0 and dy == 0:
-            m = src < dst
-            src, dst = src[m], dst[m]
-        d = np.hypot(x[src] - x[dst], y[src] - y[dst])
-        hit = r[src] + r[dst] - d > -gap
-        out.append(np.column_stack([np.minimum(src, dst)[hit], np.maximum(src, dst)[hit]]))
-    pairs = np.unique(np.vstack(out), axis=0) if out else np.zeros((0, 2), np.int64)
-    return pairs
+    """Pairs (i<j) with r_i + r_j − d > −gap, as an (n, 2) array sorted by (i, j): the
+    reference's cell list (:func:`reference_impl.neighbours.cell_list_pairs`, O(N))."""
+    i, j = cell_list_pairs(np.column_stack([x, y]), r, gap)
+    return np.column_stack([i, j])
 
 
 def _power_iteration(mat: Any, iters: int = 300, seed: int = 0) -> float:

@@ -21,6 +21,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from drumgen.core.messages import fmt
+from reference_impl.neighbours import cell_list_pairs
 
 if TYPE_CHECKING:
     from drumgen.scene import Scene
@@ -350,31 +351,10 @@ def lattice_capacity(drum_radius: float, reach: float, need: int) -> int:
 
 def first_overlap(discs: list[tuple[float, float, float]]) -> tuple[int, int] | None:
     """The first overlapping pair (i < j, smallest i, then smallest j) of ``discs`` given as
-    (x, y, r) in m, or None; a cell list (cells of the largest diameter), O(N)."""
+    (x, y, r) in m, or None; the reference's cell list
+    (:func:`reference_impl.neighbours.cell_list_pairs`, pairs sorted by (i, j), O(N))."""
     if len(discs) < 2:
         return None
     a = np.asarray(discs, dtype=float)
-    x, y, r = a[:, 0], a[:, 1], a[:, 2]
-    cell = 2.0 * float(r.max())
-    cx = np.floor((x - x.min()) / cell).astype(np.int64)
-    cy = np.floor((y - y.min()) / cell).astype(np.int64)
-    ncx = int(cx.max()) + 2
-    key = cy * ncx + cx
-    order = np.argsort(key, kind="stable")
-    skey = key[order]
-    found: list[tuple[int, int]] = []
-    for dx, dy in ((0, 0), (1, 0), (-1, 1), (0, 1), (1, 1)):
-        nkey = (cy + dy) * ncx + (cx + dx)
-        lo = np.searchsorted(skey, nkey, "left")
-        hi = np.searchsorted(skey, nkey, "right")
-        counts = hi - lo
-        src = np.repeat(np.arange(x.size), counts)
-        starts = np.repeat(lo, counts)
-        offs = np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
-        dst = order[starts + offs]
-        keep = (src != dst) & (cx[src] + dx >= 0)
-        src, dst = src[keep], dst[keep]
-        hit = np.hypot(x[src] - x[dst], y[src] - y[dst]) < r[src] + r[dst]
-        found += list(zip(np.minimum(src, dst)[hit].tolist(),
-                          np.maximum(src, dst)[hit].tolist(), strict=True))
-    return min(found) if found else None
+    i, j = cell_list_pairs(a[:, :2], a[:, 2], 0.0)
+    return (int(i[0]), int(j[0])) if i.size else None
