@@ -13,7 +13,7 @@ Every ``drumgen run ... --out DIR`` leaves
   time); ``run_id``: the run that owns the folder (:mod:`drumgen.lifecycle`); ``interrupted``
   (``signal``, ``step``) when a signal stopped the run.
 In every engine and dump the drum's centre is the origin and the box spans the drum's square in
-x and y. Later issues add keys; none is ever renamed or removed.
+x and y. Later versions add keys; none is ever renamed or removed.
 """
 
 from __future__ import annotations
@@ -21,12 +21,11 @@ from __future__ import annotations
 import datetime as _dt
 import json
 import platform
-import shutil
 import sys
 from pathlib import Path
 from typing import Any
 
-from drumgen.core.atomic import write_json, write_text
+from drumgen.core.atomic import write_json
 from drumgen.core.errors import DrumgenError
 from drumgen.core.version import __version__
 from drumgen.dumps.frame_time import FRAME_TIME_RULE
@@ -39,29 +38,6 @@ REQUIRED_KEYS = (
 
 MANIFEST = "manifest.json"
 SCENE_COPY = "scene.toml"
-
-
-def prepare(out: Path, scene: Scene, scene_path: Path | None, *, resume: bool = False) -> Path:
-    """Create (or, with ``resume``, reopen) a run directory and copy the scene into it."""
-    out = Path(out)
-    if resume:
-        if not (out / MANIFEST).exists():
-            raise DrumgenError(f"--resume: {out} has no {MANIFEST} (not a run directory)")
-        return out
-    if out.exists() and any(out.iterdir()):
-        manifest = out / MANIFEST
-        if not manifest.exists():
-            raise DrumgenError(f"--out: {out} exists and is not a drumgen run directory "
-                               "(choose an empty or new folder)")
-    out.mkdir(parents=True, exist_ok=True)
-    copy = out / SCENE_COPY
-    if scene_path is not None and Path(scene_path).resolve() != copy.resolve():
-        tmp = copy.with_name(".scene.toml.tmp")
-        shutil.copyfile(scene_path, tmp)
-        tmp.replace(copy)
-    elif scene_path is None:
-        write_text(copy, scene.to_toml())
-    return out
 
 
 def new_run_id() -> str:
