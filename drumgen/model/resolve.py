@@ -132,7 +132,8 @@ class Model:
 def resolve(scene: Scene, packing: Packing | None = None) -> Model:
     """The :class:`Model` of ``scene`` (started from ``packing``, if given)."""
     eff = physics.active_effects(scene)
-    rotation = drum_rotation(scene.drum.omega) if eff.has("drum_rotation") else None
+    rotation = (drum_rotation(eff["drum_rotation"].params["omega"]) if eff.has("drum_rotation")
+                else None)
     return Model(
         scene=scene, packing=packing, effects=eff, rotation=rotation, types=atom_types(scene),
         skin=skin(scene), dump_columns=tuple(dump_columns(scene)),
