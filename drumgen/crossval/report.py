@@ -164,7 +164,8 @@ def build(res: Results) -> Document:
                 tables[name] = pd.read_csv(f)
         p = figures.spacetime_grid(tables, out / "spacetime.png")
         if p:
-            doc.img(p, "Surface speed along the surface against time, side by side")
+            doc.img(p, "The signed surface velocity along the surface (uphill positive) "
+                       "against time, one panel per run, one colour scale")
         rows = _tier4_rows(res.checks)
         if rows:
             doc.h(2, "Tier 4: steady means with 95 % intervals")

@@ -16,7 +16,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
-from drumgen.observables.plots import save
+from drumgen.observables.plots import CMAP_SIGNED, QUANTITIES, save
 
 BOUND = 8.0
 
@@ -39,39 +39,48 @@ def theta_series(series: Mapping[str, pd.DataFrame], path: Path) -> Path | None:
     runs = {k: v for k, v in series.items() if "theta_deg" in v.columns}
     if not runs:
         return None
-    fig, ax = plt.subplots(figsize=(8.0, 4.0))
+    fig, ax = plt.subplots(figsize=(10.0, 4.2), layout="constrained")
     for name, df in runs.items():
         ax.plot(df["time_s"], df["theta_deg"], label=name, **_style(name))  # type: ignore[arg-type]
     t_end = max(float(df["time_s"].iloc[-1]) for df in runs.values())
     ax.axvspan(0, 0.25 * t_end, color="0.9", zorder=0, label="spin-up (dropped)")
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel("Theta (deg)")
-    ax.legend(fontsize=7, ncol=2)
-    fig.tight_layout()
+    ax.set_xlabel(QUANTITIES["time_s"])
+    ax.set_ylabel(QUANTITIES["theta_deg"])
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0))
     save(fig, path)
     return path
 
 
 def spacetime_grid(tables: Mapping[str, pd.DataFrame], path: Path) -> Path | None:
-    """The surface speed along the surface against time, one panel per run, side by side."""
-    tabs = {k: v for k, v in tables.items() if len(v)}
+    """The signed surface velocity along the surface (uphill positive) against time, one panel
+    per run, stacked on one time axis (the paper's fig. 7 for each engine): diverging colours
+    symmetric about 0, one scale for every panel (the 99th percentile of |v|), empty bins
+    grey."""
+    tabs = {k: v for k, v in tables.items() if len(v) and "velocity_s_m_per_s" in v.columns}
     if not tabs:
         return None
-    vmax = max(float(np.nanpercentile(t["speed_m_per_s"], 99)) for t in tabs.values())
-    fig, axes = plt.subplots(1, len(tabs), figsize=(3.2 * len(tabs) + 1.0, 3.6), sharey=True,
-                             squeeze=False)
-    im = None
-    for ax, (name, df) in zip(axes[0], tabs.items(), strict=True):
-        piv = df.pivot_table(index="time_s", columns="s_m", values="speed_m_per_s")
+    values = np.concatenate([t["velocity_s_m_per_s"].to_numpy(float) for t in tabs.values()])
+    finite = np.abs(values[np.isfinite(values)])
+    vmax = float(np.percentile(finite, 99)) if finite.size else 1.0
+    vmax = vmax if vmax > 0 else 1.0
+    fig, axes = plt.subplots(len(tabs), 1, figsize=(9.0, 1.9 * len(tabs) + 1.0), sharex=True,
+                             squeeze=False, layout="constrained")
+    mesh = None
+    for ax, (name, df) in zip(axes[:, 0], tabs.items(), strict=True):
+        piv = df.pivot_table(index="time_s", columns="s_m", values="velocity_s_m_per_s",
+                             dropna=False)
         t = piv.index.to_numpy(float)
-        s = piv.columns.to_numpy(float)
-        im = ax.pcolormesh(s * 1e3, t, piv.to_numpy(float), shading="nearest", vmin=0.0,
-                           vmax=vmax, cmap="viridis")
-        ax.set_title(name, fontsize=8)
-        ax.set_xlabel("s along the surface (mm)")
-    axes[0, 0].set_ylabel("time (s)")
-    if im is not None:
-        fig.colorbar(im, ax=axes[0].tolist(), label="surface speed (m/s)", shrink=0.9)
+        s_m = piv.columns.to_numpy(float)
+        ax.set_facecolor("0.85")
+        mesh = ax.pcolormesh(t, s_m * 1e3, np.ma.masked_invalid(piv.to_numpy(float)).T,
+                             shading="nearest", cmap=CMAP_SIGNED, vmin=-vmax, vmax=vmax)
+        ax.set_title(name, loc="left")
+        ax.set_ylabel("s (mm)")
+    axes[-1, 0].set_xlabel(QUANTITIES["time_s"])
+    if mesh is not None:
+        fig.colorbar(mesh, ax=axes[:, 0].tolist(), shrink=0.8,
+                     label="velocity along the surface (m/s)\n< 0 downhill")
+    fig.supylabel("position along the surface, uphill positive", fontsize=10)
     save(fig, path)
     return path
 
