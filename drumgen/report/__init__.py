@@ -5,8 +5,8 @@ model, with matplotlib (Agg) figures.
   and its two renderers (:func:`~drumgen.report.document.to_markdown`,
   :func:`~drumgen.report.document.to_html`);
 - :mod:`drumgen.report.figures`: the cross-validation plots (Θ(t) of every engine, surface
-  space-time plots side by side, force-difference histograms, e(v) curves, trajectory
-  divergence, oblique impacts);
+  space-time plots of the signed velocity, stacked, force-difference histograms, e(v) curves,
+  trajectory divergence, oblique impacts);
 - :mod:`drumgen.crossval.report`: the ``drumgen compare`` report (summary table, fidelity tables,
   plots, every check).
 """
