@@ -6,7 +6,8 @@ checks that did not pass, the fidelity tables (each deck's verdicts beside the m
 difference of its law from the scene's law, per term), the plots (Θ(t) of every run on one
 axis, the signed surface velocity's space-time plots stacked on one time axis, the tier-1
 force-difference histograms, the e(v) curves, oblique impacts, the trajectory divergence of
-tier 3), the small accuracy study, and every check with its tolerance and where the tolerance comes from.
+tier 3), the small accuracy study, and every check with its tolerance and where the tolerance
+comes from.
 """
 
 from __future__ import annotations
