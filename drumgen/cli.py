@@ -313,7 +313,8 @@ class _SweepParser(_Parser):
             ns = argparse.Namespace() if namespace is None else namespace
             defaults = {"scene": action, "dir": None, "vary": [], "engine": "lammps",
                         "ranks": 1, "jobs": None, "out": None, "resume": None, "job": None,
-                        "json": False, "runs": False, "to": None, "func": cmd_sweep}
+                        "json": False, "runs": False, "to": None, "force": False,
+                        "func": cmd_sweep}
             for key, value in {**defaults, **vars(sub)}.items():
                 setattr(ns, key, value)
             return ns, []
@@ -462,6 +463,9 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--out", default=None, metavar="DIR", help="the sweep folder to create")
     sw.add_argument("--resume", default=None, metavar="DIR",
                     help="run the points of DIR that are not complete (interrupted ones first)")
+    sw.add_argument("--force", action="store_true",
+                    help="empty --out DIR first when it holds another sweep (refused while a "
+                         "process still runs that sweep or one of its points)")
     sw.add_argument("--job", default=None, choices=("slurm",),
                     help="write an array job script for this scheduler instead of running")
     sw.add_argument("--allow-long", action="store_true",

@@ -4,7 +4,7 @@ progress bar; Slurm array jobs; ``collect`` gathers the points into one table an
 Command line (the verb's arguments; :func:`run_sweep`)::
 
     drumgen sweep SCENE --vary drum.omega=V1,V2,... [--vary ...] --engine E [--ranks N]
-                  [--jobs J] --out DIR [--job slurm]
+                  [--jobs J] --out DIR [--force] [--job slurm]
     drumgen sweep --resume DIR [--jobs J]
     drumgen sweep collect --out DIR          (or: drumgen sweep collect DIR)
     drumgen sweep carry DIR --to DEST        (the resumable state, small: drumgen.sweep.carry)
@@ -18,8 +18,10 @@ and writes each point's scene; every point then starts from that settled packing
 --index K`` (each N ranks: J × N processes in all), each logging to ``DIR/logs/NAME.log``; one
 progress bar counts the steps of the whole sweep. Each point is observed when it completes;
 when every point is complete the sweep is collected (:func:`drumgen.sweep.collect.collect`).
-``--resume DIR`` runs what is not complete: finished points are never rerun, interrupted
-ones continue through the engine's resume, the furthest along first
+A folder that holds another sweep is refused (exit 2, one line) unless ``--force``, which
+empties it first (never while a process runs that sweep or one of its points: their locks
+still refuse). ``--resume DIR`` runs what is not complete: finished points are never
+rerun, interrupted ones continue through the engine's resume, the furthest along first
 (:func:`drumgen.sweep.plan.run_order`). Ctrl-C (or SIGTERM) interrupts the running points,
 which leave resumable run directories. ``--job slurm`` writes the plan and
 ``DIR/sweep_array.slurm`` (:mod:`drumgen.sweep.slurm`) and runs nothing.
@@ -35,6 +37,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import json
+import os
 import signal
 import subprocess
 import sys
@@ -45,6 +48,7 @@ from typing import Any
 
 from drumgen.core.errors import DrumgenError
 from drumgen.core.progress import Progress
+from drumgen.lifecycle.lock import hold
 from drumgen.model import resources
 from drumgen.sweep import plan as sweep_plan
 from drumgen.sweep.carry import main_carry
@@ -245,10 +249,14 @@ def run_sweep(args: argparse.Namespace) -> int:
     if getattr(args, "dir", None):
         raise DrumgenError(f"sweep: unexpected argument {args.dir!r} (a folder follows only "
                            "'collect'; a new sweep takes --out DIR)")
+    force = bool(getattr(args, "force", False))
     if args.resume:
         if scene or args.vary:
             raise DrumgenError("--resume DIR continues a sweep as planned (give no SCENE or "
                                "--vary with it)")
+        if force:
+            raise DrumgenError("sweep: --force empties a folder for a new sweep; it does not "
+                               "go with --resume")
         plan = sweep_plan.load(args.resume)
     else:
         if not scene or not args.out:
@@ -262,7 +270,7 @@ def run_sweep(args: argparse.Namespace) -> int:
                             local=local, label=f"sweep point {name}")
 
         plan = sweep_plan.create(scene, args.vary, args.engine, args.ranks, args.out,
-                                 check_point=check_point)
+                                 check_point=check_point, force=force)
         print(f"{plan.dir}: {len(plan.points)} points of {plan.data['scene_name']} planned "
               f"({plan.engine}, {plan.ranks} rank(s) each)")
     if getattr(args, "job", None):
@@ -274,15 +282,11 @@ def run_sweep(args: argparse.Namespace) -> int:
               f"  jid=$(sbatch --parsable {path.name})\n"
               f"  sbatch --dependency=afterany:$jid --array=0 --ntasks=1 {path.name} collect")
         return 0
-    import os
-
     jobs = 1 if jobs is None else jobs
     cores = os.cpu_count() or 1
     if isinstance(jobs, int) and jobs * plan.ranks > cores:
         sys.stderr.write(f"warning: --jobs {jobs} x {plan.ranks} rank(s) = {jobs * plan.ranks} "
                          f"processes on {cores} cores (the points will share cores)\n")
-    from drumgen.lifecycle.lock import hold
-
     with hold(plan.dir, "the sweep folder"):  # one drumgen sweep at a time runs its points
         states = execute(plan, jobs)
     rc = _report(plan, states)

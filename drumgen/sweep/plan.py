@@ -41,6 +41,7 @@ from drumgen.core.errors import DrumgenError
 from drumgen.core.input_files import read_regular
 from drumgen.engines import get_engine
 from drumgen.engines.settle import start_state as _start_state
+from drumgen.lifecycle import lock, supervise
 from drumgen.scene import dump_toml, load_scene
 from drumgen.scene.derived import froude
 from drumgen.sweep import spec as sweep_spec
@@ -202,17 +203,19 @@ def create(
     *,
     start_state: Callable[[Any], Any] | None = None,
     check_point: Callable[[Any, str], None] | None = None,
+    force: bool = False,
 ) -> Plan:
     """Make the sweep folder ``out``: validate every point first (nothing is written for a bad
     ``--vary``), settle the base scene once (``start_state``, default
     :func:`drumgen.engines.settle.start_state`), write the scenes, starts and plan in a folder
     beside them under the sweep folder's lock and move them into place, the plan last.
     ``check_point(scene, name)`` is called for every point's scene before anything is written
-    (it raises to refuse the sweep)."""
-    from drumgen.lifecycle import lock
-
+    (it raises to refuse the sweep). ``force`` (``drumgen sweep ... --force``): a folder that
+    holds another sweep is emptied first, unless a process still runs it or one of its points
+    (their locks, or a process working in a point's folder); any other non-empty folder is
+    refused even so."""
     scene_path, out = Path(scene_path), Path(out)
-    _check_out(out)
+    _check_out(out, force)
     base_scene = load_scene(scene_path)
     base = tomllib.loads(scene_path.read_text())
     _check_engine(engine, ranks)
@@ -228,7 +231,9 @@ def create(
     entries = []
     out.mkdir(parents=True, exist_ok=True)
     with lock.hold(out, "the sweep folder"), _building(out) as tmp:
-        _check_out(out)  # again, under the lock: another creation may have won
+        _check_out(out, force, locked=True)  # again, under the lock: another creation may have won
+        if force and (out / PLAN).exists():
+            _empty(out)
         shutil.copyfile(scene_path, tmp / BASE)
         (tmp / SCENES).mkdir()
         (tmp / POINTS).mkdir()
@@ -273,15 +278,43 @@ def create(
     return load(out)
 
 
-def _check_out(out: Path) -> None:
-    from drumgen.lifecycle.lock import LOCK_FILE
-
+def _check_out(out: Path, force: bool = False, *, locked: bool = False) -> None:
     if (out / PLAN).exists():
+        if force:
+            _check_idle(out, locked)
+            return
         raise DrumgenError(f"--out: {out} already holds a sweep (continue it with "
-                           f"--resume {out}, or choose a new folder)")
+                           f"--resume {out}, give --force to empty it and start this one, "
+                           "or choose a new folder)")
     if out.exists() and (not out.is_dir() or any(
-            p.name not in (LOCK_FILE, _BUILDING) for p in out.iterdir())):
+            p.name not in (lock.LOCK_FILE, _BUILDING) for p in out.iterdir())):
         raise DrumgenError(f"--out: {out} exists and is not an empty folder (choose a new one)")
+
+
+def _check_idle(out: Path, locked: bool) -> None:
+    """No process runs the sweep in ``out`` or one of its points (read-only): the sweep's lock
+    (unless this process holds it: ``locked``), each point's lock and run-folder lock, and the
+    processes working in a point's folder."""
+    held = [out] if not locked and lock.is_held(out) else []
+    held += [p for p in sorted((out / LOGS).glob("*.lock")) if lock.is_held(out, path=p)]
+    points = out / POINTS
+    for folder in sorted(points.iterdir()) if points.is_dir() else []:
+        if folder.is_dir() and (lock.is_held(folder) or supervise.live_writers(folder)):
+            held.append(folder)
+    if held:
+        raise lock.Busy(f"--force: {held[0]} is in use by another drumgen process; the sweep "
+                        f"in {out} is not emptied (wait for it to end or stop it first)")
+
+
+def _empty(out: Path) -> None:
+    """Remove everything of the sweep in ``out`` but its lock file (held by this process)."""
+    for entry in out.iterdir():
+        if entry.name in (lock.LOCK_FILE, _BUILDING):
+            continue
+        if entry.is_dir() and not entry.is_symlink():
+            shutil.rmtree(entry)
+        else:
+            entry.unlink()
 
 
 _BUILDING = ".building"

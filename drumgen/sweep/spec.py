@@ -38,6 +38,7 @@ from typing import Any
 from pydantic import BaseModel
 
 from drumgen.core.errors import DrumgenError, SceneError
+from drumgen.model.effects import active_effects
 from drumgen.scene import Scene, scene_from_dict
 
 #: Derived keys, in the order they are applied (after every scene field).
@@ -306,17 +307,138 @@ def point_scene(base: dict[str, Any], point: Point, label: str) -> tuple[dict[st
     return data, scene
 
 
+def _wall_off(scene: Scene) -> tuple[str, str] | None:
+    if scene.drum.wall == "none":
+        return "drum.wall = 'none': the drum has no wall", "drum.wall = 'smooth' or 'rough'"
+    return None
+
+
+def _damping_off(scene: Scene) -> tuple[str, str] | None:
+    if scene.effects.damping is False:
+        return "effects.damping = false switches damping off", "effects.damping = true"
+    return None
+
+
+def _normal_damping_off(scene: Scene) -> tuple[str, str] | None:
+    if (off := _damping_off(scene)) is not None:
+        return off
+    if scene.contact.gamma_n == 0:
+        return ("contact.gamma_n = 0: the normal dashpot is off, at the wall too",
+                "contact.gamma_n > 0")
+    return None
+
+
+def _friction_off(scene: Scene, gamma_s: float, mu: float, table: str
+                  ) -> tuple[str, str] | None:
+    if scene.contact.law == "linear":
+        return ("contact.law = 'linear' has no tangential force",
+                "contact.law = 'paper', 'lammps' or 'liggghts'")
+    if scene.effects.friction is False:
+        return "effects.friction = false switches friction off", "effects.friction = true"
+    if mu == 0:
+        return f"{table}.mu = 0: no tangential force", f"{table}.mu > 0"
+    if gamma_s == 0:
+        return f"{table}.gamma_s = 0: no tangential force", f"{table}.gamma_s > 0"
+    return None
+
+
+def _grain_friction_off(scene: Scene) -> tuple[str, str] | None:
+    c = scene.contact
+    return _friction_off(scene, c.gamma_s, c.mu, "contact")
+
+
+def _wall_friction_off(scene: Scene) -> tuple[str, str] | None:
+    if (off := _wall_off(scene)) is not None:
+        return off
+    wc = scene.drum.wall_contact
+    assert wc is not None
+    return _friction_off(scene, wc.gamma_s, wc.mu, "drum.wall_contact")
+
+
+def _bonds_off(scene: Scene) -> tuple[str, str] | None:
+    if scene.grains.model == "clumps" and scene.grains.clump_body == "rigid":
+        return ("grains.clump_body = 'rigid': rigid grains have no springs",
+                "grains.clump_body = 'springs'")
+    return None
+
+
+def _bond_damping_off(scene: Scene) -> tuple[str, str] | None:
+    return _bonds_off(scene) or _damping_off(scene)
+
+
+def _gravity_off(scene: Scene) -> tuple[str, str] | None:
+    if scene.effects.gravity is False:
+        return "effects.gravity = false switches gravity off", "effects.gravity = true"
+    return None
+
+
+def _rotation_off(scene: Scene) -> tuple[str, str] | None:
+    if scene.drum.wall == "none":
+        return "drum.wall = 'none': there is no wall to turn", "drum.wall = 'smooth' or 'rough'"
+    return None
+
+
+def _wall(e: Any) -> bool:
+    return bool(e.has("smooth_wall") or e.has("rough_wall"))
+
+
+#: The scene fields that are parameters of one effect (:func:`drumgen.model.effects.
+#: active_effects`): whether the effect is on for a scene (its effects, the scene), and, for a
+#: scene without it, why it is off and which field switches it on.
+EFFECT_KEYS: dict[str, tuple[Any, Any]] = {
+    "gravity": (lambda e, s: e.has("gravity"), _gravity_off),
+    "drum.omega": (lambda e, s: e.has("drum_rotation"), _rotation_off),
+    "froude": (lambda e, s: e.has("drum_rotation"), _rotation_off),
+    "contact.gamma_n": (lambda e, s: e.has("normal_damping"), _damping_off),
+    "contact.gamma_s": (lambda e, s: e.has("tangential_force"), _grain_friction_off),
+    "contact.mu": (lambda e, s: e.has("tangential_force"), _grain_friction_off),
+    "drum.wall_contact.youngs": (lambda e, s: _wall(e), _wall_off),
+    "drum.wall_contact.gamma_n": (lambda e, s: _wall(e) and e.has("normal_damping"),
+                                  lambda s: _wall_off(s) or _normal_damping_off(s)),
+    "drum.wall_contact.gamma_s": (lambda e, s: e.has("wall_tangential_force"),
+                                  _wall_friction_off),
+    "drum.wall_contact.mu": (lambda e, s: e.has("wall_tangential_force"), _wall_friction_off),
+    "bonds.alpha": (lambda e, s: e.has("bonds"), _bonds_off),
+    "bonds.gamma_sp": (lambda e, s: e.has("bond_damping"), _bond_damping_off),
+}
+
+
+def switched_off(key: str, scene: Scene) -> tuple[str, str] | None:
+    """Why ``key`` changes nothing simulated in ``scene`` (the effect it is a parameter of is
+    switched off) and which scene field switches that effect on; None if it acts (or is no
+    effect's parameter)."""
+    entry = EFFECT_KEYS.get(key)
+    if entry is None:
+        return None
+    acts, why_off = entry
+    if acts(active_effects(scene), scene):
+        return None
+    return why_off(scene)
+
+
 def check_changes(base: Scene, axes: Sequence[Axis], pts: Sequence[Point],
                   scenes: Sequence[Scene]) -> None:
     """Refuse a ``--vary`` key that changes nothing for this scene: one in an optional table
-    the base scene lacks (``settle.duration`` without ``[settle]``), or values that give two
-    points the same scene."""
+    the base scene lacks (``settle.duration`` without ``[settle]``), a parameter of an effect
+    that no point's scene has on (:func:`switched_off`: ``contact.mu`` with ``contact.gamma_s
+    = 0``, ``bonds.alpha`` of rigid clumps, ``drum.wall_contact.mu`` without a wall, ...), or
+    values that give two points the same scene."""
+    varied = {k for ax in axes for k in ax.keys}
     for ax in axes:
         for key in ax.keys:
             table = key.split(".", 1)[0]
             if table in OPTIONAL_TABLES and "." in key and getattr(base, table, None) is None:
                 raise VaryError(f"--vary {ax.spec}: {key!r} changes nothing for this scene (it "
                                 f"has no [{table}] table; add one to the scene to vary it)")
+            if key == "gravity" and "froude" in varied:
+                continue  # g turns Fr into the drum's rate
+            if key == "drum.omega" and "revolutions" in varied:
+                continue  # the rate sets the run's duration
+            offs = [switched_off(key, sc) for sc in scenes]
+            if offs and all(o is not None for o in offs):
+                why, switch = offs[0]  # type: ignore[misc]
+                raise VaryError(f"--vary {ax.spec}: {key!r} changes nothing simulated for this "
+                                f"scene ({why}; {switch} switches it on)")
     seen: dict[str, Point] = {}
     for p, sc in zip(pts, scenes, strict=True):
         sha = sc.sha256()

@@ -12,9 +12,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers.cli import assert_refused, folder_state, run_cli
+from helpers.lifecycle import tiny_scene
+from helpers.lifecycle import write_scene as write_tiny
 
 from drumgen.core.errors import DrumgenError
 from drumgen.core.templating import DeckValueError, builtin_template_dir
+from drumgen.lifecycle.lock import hold
 from drumgen.model.packing import Packing, make_packing
 from drumgen.scene import load_scene
 from drumgen.sweep import plan as sweep_plan
@@ -217,3 +221,64 @@ def test_resume_takes_the_furthest_along_points_first(plan: sweep_plan.Plan) -> 
     manifest(5, 0.35)
     order = [p["index"] for p in sweep_plan.run_order(plan)]
     assert order == [5, 3, 0, 2, 4]
+
+
+# ---- drumgen sweep ... --force --------------------------------------------------------
+
+def _sweep_cli(scene: Path, vary: str, out: Path, *extra: str) -> list[str]:
+    return ["sweep", str(scene), "--vary", vary, "--engine", "reference", "--out", str(out),
+            *extra]
+
+
+def test_force_empties_a_sweep_folder_and_runs_the_new_sweep(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    scene = write_tiny(tmp_path / "base.toml", tiny_scene(steps=500))
+    out = tmp_path / "sweep"
+    old = sweep_plan.create(scene, ["drum.omega=-2,-3"], "reference", 1, out,
+                            start_state=make_packing)
+    (out / "notes.txt").write_text("of the old sweep")
+    before = folder_state(out)
+    # without --force: refused, nothing written
+    res = run_cli(_sweep_cli(scene, "drum.omega=-4,-5", out), capsys)
+    assert_refused(res, "already holds a sweep", "--force")
+    assert folder_state(out) == before
+    # a held lock refuses even with --force: the sweep's own, a point's runner, a point's run
+    held = [(out, None), (out, old.lock_path(old.points[0]))]
+    run_dir = old.point_dir(old.points[1])
+    run_dir.mkdir(parents=True)
+    held.append((run_dir, None))
+    for folder, path in held:
+        with hold(folder, "test", path=path):
+            res = run_cli(_sweep_cli(scene, "drum.omega=-4,-5", out, "--force"), capsys)
+        assert_refused(res, "in use by another drumgen process")
+        assert (out / "notes.txt").exists()
+        assert sweep_plan.load(out).points == old.points
+    (run_dir / ".drumgen.lock").unlink()  # what the test made to hold them
+    run_dir.rmdir()
+    (out / sweep_plan.LOGS / f"{old.points[0]['name']}.lock").unlink()
+    assert folder_state(out) == before
+    # --force with --resume makes no sense
+    res = run_cli(["sweep", "--resume", str(out), "--force"], capsys)
+    assert_refused(res, "--force", "--resume")
+    assert folder_state(out) == before
+    # --force: emptied, then the new sweep runs
+    res = run_cli(_sweep_cli(scene, "drum.omega=-4,-5", out, "--force"), capsys)
+    assert res.rc == 0, res.err
+    assert not (out / "notes.txt").exists()
+    new = sweep_plan.load(out)
+    assert [p["values"] for p in new.points] == [{"drum.omega": -4.0}, {"drum.omega": -5.0}]
+    assert all(sweep_plan.point_state(new, p) == sweep_plan.DONE for p in new.points)
+    assert sorted(p.name for p in (out / sweep_plan.POINTS).iterdir()) == sorted(
+        p["name"] for p in new.points)
+
+
+def test_force_never_empties_a_folder_that_is_not_a_sweep(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    scene = write_tiny(tmp_path / "base.toml", tiny_scene(steps=500))
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "thesis.tex").write_text("x")
+    before = folder_state(mine)
+    res = run_cli(_sweep_cli(scene, "drum.omega=-4,-5", mine, "--force"), capsys)
+    assert_refused(res, "not an empty folder")
+    assert folder_state(mine) == before

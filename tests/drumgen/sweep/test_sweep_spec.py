@@ -7,8 +7,11 @@ import math
 from pathlib import Path
 
 import pytest
+from helpers.cli import assert_refused, folder_state, preset_dict, run_cli, set_key
+from helpers.lifecycle import tiny_scene, write_scene
 
 from drumgen.cli import main
+from drumgen.scene import scene_from_dict
 from drumgen.scene.derived import froude
 from drumgen.sweep import spec as sweep_spec
 from drumgen.sweep.spec import VaryError
@@ -111,3 +114,89 @@ def test_cli_bad_vary_exits_2_with_one_line_and_writes_nothing(
     assert err.startswith("error: --vary")
     assert err.count("\n") == 1
     assert not out.exists()
+
+
+# ---- parameters of a switched-off effect ----------------------------------------------
+
+def _tiny(**changes: object) -> dict:
+    data = tiny_scene(steps=500)
+    for key, value in changes.items():
+        set_key(data, key, value)
+    return data
+
+
+def _rigid_clumps(**changes: object) -> dict:
+    data = preset_dict("poeschel1995-clumps")
+    set_key(data, "grains.clump_body", "rigid")
+    for key, value in changes.items():
+        set_key(data, key, value)
+    return data
+
+
+SWITCHED_OFF = [
+    pytest.param(_tiny(**{"contact.gamma_s": 0.0}), "contact.mu=0.3,0.6",
+                 "contact.gamma_s = 0", "contact.gamma_s > 0", id="mu-without-shear-dashpot"),
+    pytest.param(_tiny(**{"contact.mu": 0.0}), "contact.gamma_s=1e4,2e4",
+                 "contact.mu = 0", "contact.mu > 0", id="gamma_s-without-friction"),
+    pytest.param(_tiny(**{"effects.damping": False}), "contact.gamma_n=1e4,2e4",
+                 "effects.damping = false", "effects.damping = true", id="damping-off"),
+    pytest.param(_tiny(**{"effects.friction": False}), "drum.wall_contact.mu=0.2,0.4",
+                 "effects.friction = false", "effects.friction = true", id="wall-friction-off"),
+    pytest.param(_tiny(**{"drum.wall": "none", "gravity": 0.0}), "drum.wall_contact.youngs=1e5,2e5",
+                 "drum.wall = 'none'", "drum.wall = 'smooth' or 'rough'", id="no-wall"),
+    pytest.param(_tiny(**{"drum.wall": "none", "gravity": 0.0}), "drum.omega=-1,-3",
+                 "no wall to turn", "drum.wall", id="omega-without-wall"),
+    pytest.param(_tiny(**{"contact.gamma_n": 0.0}), "drum.wall_contact.gamma_n=1e3,2e3",
+                 "contact.gamma_n = 0", "contact.gamma_n > 0", id="wall-dashpot-without-dashpot"),
+    pytest.param(_rigid_clumps(), "bonds.alpha=1e4,2e4", "grains.clump_body = 'rigid'",
+                 "grains.clump_body = 'springs'", id="springs-of-rigid-clumps"),
+    pytest.param(_rigid_clumps(), "contact.mu=0.2,0.4", "contact.law = 'linear'",
+                 "contact.law = 'paper'", id="mu-of-the-linear-law"),
+]
+
+
+@pytest.mark.parametrize(("scene", "spec", "why", "switch"), SWITCHED_OFF)
+def test_a_parameter_of_a_switched_off_effect_is_refused(
+        scene: dict, spec: str, why: str, switch: str, tmp_path: Path,
+        capsys: pytest.CaptureFixture[str]) -> None:
+    path = write_scene(tmp_path / "base.toml", scene)
+    out = tmp_path / "sweep"
+    before = folder_state(tmp_path)
+    res = run_cli(["sweep", str(path), "--vary", spec, "--engine", "reference", "--out", out],
+                  capsys)
+    key = spec.split("=", 1)[0]
+    assert_refused(res, f"'{key}'", "changes nothing simulated", why, switch)
+    assert folder_state(tmp_path) == before
+    assert not out.exists()
+
+
+def test_bonds_of_spheres_are_refused(tmp_path: Path, capsys: pytest.CaptureFixture[str]
+                                      ) -> None:
+    """Spheres have no springs: the point's scene itself is refused, naming what would
+    allow them."""
+    path = write_scene(tmp_path / "base.toml", _tiny())
+    res = run_cli(["sweep", str(path), "--vary", "bonds.alpha=1e4,2e4", "--engine",
+                   "reference", "--out", tmp_path / "sweep"], capsys)
+    assert_refused(res, "bonds.alpha", "only allowed with grains.model = 'clumps'")
+    assert not (tmp_path / "sweep").exists()
+
+
+@pytest.mark.parametrize(("scene", "spec"), [
+    pytest.param(_tiny(), "contact.mu=0.3,0.6", id="mu"),
+    pytest.param(_tiny(), "drum.wall_contact.mu=0.2,0.4", id="wall-mu"),
+    pytest.param(_tiny(**{"contact.gamma_n": 0.0}), "contact.gamma_n=0,1e4",
+                 id="a-value-that-switches-damping-on"),
+    pytest.param(_tiny(**{"contact.mu": 0.0}), "contact.mu+contact.gamma_s=0.3:1e4,0.5:2e4",
+                 id="friction-switched-on-by-the-axis"),
+    pytest.param(_tiny(**{"effects.gravity": False}), "froude+gravity=1e-3:9.81,1e-3:5",
+                 id="g-through-froude"),
+    pytest.param(_rigid_clumps(), "drum.omega=-1,-2", id="omega-of-rigid-clumps"),
+    pytest.param(preset_dict("poeschel1995-clumps"), "bonds.alpha=1e4,2e4",
+                 id="springs-of-deformable-clumps"),
+])
+def test_parameters_of_active_effects_pass(scene: dict, spec: str) -> None:
+    sc = scene_from_dict(scene)
+    axes = sweep_spec.parse_vary([spec])
+    pts = sweep_spec.points(axes)
+    scenes = [sweep_spec.point_scene(scene, p, label=p.name)[1] for p in pts]
+    sweep_spec.check_changes(sc, axes, pts, scenes)
