@@ -13,6 +13,7 @@ import argparse
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import Any
 
 from drumgen.core.errors import DrumgenError
 from drumgen.core.messages import one_line
@@ -140,7 +141,10 @@ def cmd_deck(args: argparse.Namespace) -> int:
 def cmd_run(args: argparse.Namespace) -> int:
     from drumgen.core.staging import check_out_folder
     from drumgen.engines import get_engine
-    from drumgen.engines.settle import start_state
+    from drumgen.engines.rundir import read_manifest
+    from drumgen.engines.settle import cached_settled, start_state
+    from drumgen.lifecycle import INTERRUPTED_EXIT, Interrupted
+    from drumgen.lifecycle.stop import Stop
     from drumgen.model import resources
     from drumgen.model.effects import check_time_step
     from drumgen.scene import load_scene
@@ -153,8 +157,6 @@ def cmd_run(args: argparse.Namespace) -> int:
         if not args.scene or not args.out:
             return _fail("run: give SCENE and --out DIR (or --resume DIR)")
         scene_path, out = Path(args.scene), Path(args.out)
-    from drumgen.lifecycle import INTERRUPTED_EXIT, Interrupted
-
     if resume is not None and args.force:
         return _fail("run: --force empties a folder for a new run; it does not go with --resume")
     check_out_folder(out, "--resume" if resume is not None else "--out")
@@ -162,16 +164,22 @@ def cmd_run(args: argparse.Namespace) -> int:
     engine = get_engine(args.engine)
     resources.check(scene, args.engine, out=out, allow_long=args.allow_long,
                     label=one_line(str(scene_path)))
-    from drumgen.lifecycle.stop import Stop
-
-    try:
-        with Stop():  # settling: a signal stops it before the run folder is touched
-            start = start_state(scene)
-    except Interrupted as stop:
-        sys.stderr.write(f"error: interrupted by {stop} while settling (nothing written)\n")
-        return INTERRUPTED_EXIT
-    # the dt guard before the run folder exists (the engine applies it again, and warns)
-    check_time_step(scene, start, allow_unstable=args.allow_unstable_dt)
+    if (args.engine in SETTLE_IN_FOLDER and scene.settle is not None
+            and cached_settled(scene) is None):
+        # settled in the locked run folder, its manifest written first: a run stopped or killed
+        # while settling resumes (settling again: deterministic); the dt guard judges the
+        # settled state there
+        def start() -> Any:
+            return start_state(scene)
+    else:
+        try:
+            with Stop():  # settling (LIGGGHTS): a signal stops it before the folder is touched
+                start = start_state(scene)  # else no computation: the cache or the packing
+        except Interrupted as stop:
+            sys.stderr.write(f"error: interrupted by {stop} while settling (nothing written)\n")
+            return INTERRUPTED_EXIT
+        # the dt guard before the run folder exists (the engine applies it again, and warns)
+        check_time_step(scene, start, allow_unstable=args.allow_unstable_dt)
     hint = f"continue with drumgen run --resume {out} --engine {args.engine}"
     try:
         manifest = engine.run(
@@ -181,7 +189,12 @@ def cmd_run(args: argparse.Namespace) -> int:
             **({"start": start} if args.engine == "reference" else {"packing": start}),
         )
     except Interrupted as stop:
-        sys.stderr.write(f"error: interrupted by {stop} before the first step ({hint})\n")
+        try:
+            stage = read_manifest(out).get("interrupted", {}).get("stage")
+        except (DrumgenError, AttributeError):
+            stage = None
+        where = "while settling" if stage == "settling" else "before the first step"
+        sys.stderr.write(f"error: interrupted by {stop} {where} ({hint})\n")
         return INTERRUPTED_EXIT
     if manifest.get("interrupted") and not manifest.get("completed"):
         got = manifest["interrupted"]
@@ -245,6 +258,9 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
 
 ENGINES = ("reference", "lammps", "liggghts")
+#: The engines that settle a run's start in its locked run folder (a run stopped or killed while
+#: settling resumes); LIGGGHTS, which cannot resume, settles before the folder is touched.
+SETTLE_IN_FOLDER = ("reference", "lammps")
 DECK_ENGINES = ("lammps", "liggghts")
 
 VARY_HELP = """\
@@ -385,8 +401,12 @@ def build_parser() -> argparse.ArgumentParser:
         "the interrupted run in DIR (--resume DIR --engine E). The folder is locked for the "
         "whole run and owned by it: another run into it is refused unless --force.",
         epilog="SIGINT, SIGTERM and SIGHUP stop the run at a step boundary after a checkpoint "
-        "(manifest: completed false) with exit code 75; continue it with --resume. Exit codes: "
-        "0 complete, 1 a check failed, 2 bad input or a refused folder, 75 interrupted.")
+        "(manifest: completed false) with exit code 75; continue it with --resume. A start "
+        "state still to be settled is settled in the run folder (manifest: stage settling), so "
+        "a run stopped or killed while settling resumes too (it settles again, to the same "
+        "state). Each part of the run (the first and each --resume) is in the manifest's runs, "
+        "a killed one closed by the next resume. Exit codes: 0 complete, 1 a check failed, 2 "
+        "bad input or a refused folder, 75 interrupted.")
     rn.add_argument("scene", nargs="?", metavar="SCENE",
                     help="the scene file (TOML); not with --resume")
     rn.add_argument("--engine", required=True, choices=ENGINES,

@@ -24,6 +24,9 @@ import logging
 import math
 import signal
 import time
+import zipfile
+from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -37,6 +40,7 @@ from drumgen.engines import rundir
 from drumgen.engines import watch as run_watch
 from drumgen.engines.lammps import contact as cl
 from drumgen.engines.liggghts import contact as cg
+from drumgen.lifecycle.folder import Refused, check_dumps, open_run
 from drumgen.lifecycle.stop import Interrupted, signal_name
 from drumgen.model import effects as physics
 from drumgen.model.clumps import rigid_damping_factors
@@ -237,9 +241,6 @@ def _clump_contact_table(scene: Scene, packing: Packing, grain: Any, wall_params
     taken from the bodies (what LAMMPS's and LIGGGHTS's granular styles do with rigid bodies),
     with each pair's dashpot scaled by m_eff(spheres)/m_eff(bodies) of the mean clump, as the
     decks correct it (:func:`drumgen.engines.lammps.deck.rigid_coefficients`)."""
-    from dataclasses import replace
-
-
     if isinstance(grain, dict):
         table = dict(grain)
     else:
@@ -323,19 +324,21 @@ def frame_arrays(sim: Any, packing: Packing) -> dict[str, np.ndarray]:
 
 def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int = 1,
         resume: bool = False, allow_unstable_dt: bool = False, progress: bool = True,
-        templates: Path | None = None, start: Packing | None = None,
+        templates: Path | None = None,
+        start: Packing | Callable[[], Packing] | None = None,
         extra_columns: tuple[str, ...] = (), track_energy: bool = True,
         force: bool = False) -> dict[str, Any]:
     """Run ``scene`` with the reference DEM into the run directory ``out``; returns the
-    manifest. ``start``: the initial state (default: the shared settled state). The folder's
+    manifest. ``start``: the initial state (default: the generated packing), or a callable
+    that settles it, called in the locked run folder
+    (:func:`drumgen.engines.rundir.settled_start`: a run killed while settling resumes). The
+    folder's
     lifecycle (:mod:`drumgen.lifecycle`): locked and owned by this run, ``force`` empties a
     folder holding another run, ``resume`` continues from the checkpoint after checking it;
     SIGINT, SIGTERM and SIGHUP stop after a complete step and a checkpoint
     (``completed: false``, ``interrupted``).
     ``ranks`` must be 1 (the reference is serial; scale out with LAMMPS on MPI ranks).
     ``track_energy``: keep the energy ledger (``energy.csv``; off in throughput benchmarks)."""
-    from drumgen.lifecycle.folder import open_run
-
     if ranks != 1:
         raise DrumgenError(f"--ranks: {ranks} (the reference engine is serial; allowed: 1; "
                            "use --engine lammps for MPI runs)")
@@ -344,6 +347,8 @@ def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int =
                   checkpoint=lambda o, m: check_checkpoint(o, m, scene)) as folder:
         if folder.manifest is not None and folder.manifest.get("completed"):
             return folder.manifest
+        start = rundir.settled_start(folder, scene, ENGINE, version(), start,
+                                      allow_unstable_dt=allow_unstable_dt)
         return _run(scene, folder, allow_unstable_dt=allow_unstable_dt, progress=progress,
                     start=start, extra_columns=extra_columns, track_energy=track_energy)
 
@@ -353,10 +358,6 @@ def check_checkpoint(out: Path, manifest: dict[str, Any], scene: Scene) -> bool:
     writing one (killed while settling or before its first checkpoint: it starts again);
     a one-line :class:`DrumgenError` when the checkpoint is damaged or is not this run's, or
     the dump lacks frames up to it (:func:`drumgen.lifecycle.folder.check_dumps`)."""
-    import zipfile
-
-    from drumgen.lifecycle.folder import Refused, check_dumps
-
     path = out / CHECKPOINT_FILE
     if not path.is_file():
         if int(manifest.get("steps") or 0) == 0:
@@ -391,8 +392,6 @@ def check_checkpoint(out: Path, manifest: dict[str, Any], scene: Scene) -> bool:
 def _run(scene: Scene, folder: Any, *, allow_unstable_dt: bool, progress: bool,
          start: Packing | None, extra_columns: tuple[str, ...], track_energy: bool
          ) -> dict[str, Any]:
-    from reference_impl.simulation import Simulation
-
     out = folder.dir
     resume = folder.resume
     if start is None:
@@ -413,6 +412,8 @@ def _run(scene: Scene, folder: Any, *, allow_unstable_dt: bool, progress: bool,
         with np.load(ck_path) as data:
             ck = {k: data[k] for k in data.files}
         sim = Simulation.from_checkpoint(system, integrator, ck)
+        # a part killed earlier is closed from the folder's file times before this one writes
+        rundir.open_part(out, manifest, from_step=int(sim.step))
         truncate_after(dump_path, sim.step)
         _truncate_csv(energy_path, sim.step)
         writer = DumpWriter(dump_path, columns, append=True)
@@ -424,7 +425,8 @@ def _run(scene: Scene, folder: Any, *, allow_unstable_dt: bool, progress: bool,
             scene, ENGINE, version(), particles=start.n, wall_types=list(start.wall_types),
             dumps=[DUMP_FILE], energy=ENERGY_FILE, integrator=type(integrator).__name__,
             effects=physics.active_effects(scene).names(), reference_effects=system.effects)
-        rundir.write_manifest(out, manifest)
+        rundir.carry_over(manifest, folder.manifest)  # the same run, started again from 0
+        rundir.open_part(out, manifest, from_step=0)
         writer = DumpWriter(dump_path, columns)
         energy_fh = open(energy_path, "w")  # noqa: SIM115 - closed below
         energy_fh.write("step,time_s," + ",".join(ENERGY_COLUMNS) + "\n")
@@ -459,10 +461,15 @@ def _run(scene: Scene, folder: Any, *, allow_unstable_dt: bool, progress: bool,
             repr(float(e.get(k, math.nan))) for k in ENERGY_COLUMNS) + "\n")
         energy_fh.flush()
 
+    t0 = [time.perf_counter()]
+
     def save_checkpoint(s: Any) -> None:
         tmp = ck_path.with_name(".checkpoint.tmp.npz")
         np.savez(tmp, **s.checkpoint(), run_id=np.array(manifest["run_id"]))
         tmp.replace(ck_path)
+        # the part so far (a part killed later keeps it): steps to the checkpoint, its time
+        rundir.progress_part(out, manifest, step=int(s.step),
+                             wall_s=time.perf_counter() - t0[0])
 
     bar = Progress(n_total, f"reference {scene.name}", enabled=progress, initial=sim.step)
 
@@ -489,7 +496,7 @@ def _run(scene: Scene, folder: Any, *, allow_unstable_dt: bool, progress: bool,
 
     deferral = folder.stop.deferred(on_signal)
     deferral.__enter__()
-    t0 = time.perf_counter()
+    t0[0] = time.perf_counter()
     try:
         if watch_state(sim) is not None:  # the start state itself
             raise run_watch.WatchStop(watch.failure)
@@ -514,7 +521,7 @@ def _run(scene: Scene, folder: Any, *, allow_unstable_dt: bool, progress: bool,
             raise
     finally:
         phase[0] = "final"
-        wall = time.perf_counter() - t0
+        wall = time.perf_counter() - t0[0]
         bar.close()
         writer.close()
         energy_fh.close()

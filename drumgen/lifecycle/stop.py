@@ -6,7 +6,8 @@ ends a job with SIGTERM (Slurm: then SIGKILL after ``KillWait``); a closed termi
 SIGHUP. While a :class:`Stop` is active the three are handled alike. With an engine running,
 the first signal is handed to it (:meth:`Stop.deferred`: the reference finishes its step and
 writes its checkpoint, LAMMPS halts and writes a restart file, LIGGGHTS, which cannot resume,
-is ended); elsewhere (settling, rendering) it raises :class:`Interrupted` at once, since no
+is ended; a settling engine is ended and its settling raises :class:`Interrupted`);
+elsewhere (the reference settling, rendering) it raises :class:`Interrupted` at once, since no
 step has run yet. A second signal while a clean stop is under way ends the engine at once.
 """
 

@@ -3,6 +3,7 @@ fault injector that signals it at a chosen point of its run."""
 
 from __future__ import annotations
 
+import itertools
 import json
 import os
 import signal
@@ -20,9 +21,11 @@ WAIT_S = 300.0
 
 
 def tiny_scene(steps: int = 4000, *, count: int = 20, dump_every: int = 250,
-               checkpoint_every: int = 500, settle: bool = False, seed: int = 3) -> dict:
+               checkpoint_every: int = 500, settle: bool = False, seed: int = 3,
+               settle_s: float = 0.05) -> dict:
     """20 spheres in a small turning drum with the paper's law: fast enough for the default
-    suite with the reference engine (~0.5 ms a step here)."""
+    suite with the reference engine (~0.5 ms a step here). ``settle``: a settling stage of
+    ``settle_s`` seconds (its kinetic-energy stop never reached)."""
     contact = {"youngs": 316227.76601683796, "gamma_n": 15000.0, "gamma_s": 30000.0,
                "mu": 0.5}
     data: dict[str, Any] = {
@@ -37,7 +40,7 @@ def tiny_scene(steps: int = 4000, *, count: int = 20, dump_every: int = 250,
         "outputs": {"dump_every": dump_every, "observables": ["theta"]},
     }
     if settle:
-        data["settle"] = {"duration": 0.05, "ke_per_grain": 1e-30}
+        data["settle"] = {"duration": settle_s, "ke_per_grain": 1e-30}
     return data
 
 
@@ -50,10 +53,12 @@ def drumgen_cmd(*args: str) -> list[str]:
     return [sys.executable, "-m", "drumgen.cli", *args]
 
 
-def run_cli(*args: str, timeout: float = WAIT_S) -> subprocess.CompletedProcess[str]:
-    """``drumgen ARGS`` in a subprocess (its own process: signals and locks are real)."""
+def run_cli(*args: str, timeout: float = WAIT_S, env: dict[str, str] | None = None
+            ) -> subprocess.CompletedProcess[str]:
+    """``drumgen ARGS`` in a subprocess (its own process: signals and locks are real);
+    ``env``: variables set for it on top of this process's."""
     return subprocess.run(drumgen_cmd(*args), capture_output=True, text=True, timeout=timeout,
-                          check=False, env=dict(os.environ))
+                          check=False, env={**os.environ, **(env or {})})
 
 
 def start_cli(*args: str, ignore_sigint: bool = False) -> subprocess.Popen[str]:
@@ -89,6 +94,23 @@ def last_step(dump: Path) -> int:
     return -1 if got is None else got
 
 
+def settling_now(out: Path, cache: Path) -> bool:
+    """Whether the run in ``out`` is settling now: its manifest says so and a settling deck
+    in the settle cache ``cache`` has begun its steps (LAMMPS printed its thermo header)."""
+    try:
+        if json.loads((out / "manifest.json").read_text()).get("stage") != "settling":
+            return False
+    except (OSError, ValueError):
+        return False
+    for log in (cache / "settled").glob(".settle-*/log.lammps"):
+        try:
+            if "Step" in log.read_text(errors="replace"):
+                return True
+        except OSError:
+            continue
+    return False
+
+
 def manifest(out: Path) -> dict:
     return json.loads((out / "manifest.json").read_text())
 
@@ -96,3 +118,26 @@ def manifest(out: Path) -> dict:
 def signal_to(proc: subprocess.Popen[str], sig: int) -> None:
     """Signal drumgen only (not its engine's group): the lifecycle must pass it on."""
     os.kill(proc.pid, sig)
+
+
+def check_parts(m: dict, *, killed: bool) -> None:
+    """The manifest of a resumed, complete run records every part: each closed, the parts
+    contiguous from 0 to the end, ``wall_s`` their sum and the throughput over them; a
+    ``killed`` first part closed by the resume (to the step it continued from, with its
+    time)."""
+    runs = m["runs"]
+    assert runs[0]["from_step"] == 0
+    assert runs[-1]["to_step"] == m["steps"]
+    assert all(r["ended"] is not None for r in runs), runs
+    for a, b in itertools.pairwise(runs):
+        assert a["to_step"] == b["from_step"], runs
+    if killed:
+        first = runs[0]
+        assert first["killed"] is True
+        assert first["completed"] is False
+        assert first["wall_s"] > 0
+        assert len(runs) == 2
+    assert runs[-1]["completed"] is True
+    assert m["wall_s"] == sum(r["wall_s"] for r in runs)
+    steps = sum(r["to_step"] - r["from_step"] for r in runs)
+    assert m["particle_steps_per_s"] == m["particles"] * steps / m["wall_s"]

@@ -27,6 +27,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -52,6 +53,9 @@ from drumgen.engines.lammps.deck import (
 )
 from drumgen.engines.lammps.log import LammpsOutput, OutputParser
 from drumgen.engines.watch import EngineMonitor, Watch
+from drumgen.lifecycle import supervise
+from drumgen.lifecycle.folder import Refused, check_dumps, open_run
+from drumgen.lifecycle.stop import Interrupted, signal_name
 from drumgen.model.effects import check_time_step
 from drumgen.model.packing import Packing, unsettled_start
 from drumgen.model.resolve import settling_stage
@@ -139,8 +143,6 @@ def execute(deck: Deck, *, entry: str | None = None, ranks: int = 1, log: str = 
     its own process group, ended when drumgen dies); a stop request creates ``stop_file``
     (the run deck's halt) or, without one, ends it. Returns (parsed output, exit code, wall
     seconds); the output's ``stopped_by`` is the signal of a stop request, or None."""
-    from drumgen.lifecycle import supervise
-
     cmd = command(entry or deck.entry.name, ranks=ranks, log=log)
     parser = OutputParser(deck.commands())
     t0 = time.perf_counter()
@@ -333,8 +335,6 @@ def check_restart(out: Path, manifest: dict[str, Any], scene: Scene) -> bool:
     readable one does not match the run (atom count, step), or when the dump lacks frames up
     to it (:func:`drumgen.lifecycle.folder.check_dumps`). A damaged file beside a readable one
     (killed while writing it) is passed over: the two alternate for that reason."""
-    from drumgen.lifecycle.folder import Refused, check_dumps
-
     present = [out / n for n in RESTART_FILES if (out / n).exists()]
     if not present and int(manifest.get("steps") or 0) == 0:
         return False
@@ -354,9 +354,12 @@ def check_restart(out: Path, manifest: dict[str, Any], scene: Scene) -> bool:
 
 def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int = 1,
         resume: bool = False, allow_unstable_dt: bool = False, progress: bool = True,
-        templates: Path | None = None, packing: Packing | None = None,
+        templates: Path | None = None,
+        packing: Packing | Callable[[], Packing] | None = None,
         force: bool = False) -> dict[str, Any]:
-    """Run the scene in LAMMPS into run directory ``out``; returns the manifest.
+    """Run the scene in LAMMPS into run directory ``out``; returns the manifest. ``packing``:
+    the start state (default: the generated packing), or a callable that settles it, called in
+    the locked run folder (:func:`drumgen.engines.rundir.settled_start`).
 
     Raises :class:`EngineError` for a LAMMPS ``ERROR`` (one line, quoting the deck line) and
     :class:`DtGuardError` when dt exceeds the critical time step (unless ``allow_unstable_dt``).
@@ -365,22 +368,20 @@ def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int =
     empties a folder holding another run, ``resume`` continues from the newest restart file
     after checking it; LAMMPS runs supervised, and SIGINT, SIGTERM and SIGHUP halt it at a
     step boundary where it writes a restart file (``completed: false``, ``interrupted``)."""
-    from drumgen.lifecycle.folder import open_run
-
     out = Path(out)
     command("in.drum", ranks=ranks)  # validates ranks and finds the binaries before any work
     with open_run(out, scene, scene_path, engine=ENGINE, resume=resume, force=force,
                   checkpoint=lambda o, m: check_restart(o, m, scene)) as folder:
         if folder.manifest is not None and folder.manifest.get("completed"):
             return folder.manifest
+        packing = rundir.settled_start(folder, scene, ENGINE, version(), packing,
+                                        allow_unstable_dt=allow_unstable_dt)
         return _run(scene, folder, ranks=ranks, allow_unstable_dt=allow_unstable_dt,
                     progress=progress, templates=templates, packing=packing)
 
 
 def _run(scene: Scene, folder: Any, *, ranks: int, allow_unstable_dt: bool, progress: bool,
          templates: Path | None, packing: Packing | None) -> dict[str, Any]:
-    from drumgen.lifecycle.stop import signal_name
-
     out = folder.dir
     resume = folder.resume
     if packing is None:
@@ -391,6 +392,8 @@ def _run(scene: Scene, folder: Any, *, ranks: int, allow_unstable_dt: bool, prog
         manifest = dict(folder.manifest)
         manifest.setdefault("run_id", rundir.new_run_id())
         restart_file, start = latest_restart(out)
+        # a part killed earlier is closed from the folder's file times before this one writes
+        rundir.open_part(out, manifest, from_step=start)
         truncate_dump(out / DUMP_FILE, start)
         deck = render_deck(scene, out, packing, templates=templates, resume=True,
                            restart_file=restart_file)
@@ -412,6 +415,8 @@ def _run(scene: Scene, folder: Any, *, ranks: int, allow_unstable_dt: bool, prog
             scene, ENGINE, version(), deck=ENTRY, ranks=ranks, logs=[LOG_FILE],
             fidelity="fidelity.json", particles=packing.n, steps=0, dumps=[DUMP_FILE],
             wall_types=list(packing.wall_types))
+        rundir.carry_over(manifest, folder.manifest)  # the same run, started again from 0
+        rundir.open_part(out, manifest, from_step=0)
     manifest["completed"] = False
     rundir.write_manifest(out, manifest)
 
@@ -500,6 +505,9 @@ def settle(scene: Scene, packing: Packing, out_path: Path, *, ranks: int = 1,
     show = True if progress is None else progress  # a bar on a terminal, else lines
     result, rc, _wall = execute(deck, entry=SETTLE_ENTRY, ranks=ranks, total=steps,
                                 progress=show, desc=f"settle {scene.name}")
+    if result.stopped_by is not None:  # a stop request ended it: nothing settled, nothing kept
+        shutil.rmtree(work, ignore_errors=True)
+        raise Interrupted(result.stopped_by)
     failure = failure_message(result, deck, rc)
     if failure is None and not result.completed:
         failure = "settling incomplete: no completion marker"

@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from helpers.lifecycle import (
+    check_parts,
     last_step,
     manifest,
     run_cli,
@@ -104,6 +105,7 @@ def test_reference_fault_then_resume_is_bitwise(reference_whole: tuple[Path, Pat
     out = tmp_path / "run"
     rc = _fault("reference", scene, out, sig, point, STEPS)
     m = manifest(out)
+    was_complete = m["completed"]
     if sig == "SIGKILL":
         assert rc == -signal.SIGKILL
     elif m["completed"]:
@@ -117,6 +119,7 @@ def test_reference_fault_then_resume_is_bitwise(reference_whole: tuple[Path, Pat
     assert manifest(out)["completed"] is True
     assert (out / "dump.drum").read_bytes() == (whole / "dump.drum").read_bytes()
     assert (out / "energy.csv").read_text() == (whole / "energy.csv").read_text()
+    check_parts(manifest(out), killed=sig == "SIGKILL" and not was_complete)
 
 
 # ---- LAMMPS -------------------------------------------------------------------------
@@ -158,6 +161,7 @@ def test_lammps_fault_then_resume_equals_its_own_restart(sig: str, point: str,
     rc = _fault("lammps", scene, out, sig, point, LSTEPS)
     _no_engine_left(out)
     m = manifest(out)
+    was_complete = m["completed"]
     if sig != "SIGKILL" and not m["completed"]:
         assert rc == 75
         assert m["interrupted"]["signal"] == sig
@@ -165,6 +169,7 @@ def test_lammps_fault_then_resume_equals_its_own_restart(sig: str, point: str,
     assert res.returncode == 0, res.stderr
     m = manifest(out)
     assert m["completed"] is True
+    check_parts(m, killed=sig == "SIGKILL" and not was_complete)
     got = _frames(out / "dump.drum")
     assert sorted(got) == list(range(0, LSTEPS + 1, 2000))
     k = (m.get("resumed_from") or [LSTEPS])[-1]
