@@ -21,7 +21,7 @@ Every ``drumgen run ... --out DIR`` leaves
   ``"settling"`` while the start state is settled in the folder, ``"run"`` from the first
   step on.
 In every engine and dump the drum's centre is the origin and the box spans the drum's square in
-x and y. Later issues add keys; none is ever renamed or removed.
+x and y. Later versions add keys; none is ever renamed or removed.
 """
 
 from __future__ import annotations
