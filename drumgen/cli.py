@@ -274,13 +274,18 @@ docs/scene.md) or a derived key:
   froude        Fr = Omega^2 R_drum / g; sets drum.omega with the base scene's sense of rotation
   revolutions   N drum turns; sets run.duration = N 2 pi / |Omega| (applied last)
 Points that change the packing (seed, grains.*, drum.radius, drum.wall*) settle their own start;
-all others share the base scene's settled start.
+all others share the base scene's settled start. A key that changes nothing simulated for the
+scene is refused: a parameter of an effect the scene switches off in every point (contact.mu
+with contact.gamma_s = 0, bonds.alpha of rigid clumps, drum.wall_contact.* without a wall,
+contact.gamma_n with effects.damping = false; docs/lifecycle.md has the table).
 
 examples:
   drumgen sweep s.toml --vary froude=1e-4,1e-3,1e-2 --out sw/
   drumgen sweep s.toml --vary froude=1e-3,1e-2 --vary contact.mu=0.3,0.5 --jobs 2 --out sw/
   drumgen sweep s.toml --vary froude+revolutions=1e-4:2,1e-2:6 --engine liggghts --out sw/
   drumgen sweep s.toml --vary froude=1e-4,1e-3 --job slurm --ranks 4 --out sw/
+  drumgen sweep s.toml --vary contact.mu=0.3,0.5 --out sw/ --force
+                                          # sw/ holds another sweep: empty it first
   drumgen sweep --resume sw/              # the points not complete, interrupted ones first
   drumgen sweep collect sw/               # sweep.csv, fit.json, theta_series.png
   drumgen sweep status sw/ --jobs 2       # per point: state, steps, hours left

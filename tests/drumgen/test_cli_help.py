@@ -50,7 +50,8 @@ def test_sweep_help_gives_the_vary_grammar_with_examples(capsys: pytest.CaptureF
     for part in ("KEY=V1,V2,...", "KEY1+KEY2=A1:B1,A2:B2,...", "froude", "revolutions",
                  "examples:", "--vary froude=1e-4,1e-3,1e-2 --out sw/",
                  "drumgen sweep --resume sw/", "drumgen sweep collect sw/",
-                 "drumgen sweep status sw/", "drumgen sweep carry sw/ --to keep/"):
+                 "drumgen sweep status sw/", "drumgen sweep carry sw/ --to keep/",
+                 "--force", "holds another sweep", "changes nothing simulated"):
         assert part in text, part
 
 
