@@ -413,7 +413,7 @@ def _run(scene: Scene, folder: Any, *, allow_unstable_dt: bool, progress: bool,
             ck = {k: data[k] for k in data.files}
         sim = Simulation.from_checkpoint(system, integrator, ck)
         # a part killed earlier is closed from the folder's file times before this one writes
-        rundir.open_part(out, manifest, from_step=int(sim.step))
+        rundir.open_part(out, manifest, from_step=int(sim.step), end=folder.last_write)
         truncate_after(dump_path, sim.step)
         _truncate_csv(energy_path, sim.step)
         writer = DumpWriter(dump_path, columns, append=True)
@@ -426,7 +426,7 @@ def _run(scene: Scene, folder: Any, *, allow_unstable_dt: bool, progress: bool,
             dumps=[DUMP_FILE], energy=ENERGY_FILE, integrator=type(integrator).__name__,
             effects=physics.active_effects(scene).names(), reference_effects=system.effects)
         rundir.carry_over(manifest, folder.manifest)  # the same run, started again from 0
-        rundir.open_part(out, manifest, from_step=0)
+        rundir.open_part(out, manifest, from_step=0, end=folder.last_write)
         writer = DumpWriter(dump_path, columns)
         energy_fh = open(energy_path, "w")  # noqa: SIM115 - closed below
         energy_fh.write("step,time_s," + ",".join(ENERGY_COLUMNS) + "\n")

@@ -43,7 +43,7 @@ from drumgen.core.atomic import write_json, write_text
 from drumgen.core.errors import DrumgenError, DtGuardError
 from drumgen.core.version import __version__
 from drumgen.dumps.frame_time import FRAME_TIME_RULE
-from drumgen.lifecycle.lock import LOCK_FILE
+from drumgen.lifecycle.folder import last_write
 from drumgen.lifecycle.stop import Interrupted, signal_name
 from drumgen.model.effects import check_time_step
 from drumgen.model.packing import Packing
@@ -134,24 +134,19 @@ def _utc(t: float) -> str:
     return _dt.datetime.fromtimestamp(t, _dt.UTC).isoformat(timespec="seconds")
 
 
-def last_write(out: Path) -> float | None:
-    """The newest modification time (Unix s) of the files in run folder ``out`` (the lock
-    file aside): when the last process working in it last wrote."""
-    times = [p.stat().st_mtime for p in Path(out).iterdir()
-             if p.is_file() and p.name != LOCK_FILE]
-    return max(times) if times else None
-
-
 def _sum_wall(manifest: dict[str, Any]) -> None:
     manifest["wall_s"] = sum(float(r.get("wall_s") or 0.0) for r in manifest.get("runs") or []
                              if isinstance(r, dict))
 
 
-def close_killed(out: Path, manifest: dict[str, Any], *, to_step: int) -> None:
+def close_killed(out: Path, manifest: dict[str, Any], *, to_step: int,
+                 end: float | None = None) -> None:
     """Close the parts a killed run left open (``ended: null``; in place): to ``to_step`` (the
-    step the resume continues from, the killed part's last checkpoint), ended at the folder's
-    last write (:func:`last_write`)."""
-    end = last_write(out)
+    step the resume continues from, the killed part's last checkpoint), ended at ``end``, the
+    folder's last write before the resume wrote in it (``RunFolder.last_write``; default: the
+    folder's last write now, :func:`drumgen.lifecycle.folder.last_write`)."""
+    if end is None:
+        end = last_write(out)
     for r in manifest.get("runs") or []:
         if not isinstance(r, dict) or r.get("ended") is not None:
             continue
@@ -165,11 +160,12 @@ def close_killed(out: Path, manifest: dict[str, Any], *, to_step: int) -> None:
     _sum_wall(manifest)
 
 
-def open_part(out: Path, manifest: dict[str, Any], *, from_step: int) -> None:
+def open_part(out: Path, manifest: dict[str, Any], *, from_step: int,
+              end: float | None = None) -> None:
     """Record that a part of the run starts its steps at ``from_step`` (in place, and write
     the manifest): the parts a killed run left open are closed first (:func:`close_killed`),
     then this one is added open (``completed: false``, ``ended: null``)."""
-    close_killed(out, manifest, to_step=from_step)
+    close_killed(out, manifest, to_step=from_step, end=end)
     now = time.time()
     manifest["runs"] = [*manifest.get("runs", []), {
         "from_step": int(from_step), "to_step": int(from_step), "wall_s": 0.0,

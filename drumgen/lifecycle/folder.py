@@ -51,12 +51,23 @@ class RunFolder:
     """An open run folder (:func:`open_run`): ``resume`` is whether the run continues from a
     checkpoint (False also for a resumed folder that has nothing to continue from yet: killed
     before its first checkpoint, it starts again); ``manifest`` the folder's manifest when
-    resumed; ``stop`` the run's stop requests."""
+    resumed; ``stop`` the run's stop requests; ``last_write`` (resumed) when the earlier
+    process last wrote in the folder (:func:`last_write`, taken before this one writes: the end
+    of a part that was killed)."""
 
     dir: Path
     resume: bool
     manifest: dict[str, Any] | None
     stop: stop.Stop
+    last_write: float | None = None
+
+
+def last_write(folder: Path) -> float | None:
+    """The newest modification time (Unix s) of the files in ``folder`` (its lock file aside):
+    when the last process working in it last wrote."""
+    times = [p.stat().st_mtime for p in Path(folder).iterdir()
+             if p.is_file() and p.name not in _IGNORED]
+    return max(times) if times else None
 
 
 def _entries(folder: Path) -> list[Path]:
@@ -205,14 +216,16 @@ def open_run(out: Path, scene: Any, scene_path: Path | None, *, engine: str, res
         if writers:
             raise Refused(f"{out}: process {writers[0]} still works in this folder (an engine "
                           f"left running?); stop it first (kill {writers[0]})")
+        written = None
         if resume:
             again = check_resume(out, engine, scene)  # under the lock: what another left
             if again.get("completed") != manifest.get("completed"):
                 manifest = again
+            written = last_write(out)
         else:
             check_new(out, force=force)
             if force:
                 _empty(out)
             _copy_scene(out, scene, scene_path)
         with stop.Stop() as requests:
-            yield RunFolder(out, cont, manifest, requests)
+            yield RunFolder(out, cont, manifest, requests, written)

@@ -393,7 +393,7 @@ def _run(scene: Scene, folder: Any, *, ranks: int, allow_unstable_dt: bool, prog
         manifest.setdefault("run_id", rundir.new_run_id())
         restart_file, start = latest_restart(out)
         # a part killed earlier is closed from the folder's file times before this one writes
-        rundir.open_part(out, manifest, from_step=start)
+        rundir.open_part(out, manifest, from_step=start, end=folder.last_write)
         truncate_dump(out / DUMP_FILE, start)
         deck = render_deck(scene, out, packing, templates=templates, resume=True,
                            restart_file=restart_file)
@@ -416,7 +416,7 @@ def _run(scene: Scene, folder: Any, *, ranks: int, allow_unstable_dt: bool, prog
             fidelity="fidelity.json", particles=packing.n, steps=0, dumps=[DUMP_FILE],
             wall_types=list(packing.wall_types))
         rundir.carry_over(manifest, folder.manifest)  # the same run, started again from 0
-        rundir.open_part(out, manifest, from_step=0)
+        rundir.open_part(out, manifest, from_step=0, end=folder.last_write)
     manifest["completed"] = False
     rundir.write_manifest(out, manifest)
 
