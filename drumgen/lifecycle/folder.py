@@ -31,8 +31,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from drumgen.core.atomic import write_text
 from drumgen.core.errors import DrumgenError
 from drumgen.lifecycle import lock, stop, supervise
+from drumgen.scene import load_scene
 
 MANIFEST = "manifest.json"
 SCENE_COPY = "scene.toml"
@@ -109,8 +111,6 @@ def check_new(out: Path, *, force: bool) -> None:
 
 def check_resume(out: Path, engine: str, scene: Any) -> dict[str, Any]:
     """The folder's manifest, after the engine and scene checks (read-only)."""
-    from drumgen.scene import load_scene
-
     if not out.is_dir() or not (out / MANIFEST).is_file():
         raise Refused(f"--resume: {out} has no {MANIFEST} (not a run folder)")
     m = _read_manifest(out)
@@ -179,8 +179,6 @@ def _empty(folder: Path) -> None:
 
 
 def _copy_scene(out: Path, scene: Any, scene_path: Path | None) -> None:
-    from drumgen.core.atomic import write_text
-
     copy = out / SCENE_COPY
     if scene_path is not None and Path(scene_path).resolve() != copy.resolve():
         tmp = copy.with_name(".scene.toml.tmp")

@@ -36,6 +36,7 @@ from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
+from drumgen.core.atomic import write_json
 from drumgen.lifecycle import stop as stop_mod
 
 RECORD = ".engine.json"
@@ -186,8 +187,6 @@ def engine(cmd: Sequence[str], *, cwd: Path, record_dir: Path | None = None,
     record = None
     if record_dir is not None:
         record = Path(record_dir) / RECORD
-        from drumgen.core.atomic import write_json
-
         write_json(record, {"pid": proc.pid, "pgid": proc.pid, "argv": list(cmd),
                             "cwd": str(cwd.resolve()), "drumgen_pid": parent,
                             "started": time.time()})
