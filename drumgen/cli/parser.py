@@ -38,13 +38,18 @@ docs/scene.md) or a derived key:
   froude        Fr = Omega^2 R_drum / g; sets drum.omega with the base scene's sense of rotation
   revolutions   N drum turns; sets run.duration = N 2 pi / |Omega| (applied last)
 Points that change the packing (seed, grains.*, drum.radius, drum.wall*) settle their own start;
-all others share the base scene's settled start.
+all others share the base scene's settled start. A key that changes nothing simulated for the
+scene is refused: a parameter of an effect the scene switches off in every point (contact.mu
+with contact.gamma_s = 0, bonds.alpha of rigid clumps, drum.wall_contact.* without a wall,
+contact.gamma_n with effects.damping = false; docs/lifecycle.md has the table).
 
 examples:
   drumgen sweep s.toml --vary froude=1e-4,1e-3,1e-2 --out sw/
   drumgen sweep s.toml --vary froude=1e-3,1e-2 --vary contact.mu=0.3,0.5 --jobs 2 --out sw/
   drumgen sweep s.toml --vary froude+revolutions=1e-4:2,1e-2:6 --engine liggghts --out sw/
   drumgen sweep s.toml --vary froude=1e-4,1e-3 --job slurm --ranks 4 --out sw/
+  drumgen sweep s.toml --vary contact.mu=0.3,0.5 --out sw/ --force
+                                          # sw/ holds another sweep: empty it first
   drumgen sweep --resume sw/              # the points not complete, interrupted ones first
   drumgen sweep collect sw/               # sweep.csv, fit.json, theta_series.png
   drumgen sweep status sw/ --jobs 2       # per point: state, steps, hours left
@@ -93,7 +98,8 @@ class _SweepParser(_Parser):
             ns = argparse.Namespace() if namespace is None else namespace
             defaults = {"scene": action, "dir": None, "vary": [], "engine": "lammps",
                         "ranks": 1, "jobs": None, "out": None, "resume": None, "job": None,
-                        "json": False, "runs": False, "to": None, "command": "sweep:main"}
+                        "json": False, "runs": False, "to": None, "force": False,
+                        "command": "sweep:main"}
             for key, value in {**defaults, **vars(sub)}.items():
                 setattr(ns, key, value)
             return ns, []
@@ -163,8 +169,12 @@ def build_parser() -> argparse.ArgumentParser:
         "the interrupted run in DIR (--resume DIR --engine E). The folder is locked for the "
         "whole run and owned by it: another run into it is refused unless --force.",
         epilog="SIGINT, SIGTERM and SIGHUP stop the run at a step boundary after a checkpoint "
-        "(manifest: completed false) with exit code 75; continue it with --resume. Exit codes: "
-        "0 complete, 1 a check failed, 2 bad input or a refused folder, 75 interrupted.")
+        "(manifest: completed false) with exit code 75; continue it with --resume. A start "
+        "state still to be settled is settled in the run folder (manifest: stage settling), so "
+        "a run stopped or killed while settling resumes too (it settles again, to the same "
+        "state). Each part of the run (the first and each --resume) is in the manifest's runs, "
+        "a killed one closed by the next resume. Exit codes: 0 complete, 1 a check failed, 2 "
+        "bad input or a refused folder, 75 interrupted.")
     rn.add_argument("scene", nargs="?", metavar="SCENE",
                     help="the scene file (TOML); not with --resume")
     rn.add_argument("--engine", required=True, choices=ENGINES,
@@ -241,6 +251,9 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--out", default=None, metavar="DIR", help="the sweep folder to create")
     sw.add_argument("--resume", default=None, metavar="DIR",
                     help="run the points of DIR that are not complete (interrupted ones first)")
+    sw.add_argument("--force", action="store_true",
+                    help="empty --out DIR first when it holds another sweep (refused while a "
+                         "process still runs that sweep or one of its points)")
     sw.add_argument("--job", default=None, choices=("slurm",),
                     help="write an array job script for this scheduler instead of running")
     sw.add_argument("--allow-long", action="store_true",

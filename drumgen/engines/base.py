@@ -11,6 +11,7 @@ through :mod:`logging`.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any, Protocol, runtime_checkable
 
@@ -31,10 +32,12 @@ class Engine(Protocol):
 
     def run(self, scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int = 1,
             resume: bool = False, allow_unstable_dt: bool = False, progress: bool = True,
-            templates: Path | None = None, packing: Packing | None = None,
+            templates: Path | None = None,
+            packing: Packing | Callable[[], Packing] | None = None,
             force: bool = False) -> dict[str, Any]:
-        """Run ``scene`` into the run folder ``out`` from ``packing`` (default: the shared
-        settled start) and return the manifest; ``resume`` continues the folder's interrupted
+        """Run ``scene`` into the run folder ``out`` from ``packing`` (default: the generated
+        packing; a callable: the start is settled by it in the locked run folder) and return
+        the manifest; ``resume`` continues the folder's interrupted
         run, ``force`` empties a folder that holds another run."""
         ...
 
