@@ -179,17 +179,3 @@ def _has_frames(run_dir: Path) -> bool:
         return False
     paths = [run_dir / str(d) for d in manifest.get("dumps") or []]
     return bool(paths) and all(p.is_file() and p.stat().st_size > 0 for p in paths)
-
-
-def main_carry(sweep_dir: str, dest: str | None) -> int:
-    """The verb: carry and print one line per point, then the size."""
-    if not dest:
-        raise DrumgenError("sweep carry: give the destination (--to DEST)")
-    rep = carry(sweep_dir, dest)
-    for name, info in rep["points"].items():
-        print(f"  {name}: {info['state']}: {', '.join(info['kept']) or 'nothing'}")
-    for s in rep["segments_recorded"]:
-        print(f"  recorded {s}")
-    print(f"{dest}: {rep['files']} files, {rep['bytes'] / 1e6:.2f} MB "
-          f"(resume: copy it to scratch space, then drumgen sweep --resume COPY)")
-    return 0

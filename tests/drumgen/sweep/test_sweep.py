@@ -148,7 +148,7 @@ def test_collect_cli_forms(swept, capsys) -> None:  # type: ignore[no-untyped-de
     # has it (until then the parser accepts --out DIR only)
     import argparse
 
-    from drumgen.sweep import run_sweep
+    from drumgen.cli.commands.sweep import run_sweep
 
     ns = argparse.Namespace(scene="collect", dir=str(out), vary=[], engine="lammps", ranks=1,
                             jobs=1, out=None, resume=None, job=None)
