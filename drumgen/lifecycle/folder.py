@@ -141,6 +141,58 @@ def last_frame_step(path: Path, block: int = 1 << 20) -> int | None:
     return None
 
 
+#: truncate_dump reads the dump backwards in blocks of this many bytes (1 MiB)
+TRUNCATE_BLOCK = 1 << 20
+_TIMESTEP_LINE = b"ITEM: TIMESTEP\n"
+_STEP_LINE = re.compile(rb"(\d+)\n")
+#: a frame's optional lines before its TIMESTEP line (``ITEM: UNITS`` / ``ITEM: TIME`` and their
+#: values), anchored to the end of the bytes just before that line
+_FRAME_PREFIX = re.compile(rb"(?m)^(?:ITEM: UNITS\n[^\n]*\n)?(?:ITEM: TIME\n[^\n]*\n)?\Z")
+#: bytes looked at before a TIMESTEP line for that prefix, and after it for the step's digits
+_PREFIX_MAX = 512
+_STEP_MAX = 32
+
+
+def truncate_dump(path: Path, step: int, *, block: int = TRUNCATE_BLOCK) -> None:
+    """Cut a dump file before its first frame with timestep >= ``step`` (a resumed run writes
+    those frames again), dropping a partial last frame too.
+
+    A run's dump holds its frames in step order (every resume cut it so), so the frames to cut
+    are the file's last ones: the file is read backwards, ``block`` bytes at a time, until a
+    frame before ``step``. Memory stays at one block and the time at the frames cut, whatever
+    the dump's size (a paper-size run's dump reaches gigabytes)."""
+    if not path.exists():
+        return
+    size = path.stat().st_size
+    cut = size
+    with open(path, "rb") as f:
+        end = size
+        while end > 0:
+            start = max(0, end - block)
+            lo = max(0, start - _PREFIX_MAX)
+            f.seek(lo)
+            buf = f.read(min(size, end + len(_TIMESTEP_LINE) + _STEP_MAX) - lo)
+            # TIMESTEP lines beginning in [start, end), last first
+            right = end - lo + len(_TIMESTEP_LINE) - 1
+            while (q := buf.rfind(_TIMESTEP_LINE, start - lo, right)) >= 0:
+                right = q + len(_TIMESTEP_LINE) - 1
+                if q > 0 and buf[q - 1:q] != b"\n":
+                    continue  # not at a line start
+                m = _STEP_LINE.match(buf, q + len(_TIMESTEP_LINE))
+                if m is None:
+                    continue  # a partial last frame cut inside its step line
+                if int(m.group(1)) < step:
+                    end = 0  # the frames from here back are kept
+                    break
+                head = _FRAME_PREFIX.search(buf, max(0, q - _PREFIX_MAX), q)
+                cut = lo + (head.start() if head is not None else q)
+            else:
+                end = start
+    if cut < size:
+        with open(path, "r+b") as f:
+            f.truncate(cut)
+
+
 def check_dumps(out: Path, manifest: dict[str, Any], frames_to: int) -> None:
     """Every dump the manifest lists holds its frames up to step ``frames_to`` (the last
     frame at or before the checkpoint), unless the folder carries them in ``segments/``."""

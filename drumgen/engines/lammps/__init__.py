@@ -52,6 +52,8 @@ from drumgen.engines.lammps.deck import (
 )
 from drumgen.engines.lammps.log import LammpsOutput, OutputParser
 from drumgen.engines.watch import EngineMonitor, Watch
+from drumgen.lifecycle.folder import TRUNCATE_BLOCK as TRUNCATE_BLOCK
+from drumgen.lifecycle.folder import truncate_dump
 from drumgen.model.effects import check_time_step
 from drumgen.model.packing import Packing, unsettled_start
 from drumgen.model.resolve import settling_stage
@@ -267,58 +269,6 @@ def latest_restart(run_dir: Path) -> tuple[str, int]:
                           f"({' or '.join(RESTART_FILES)}); the run wrote none before it stopped")
     step, name = max(found)
     return name, step
-
-
-#: truncate_dump reads the dump backwards in blocks of this many bytes (1 MiB)
-TRUNCATE_BLOCK = 1 << 20
-_TIMESTEP = b"ITEM: TIMESTEP\n"
-_STEP_LINE = re.compile(rb"(\d+)\n")
-#: a frame's optional lines before its TIMESTEP line (``ITEM: UNITS`` / ``ITEM: TIME`` and their
-#: values), anchored to the end of the bytes just before that line
-_FRAME_PREFIX = re.compile(rb"(?m)^(?:ITEM: UNITS\n[^\n]*\n)?(?:ITEM: TIME\n[^\n]*\n)?\Z")
-#: bytes looked at before a TIMESTEP line for that prefix, and after it for the step's digits
-_PREFIX_MAX = 512
-_STEP_MAX = 32
-
-
-def truncate_dump(path: Path, step: int, *, block: int = TRUNCATE_BLOCK) -> None:
-    """Cut a dump file before its first frame with timestep >= ``step`` (a resumed run writes
-    those frames again), dropping a partial last frame too.
-
-    A run's dump holds its frames in step order (every resume cut it so), so the frames to cut
-    are the file's last ones: the file is read backwards, ``block`` bytes at a time, until a
-    frame before ``step``. Memory stays at one block and the time at the frames cut, whatever
-    the dump's size (a paper-size run's dump reaches gigabytes)."""
-    if not path.exists():
-        return
-    size = path.stat().st_size
-    cut = size
-    with open(path, "rb") as f:
-        end = size
-        while end > 0:
-            start = max(0, end - block)
-            lo = max(0, start - _PREFIX_MAX)
-            f.seek(lo)
-            buf = f.read(min(size, end + len(_TIMESTEP) + _STEP_MAX) - lo)
-            # TIMESTEP lines beginning in [start, end), last first
-            right = end - lo + len(_TIMESTEP) - 1
-            while (q := buf.rfind(_TIMESTEP, start - lo, right)) >= 0:
-                right = q + len(_TIMESTEP) - 1
-                if q > 0 and buf[q - 1:q] != b"\n":
-                    continue  # not at a line start
-                m = _STEP_LINE.match(buf, q + len(_TIMESTEP))
-                if m is None:
-                    continue  # a partial last frame cut inside its step line
-                if int(m.group(1)) < step:
-                    end = 0  # the frames from here back are kept
-                    break
-                head = _FRAME_PREFIX.search(buf, max(0, q - _PREFIX_MAX), q)
-                cut = lo + (head.start() if head is not None else q)
-            else:
-                end = start
-    if cut < size:
-        with open(path, "r+b") as f:
-            f.truncate(cut)
 
 
 # --------------------------------------------------------------------------------------

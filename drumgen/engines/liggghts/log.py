@@ -8,6 +8,12 @@ the following tab-indented lines. Thermo blocks start with a header line whose f
 ``Step``; each following line whose first field is an integer is one thermo row, until
 ``Loop time of T on P procs for N steps with M atoms``. With ``-echo screen`` every input line
 is echoed before it runs, so the last echoed command before an ERROR is the failing one.
+
+``fix ID all check/timestep/gran`` adds its vector to a thermo row as ``f_ID[1]`` (dt over the
+Rayleigh time) and ``f_ID[2]`` (dt over the Hertz time); the header names them ``ID[1]`` and
+``ID[2]``, cut to 8 characters (``dtcheck[`` twice for the deck's ``dtcheck``).
+The values are fractions (0.0349 is 3.49 %; the fix's own warning prints the same
+number as a percentage); the row at a run's setup shows 0 (not evaluated yet).
 """
 
 from __future__ import annotations
@@ -16,6 +22,10 @@ import re
 from dataclasses import dataclass, field
 
 MARKER = "DRUMGEN_RUN_COMPLETE"
+#: How the header names the time-step check's columns (the deck's fix id ``dtcheck``): LIGGGHTS
+#: cuts header words to 8 characters, so both read ``dtcheck[`` (the first is [1], the second
+#: [2]).
+CHECK_HEADER = "dtcheck["
 
 _ERROR = re.compile(r"^\s*ERROR(?: on proc (\d+))?\s*:\s*(.*?)\s*$")
 _LOOP = re.compile(
@@ -29,7 +39,9 @@ class LogState:
 
     ``step``: last thermo step; ``errors``: (rank or None, message) pairs; ``warnings``: warning
     texts (continuation lines joined); ``completed``: the marker was printed; ``loops``:
-    (seconds, procs, steps, atoms) per ``run``; ``last_command``: the last echoed input line."""
+    (seconds, procs, steps, atoms) per ``run``; ``last_command``: the last echoed input line;
+    ``rayleigh_fraction``, ``hertz_fraction``: the largest dt/t_Rayleigh and dt/t_Hertz of
+    the time-step check's rows (None: no evaluated row); ``check_rows``: rows evaluated."""
 
     step: int | None = None
     errors: list[tuple[int | None, str]] = field(default_factory=list)
@@ -37,7 +49,11 @@ class LogState:
     completed: bool = False
     loops: list[tuple[float, int, int, int]] = field(default_factory=list)
     last_command: str | None = None
+    rayleigh_fraction: float | None = None
+    hertz_fraction: float | None = None
+    check_rows: int = 0
     _in_thermo: bool = False
+    _check_at: tuple[int, int] | None = None
     _warning_open: bool = False
     _ncols: int = 0
 
@@ -75,14 +91,30 @@ class LogState:
         if words and words[0] == "Step":
             self._in_thermo = True
             self._ncols = len(words)
+            at = [k for k, w in enumerate(words) if w.startswith(CHECK_HEADER)]
+            self._check_at = (at[0], at[1]) if len(at) >= 2 else None
             return
         if self._in_thermo and words and _INT.match(words[0]) and len(words) == self._ncols:
             self.step = int(words[0])
+            if self._check_at is not None:
+                self._check_row(words[self._check_at[0]], words[self._check_at[1]])
             return
         if self._in_thermo and words:
             self._in_thermo = False
         if stripped and not stripped.startswith(("#", "print")) and _is_command(stripped):
             self.last_command = stripped
+
+    def _check_row(self, rayleigh: str, hertz: str) -> None:
+        try:
+            r, h = float(rayleigh), float(hertz)
+        except ValueError:
+            return
+        if r <= 0.0 and h <= 0.0:
+            return  # the setup row: not evaluated
+        self.check_rows += 1
+        self.rayleigh_fraction = r if self.rayleigh_fraction is None else max(
+            self.rayleigh_fraction, r)
+        self.hertz_fraction = h if self.hertz_fraction is None else max(self.hertz_fraction, h)
 
     def first_error(self) -> str | None:
         """The first ERROR as one line (``ERROR on proc N: ...`` keeps its rank)."""

@@ -40,7 +40,9 @@ def test_paper_scene_has_every_block(tmp_path: Path) -> None:
     text = _deck(scene_of("small"), tmp_path)
     cmds = _commands(text)
     assert "pair_style gran model hertz/stiffness tangential no_history" in cmds
-    assert _fix_styles(text) == ["property/global"] * 5 + ["wall/gran", "gravity", "nve/sphere"]
+    assert _fix_styles(text) == ["property/global"] * 5 + ["wall/gran", "gravity", "nve/sphere",
+                                 "property/global", "property/global",
+                                 "check/timestep/gran"]
     assert "dimension 3" in cmds  # sphere mass rule: the 3D slab
     assert cmds[-1] == 'print "DRUMGEN_RUN_COMPLETE"'
     assert any(c.startswith("run 300") for c in cmds)
@@ -224,8 +226,9 @@ def test_missing_binary_is_one_line(monkeypatch: pytest.MonkeyPatch, tmp_path: P
     assert not (tmp_path / "run").exists()  # nothing was written before the check
 
 
-def test_bad_ranks_and_resume(tmp_path: Path) -> None:
+def test_bad_ranks_and_resume_without_a_run(tmp_path: Path) -> None:
     with pytest.raises(DrumgenError, match="--ranks"):
         liggghts.launcher(0)
-    with pytest.raises(EngineError, match="--resume"):
+    with pytest.raises(DrumgenError, match=r"--resume: .* no manifest\.json"):
         liggghts.run(scene_of("small"), tmp_path / "r", resume=True, progress=False)
+    assert not (tmp_path / "r").exists()

@@ -346,13 +346,16 @@ def test_liggghts_error_is_one_line_with_the_deck_line(tmp_path: Path) -> None:
 
 def test_lost_atoms_are_an_error(tmp_path: Path) -> None:
     """LIGGGHTS 3.8.0 silently drops atoms that leave the box unless told otherwise (a mesh
-    drum once lost 199 of 200 grains without a word): the deck makes it an ERROR."""
+    drum once lost 199 of 200 grains without a word): the deck makes it an ERROR. A second
+    grain stays in the box (with no atom left, the time-step check stops the run first:
+    "Atom types must start from 1")."""
     from drumgen.scene import scene_from_dict
 
     scene = scene_from_dict({
         "name": "lost", "seed": 1, "gravity": 0.0, "drum": {"radius": 0.01, "wall": "none"},
         "grains": {"model": "spheres", "density": 2500.0,
-                   "explicit": [{"x": 0.0, "y": 0.0, "vx": 1.0, "radius": 0.001}]},
+                   "explicit": [{"x": 0.0, "y": 0.0, "vx": 1.0, "radius": 0.001},
+                                {"x": 0.0, "y": -0.005, "radius": 0.001}]},
         "contact": {"law": "paper", "youngs": 3e5}, "run": {"dt": 1e-6, "steps": 20000}})
     with pytest.raises(EngineError, match="Lost atoms"):
         liggghts.run(scene, tmp_path / "lost", progress=False, packing=packing_of(scene))
