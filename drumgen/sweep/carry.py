@@ -14,8 +14,8 @@ results need, and nothing of size:
    * complete: ``observables.csv``, ``summary.json``, ``manifest.json``, ``scene.toml``,
      ``avalanches.csv`` (what ``drumgen sweep collect`` and the report need), and for the
      plan's lowest- and highest-|Ω| points their figures (PNG);
-   * not complete: ``manifest.json``, ``scene.toml``, the newest restart file (LAMMPS) or
-     checkpoint (reference) and the ``segments/``;
+   * not complete: ``manifest.json``, ``scene.toml``, the newest restart file (LAMMPS;
+     LIGGGHTS with its seal) or checkpoint (reference) and the ``segments/``;
    * not started: nothing.
 
    A file that ``DIR`` no longer has but ``DEST`` holds from an earlier carry (a point
@@ -40,6 +40,7 @@ from typing import Any
 from drumgen.core.atomic import atomic_dir
 from drumgen.core.errors import DrumgenError
 from drumgen.engines import get_engine, rundir
+from drumgen.engines.liggghts.restart import SEAL_SUFFIX
 from drumgen.observables.run import record_segment
 from drumgen.observables.segments import SEGMENTS
 from drumgen.sweep import plan as sweep_plan
@@ -64,6 +65,9 @@ def _restart_file(engine: str, point_dir: Path) -> str | None:
             return str(mod.latest_restart(point_dir)[0])
         except DrumgenError:
             return None
+    if engine == "liggghts":
+        got = mod.latest_restart(point_dir)
+        return None if got is None else str(got[0])
     if engine == "reference":
         name = mod.CHECKPOINT_FILE
         return name if (point_dir / name).is_file() else None
@@ -166,6 +170,10 @@ def _carry_partial(plan: sweep_plan.Plan, p: dict[str, Any], before: Path | None
     if restart is not None:
         _copy(src_dir / restart, out / restart)
         kept.append(restart)
+        seal = src_dir / (restart + SEAL_SUFFIX)  # LIGGGHTS: the sha256 a resume checks
+        if seal.is_file():
+            _copy(seal, out / seal.name)
+            kept.append(seal.name)
     else:
         kept.append("(no restart file: the point starts again)")
     return kept

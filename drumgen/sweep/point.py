@@ -6,8 +6,8 @@ each task of the Slurm array job runs on a cluster. For point K of the plan in `
 
 * ``done`` (its manifest says completed): nothing is rerun;
 * ``partial`` (interrupted or failed): continued with the engine's resume when the engine can
-  (LAMMPS: a restart file exists; reference: a checkpoint exists), else its run directory is
-  removed and the point starts again (LIGGGHTS writes no restart files);
+  (LAMMPS: a restart file exists; LIGGGHTS: an intact sealed restart file exists; reference:
+  a checkpoint exists), else its run directory is removed and the point starts again;
 * ``new``: run from the sweep's start state (``DIR/start.dump``, the settled packing of the
   base scene shared by every point, or the point's own start) with
   ``engine.run(scene, out, packing=...)`` (reference: ``start=...``).
@@ -55,6 +55,8 @@ def can_resume(engine_name: str, engine: ModuleType, out: Path) -> bool:
         except DrumgenError:
             return False
         return True
+    if engine_name == "liggghts":
+        return engine.latest_restart(out) is not None
     if engine_name == "reference":
         return (out / engine.CHECKPOINT_FILE).is_file()
     return False

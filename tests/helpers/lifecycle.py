@@ -96,3 +96,37 @@ def manifest(out: Path) -> dict:
 def signal_to(proc: subprocess.Popen[str], sig: int) -> None:
     """Signal drumgen only (not its engine's group): the lifecycle must pass it on."""
     os.kill(proc.pid, sig)
+
+
+def sealed_restart_steps(out: Path) -> list[int]:
+    """Steps of the LIGGGHTS restart files of ``out`` that carry a seal (``.sha256``)."""
+    steps = []
+    for p in out.glob("restart.*.drum.sha256"):
+        part = p.name.split(".")[1]
+        if part.isdigit():
+            steps.append(int(part))
+    return sorted(steps)
+
+
+def liggghts_split_templates(folder: Path, k: int, steps: int, checkpoint_every: int) -> Path:
+    """A user template folder whose LIGGGHTS deck is LIGGGHTS's own restart at step ``k``:
+    ``run k`` then ``run steps upto`` in one process (what a resume from step ``k`` must
+    equal)."""
+    user = folder / "liggghts"
+    user.mkdir(parents=True, exist_ok=True)
+    (user / "in.drum.j2").write_text(
+        '{% extends "liggghts/base.j2" %}\n{% block run %}\n'
+        f"restart {checkpoint_every} restart.*.drum\nrun {k}\nrun {steps} upto\n"
+        "{% endblock %}\n")
+    return folder
+
+
+def dump_frames(path: Path, columns: tuple[str, ...] = ("x", "y", "vx", "vy")
+                ) -> dict[int, dict[str, Any]]:
+    """Every frame of a dump by step: the given columns as arrays."""
+    import numpy as np
+
+    from drumgen import dumps
+
+    with dumps.read(path) as traj:
+        return {int(f.step): {c: np.asarray(f[c]).copy() for c in columns} for f in traj}

@@ -21,8 +21,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from drumgen.core import progress as progress_mod
 from drumgen.core.errors import DrumgenError, EngineError
-from drumgen.core.progress import Progress
 from drumgen.engines._deck import Deck
 from drumgen.engines.liggghts.deck import ENTRY
 from drumgen.engines.liggghts.log import LogState, parse_version
@@ -104,7 +104,8 @@ def execute(deck_dir: Path, *, ranks: int = 1, total_steps: int | None = None,
 
     with (
         open(deck_dir / stdout_file, "w") as keep,
-        Progress(total_steps or 0, desc, enabled=progress and bool(total_steps),
+        # looked up at call time: a sweep point replaces it to write its progress file
+        progress_mod.Progress(total_steps or 0, desc, enabled=progress and bool(total_steps),
                  initial=initial) as bar,
         supervise.engine(cmd, cwd=deck_dir, record_dir=deck_dir, stdout=subprocess.PIPE,
                          stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL, text=True,

@@ -186,12 +186,8 @@ def test_missing_user_template_folder(tmp_path: Path) -> None:
 
 
 def test_user_template_extends_builtin(tmp_path: Path) -> None:
-    from drumgen.core.templating import builtin_template_dir
-
     user = tmp_path / "mine"
     (user / "liggghts").mkdir(parents=True)
-    builtin = (builtin_template_dir() / "liggghts" / "in.drum.j2").read_text()
-    (user / "liggghts" / "base.j2").write_text(builtin)
     (user / "liggghts" / "in.drum.j2").write_text(
         '{% extends "liggghts/base.j2" %}\n{% block gravity %}{{ super() }}'
         "fix extra grains viscous 1e-06\n{% endblock %}\n")

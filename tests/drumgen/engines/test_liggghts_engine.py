@@ -323,10 +323,6 @@ def test_mesh_wall_force_is_the_polygon_hertz_force(tmp_path: Path) -> None:
 def test_liggghts_error_is_one_line_with_the_deck_line(tmp_path: Path) -> None:
     user = tmp_path / "tpl"
     (user / "liggghts").mkdir(parents=True)
-    from drumgen.core.templating import builtin_template_dir
-
-    (user / "liggghts" / "base.j2").write_text(
-        (builtin_template_dir() / "liggghts" / "in.drum.j2").read_text())
     (user / "liggghts" / "in.drum.j2").write_text(
         '{% extends "liggghts/base.j2" %}\n{% block gravity %}fix bad grains nosuchstyle 1\n'
         "{% endblock %}\n")

@@ -10,8 +10,13 @@ resumed run must end as the uninterrupted one:
   equals one uninterrupted ``run N``: see test_lammps_run.py). The guarantee is bitwise, so
   the tolerance is zero.
 
-LIGGGHTS writes no restart files and cannot resume: its interruption is checked to leave
-``completed: false`` and ``interrupted`` and no process behind.
+* LIGGGHTS: equal, bitwise on one rank, to LIGGGHTS's own restart at the same step (``run K``
+  then ``run N upto`` in one deck, K the step of the sealed restart file the resume read): the
+  decks' contact model keeps no history, so the restart file holds the whole state (measured:
+  every dump column identical; against one uninterrupted ``run N`` the setup of the second
+  ``run`` changes the dashpot forces once, as in LAMMPS). The tolerance is zero. A signal
+  ends LIGGGHTS at once (no ``fix halt`` in 3.8.0); the manifest's ``steps`` is then the newest
+  sealed restart file's.
 
 The cheap cases (reference, a few signals mid-run) run in the default suite, the rest are
 marked slow."""
@@ -27,9 +32,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 from helpers.lifecycle import (
+    dump_frames,
     last_step,
+    liggghts_split_templates,
     manifest,
     run_cli,
+    sealed_restart_steps,
     signal_to,
     start_cli,
     tiny_scene,
@@ -174,19 +182,64 @@ def test_lammps_fault_then_resume_equals_its_own_restart(sig: str, point: str,
             assert np.array_equal(a, got[step][c]), (step, c)
 
 
-@pytest.mark.slow
+# ---- LIGGGHTS ----------------------------------------------------------------------
+
+GSTEPS = 600000
+G_DUMP = 20000
+G_CHECKPOINT = 40000
+
+
 @pytest.mark.liggghts
-@pytest.mark.parametrize("sig", ["SIGKILL", "SIGTERM", "SIGINT", "SIGHUP"])
-def test_liggghts_fault_leaves_no_engine_and_an_honest_manifest(sig: str, tmp_path: Path
-                                                                ) -> None:
+@pytest.mark.parametrize("sig", [
+    "SIGKILL",
+    pytest.param("SIGTERM", marks=pytest.mark.slow),
+    pytest.param("SIGINT", marks=pytest.mark.slow),
+    pytest.param("SIGHUP", marks=pytest.mark.slow),
+])
+def test_liggghts_fault_then_resume_equals_its_own_restart(sig: str, tmp_path: Path) -> None:
     if shutil.which("liggghts") is None:
         pytest.skip("liggghts not installed")
-    scene = write_scene(tmp_path / "tiny.toml", tiny_scene(LSTEPS, dump_every=2000))
+    data = tiny_scene(GSTEPS, dump_every=G_DUMP, checkpoint_every=G_CHECKPOINT)
+    data["outputs"]["columns"] = ["vx", "vy"]
+    scene = write_scene(tmp_path / "tiny.toml", data)
     out = tmp_path / "run"
-    rc = _fault("liggghts", scene, out, sig, "mid_run", LSTEPS)
+    proc = start_cli("run", str(scene), "--engine", "liggghts", "--out", str(out), "--quiet",
+                     ignore_sigint=sig == "SIGINT")
+    wait_for(lambda: any(k >= GSTEPS // 3 for k in sealed_restart_steps(out)), proc,
+             "a sealed restart file a third into the run")
+    signal_to(proc, SIGNALS[sig])
+    proc.communicate(timeout=300)
     _no_engine_left(out)
     m = manifest(out)
     assert m["completed"] is False
-    if sig != "SIGKILL":
-        assert rc == 75
-        assert m["interrupted"]["signal"] == sig
+    if sig == "SIGKILL":
+        assert proc.returncode == -signal.SIGKILL
+    else:
+        assert proc.returncode == 75
+        assert m["interrupted"] == {"signal": sig, "step": m["steps"]}
+        assert m["steps"] in sealed_restart_steps(out)
+        assert [(r["from_step"], r["to_step"]) for r in m["runs"]] == [(0, m["steps"])]
+    res = run_cli("run", "--resume", str(out), "--engine", "liggghts", "--quiet")
+    assert res.returncode == 0, res.stderr
+    m = manifest(out)
+    assert m["completed"] is True
+    assert m["steps"] == GSTEPS
+    k = m["resumed_from"][-1]
+    assert k >= GSTEPS // 3
+    assert (m["runs"][-1]["from_step"], m["runs"][-1]["to_step"]) == (k, GSTEPS)
+    assert len(m["runs"]) == (1 if sig == "SIGKILL" else 2)  # a killed part records nothing
+    # every frame once, none torn
+    text = (out / "dump.drum").read_text()
+    assert text.count("ITEM: TIMESTEP\n") == GSTEPS // G_DUMP + 1
+    got = dump_frames(out / "dump.drum")
+    assert sorted(got) == list(range(0, GSTEPS + 1, G_DUMP))
+    split_scene = write_scene(tmp_path / "split.toml", data)
+    tpl = liggghts_split_templates(tmp_path / "tpl", k, GSTEPS, G_CHECKPOINT)
+    res = run_cli("run", str(split_scene), "--engine", "liggghts", "--out",
+                  str(tmp_path / "split"), "--quiet", "--templates", str(tpl))
+    assert res.returncode == 0, res.stderr
+    ref = dump_frames(tmp_path / "split" / "dump.drum")
+    assert sorted(ref) == sorted(got)
+    for step, cols in ref.items():
+        for c, a in cols.items():
+            assert np.array_equal(a, got[step][c]), (step, c)
