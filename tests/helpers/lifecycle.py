@@ -130,3 +130,22 @@ def dump_frames(path: Path, columns: tuple[str, ...] = ("x", "y", "vx", "vy")
 
     with dumps.read(path) as traj:
         return {int(f.step): {c: np.asarray(f[c]).copy() for c in columns} for f in traj}
+
+
+def interrupted_run(engine: str, scene: Path, out: Path, *, at_sealed: int,
+                    sig: int = signal.SIGTERM) -> subprocess.CompletedProcess[str]:
+    """``drumgen run SCENE --engine ENGINE --out OUT`` signalled once a LIGGGHTS restart file
+    at step ``at_sealed`` or later is sealed; returns the ended process's output."""
+    proc = start_cli("run", str(scene), "--engine", engine, "--out", str(out), "--quiet")
+    wait_for(lambda: any(k >= at_sealed for k in sealed_restart_steps(out)), proc,
+             f"a sealed restart file at step {at_sealed} or later")
+    signal_to(proc, sig)
+    stdout, stderr = proc.communicate(timeout=WAIT_S)
+    return subprocess.CompletedProcess(proc.args, proc.returncode, stdout, stderr)
+
+
+def folder_state(folder: Path) -> dict[str, tuple[int, int]]:
+    """Every file of a folder (relative name) with its size and mtime in ns: equal before and
+    after means nothing was written."""
+    return {str(p.relative_to(folder)): (p.stat().st_size, p.stat().st_mtime_ns)
+            for p in sorted(folder.rglob("*")) if p.is_file()}

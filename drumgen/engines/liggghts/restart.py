@@ -101,15 +101,16 @@ def clear(run_dir: Path, *, after: int | None = None) -> None:
             seal_file.unlink(missing_ok=True)
 
 
-def latest_restart(run_dir: Path, *, at_most: int | None = None) -> tuple[str, int] | None:
+def latest_restart(run_dir: Path, *, at_most: int | None = None,
+                   warn: bool = False) -> tuple[str, int] | None:
     """The newest intact restart file (sealed, sha256 matching, step ≤ ``at_most``) and its
-    step, or None. A damaged newer one is passed over with a warning."""
+    step, or None. A damaged newer one is passed over (with a warning if ``warn``)."""
     for k, path in sorted(restart_files(run_dir).items(), reverse=True):
         if at_most is not None and k > at_most:
             continue
         if is_sealed(path):
             return path.name, k
-        if _seal_path(path).exists():
+        if warn and _seal_path(path).exists():
             _logger.warning("warning: %s: its sha256 differs from the one recorded when it was "
                             "written (damaged); an older restart file is used", path)
     return None

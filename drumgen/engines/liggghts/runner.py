@@ -141,7 +141,7 @@ def _run(scene: Scene, folder: RunFolder, *, ranks: int, allow_unstable_dt: bool
         assert folder.manifest is not None
         manifest = dict(folder.manifest)
         manifest.setdefault("run_id", rundir.new_run_id())
-        got = restarts.latest_restart(out, at_most=n_steps)
+        got = restarts.latest_restart(out, at_most=n_steps, warn=True)
         assert got is not None  # check_restart found it
         restart_file, start = got
         restarts.clear(out, after=start)
