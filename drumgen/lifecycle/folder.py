@@ -10,7 +10,7 @@ is refused, with one line, when
 * its ``scene.toml`` no longer gives the manifest's ``scene_sha256`` (edited since the run
   began), or the scene given to resume with is another one;
 * the engine's checkpoint is unreadable or does not match the run (the engine's own check:
-  reference checkpoint, LAMMPS restart files);
+  reference checkpoint, LAMMPS restart files, LIGGGHTS sealed restart files);
 * a dump the manifest lists is gone while its frames are not carried in ``segments/``
   (:mod:`drumgen.sweep_carry`), or ends before the checkpoint;
 * a process still works in the folder (:func:`drumgen.lifecycle.supervise.live_writers`) or

@@ -5,8 +5,8 @@ A background job of a non-interactive shell starts with SIGINT ignored and a bat
 ends a job with SIGTERM (Slurm: then SIGKILL after ``KillWait``); a closed terminal sends
 SIGHUP. While a :class:`Stop` is active the three are handled alike. With an engine running,
 the first signal is handed to it (:meth:`Stop.deferred`: the reference finishes its step and
-writes its checkpoint, LAMMPS halts and writes a restart file, LIGGGHTS, which cannot resume,
-is ended); elsewhere (settling, rendering) it raises :class:`Interrupted` at once, since no
+writes its checkpoint, LAMMPS halts and writes a restart file, LIGGGHTS, which has no clean
+halt, is ended and resumes from its newest sealed restart file); elsewhere (settling, rendering) it raises :class:`Interrupted` at once, since no
 step has run yet. A second signal while a clean stop is under way ends the engine at once.
 """
 

@@ -77,8 +77,10 @@ CHECK_POISSON = 0.3
 #: The fix id of the time-step check; its thermo columns are ``f_dtcheck[1]`` (dt/t_Rayleigh)
 #: and ``f_dtcheck[2]`` (dt/t_Hertz).
 CHECK_FIX = "dtcheck"
-#: Fractions above which LIGGGHTS's check would warn; the deck turns its warnings off (``warn
-#: no``: one line per check would flood the output) and the runner reports the fractions.
+#: The fractions the check's command takes (it would warn above them); the deck turns its
+#: warnings off (``warn no``: one line per check would flood the output) and the manifest
+#: records the fractions (drumgen's own dt guard, :func:`drumgen.model.effects.check_time_step`,
+#: is what refuses a time step).
 CHECK_WARN_FRACTION = 0.2
 
 

@@ -16,17 +16,21 @@ scene's total steps; the manifest's ``runs`` gets one entry per part, ``resumed_
 restart steps, ``logs`` every part's log.
 
 What a resume guarantees: the restart file holds the whole state of drumgen's decks
-(positions, velocities, angular velocities, masses, radii, types, groups, bonds), and their
-contact model keeps no history (``tangential no_history``, also on the wall), so a resumed run
-equals, bit for bit on one rank, LIGGGHTS's own restart at the same step: one deck running
-``run K`` then ``run N upto`` in one process, K the restart's step (measured: 200 grains,
-2000 steps, K = 1000, every dump column identical). It does not equal one uninterrupted
-``run N``: each ``run`` repeats LIGGGHTS's setup, whose force evaluation sees full-step
-velocities, so the dashpot forces change once at K (measured on the same run: positions
-within 1.1e-8 m, velocities within 3.2e-5 m/s after 1000 more steps). LIGGGHTS 3.8.0 also
-stores ``fix contacthistory`` in its restart files and says so when it reads one back, but
-with ``tangential history`` (not used by drumgen) a resumed run was measured to leave the split
-run by 3.2e-7 m within 100 steps: that contact history does not survive a restart bit for bit.
+(positions, velocities, angular velocities, masses, radii, types, groups, bonds, and ``fix
+move``'s reference state for the rough wall), and their contact model keeps no history
+(``tangential no_history``, also on the wall), so a resumed run equals LIGGGHTS's own restart
+at the same step: one deck running ``run K`` then ``run N upto`` in one process, K the
+restart's step. Measured (every dump column, 2000 steps after K = 2000): bit for bit for
+spheres with the primitive, mesh and rough walls and for bonded clumps, on one rank and (the
+primitive wall) on two; rigid clumps within 8.7e-19 m and 1.3e-16 m/s (``fix rigid`` rebuilds
+its bodies from the atoms when it is defined again, which rounds differently in the last bit).
+It does not equal one uninterrupted ``run N``: each ``run`` repeats LIGGGHTS's setup, whose
+force evaluation sees full-step velocities, so the dashpot forces change once at K (measured,
+200 grains: positions within 1.1e-8 m, velocities within 3.2e-5 m/s 1000 steps later).
+LIGGGHTS 3.8.0 also stores ``fix contacthistory`` in its restart files and says so when it
+reads one back, but with ``tangential history`` (not used by drumgen) a resumed run was
+measured to leave the split run by 3.2e-7 m within 100 steps: that contact history does not
+survive a restart bit for bit.
 """
 
 from __future__ import annotations
@@ -44,7 +48,6 @@ from drumgen.engines.liggghts import contact as catalogue
 from drumgen.engines.liggghts import restart as restarts
 from drumgen.engines.liggghts.deck import (
     CHECK_POISSON,
-    CHECK_WARN_FRACTION,
     DUMP_FILE,
     ENGINE,
     ENTRY,
@@ -120,11 +123,6 @@ def _timestep_check(manifest: dict[str, Any], log: LogState, every: int,
                 "equals the deck's",
     }
     manifest["timestep_check"] = check
-    for key, what in (("rayleigh_fraction", "Rayleigh"), ("hertz_fraction", "Hertz")):
-        val = check[key]
-        if val is not None and val > CHECK_WARN_FRACTION:
-            _logger.warning("warning: LIGGGHTS's time-step check: dt is %.3g of the %s time "
-                            "(above %g)", val, what, CHECK_WARN_FRACTION)
 
 
 def _run(scene: Scene, folder: RunFolder, *, ranks: int, allow_unstable_dt: bool,
