@@ -8,8 +8,8 @@ A run folder belongs to one run, and the rules that keep it so hold by construct
 * :mod:`.folder`: a folder is owned by the run its manifest names. Another run into it is
   refused unless ``--force`` (which empties it first); a resume checks the engine, the folder's
   ``scene.toml`` against the manifest's ``scene_sha256``, the checkpoint (reference checkpoint,
-  LAMMPS or LIGGGHTS restart file) and the dump, and that no process still writes the folder. Every check
-  runs before the folder is created or locked, so a refusal writes nothing;
+  LAMMPS or LIGGGHTS restart file) and the dump, and that no process still writes the folder.
+  Every check runs before the folder is created or locked, so a refusal writes nothing;
 * :mod:`.supervise`: an engine subprocess runs in its own process group, recorded in
   ``DIR/.engine.json``, watched by a small watchdog that kills the group when drumgen dies by
   any signal (and the direct child also gets ``PR_SET_PDEATHSIG``);

@@ -6,8 +6,9 @@ ends a job with SIGTERM (Slurm: then SIGKILL after ``KillWait``); a closed termi
 SIGHUP. While a :class:`Stop` is active the three are handled alike. With an engine running,
 the first signal is handed to it (:meth:`Stop.deferred`: the reference finishes its step and
 writes its checkpoint, LAMMPS halts and writes a restart file, LIGGGHTS, which has no clean
-halt, is ended and resumes from its newest sealed restart file); elsewhere (settling, rendering) it raises :class:`Interrupted` at once, since no
-step has run yet. A second signal while a clean stop is under way ends the engine at once.
+halt, is ended and resumes from its newest sealed restart file); elsewhere (settling,
+rendering) it raises :class:`Interrupted` at once, since no step has run yet. A second signal
+while a clean stop is under way ends the engine at once.
 """
 
 from __future__ import annotations
