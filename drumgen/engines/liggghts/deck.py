@@ -77,6 +77,8 @@ CHECK_POISSON = 0.3
 #: The fix id of the time-step check; its thermo columns are ``f_dtcheck[1]`` (dt/t_Rayleigh)
 #: and ``f_dtcheck[2]`` (dt/t_Hertz).
 CHECK_FIX = "dtcheck"
+#: Largest ``youngsModulus`` (Pa) LIGGGHTS accepts in SI units without ``hard_particles yes``.
+HARD_YOUNGS = 1e9
 #: The fractions the check's command takes (it would warn above them); the deck turns its
 #: warnings off (``warn no``: one line per check would flood the output) and the manifest
 #: records the fractions (drumgen's own dt guard, :func:`drumgen.model.effects.check_time_step`,
@@ -226,6 +228,7 @@ def deck_context(scene: Scene, packing: Packing, *, steps: int | None = None,
         "checkpoint_every": (scene.run.checkpoint_every or scene.outputs.dump_every)
                             if n_steps > 0 else None,
         "check": {"fix_id": CHECK_FIX, "youngs": check_materials(coeffs),
+                  "hard": max(check_materials(coeffs)) > HARD_YOUNGS,
                   "poisson": [CHECK_POISSON] * int(coeffs["n_types"]),
                   "warn_fraction": CHECK_WARN_FRACTION},
     }

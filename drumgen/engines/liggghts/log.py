@@ -130,7 +130,8 @@ class LogState:
 _COMMANDS = frozenset({
     "atom_modify", "atom_style", "boundary", "bond_coeff", "bond_style", "change_box",
     "communicate", "compute", "create_atoms", "create_box", "delete_atoms", "dimension", "dump",
-    "dump_modify", "fix", "group", "include", "neigh_modify", "neighbor", "newton",
+    "dump_modify", "fix", "group", "hard_particles", "include", "neigh_modify", "neighbor",
+    "newton",
     "pair_coeff", "pair_style", "processors", "read_data", "region", "run", "set",
     "special_bonds", "thermo", "thermo_modify", "thermo_style", "timestep", "unfix", "units",
     "variable", "velocity", "write_dump", "write_restart", "read_restart", "uncompute",
