@@ -133,7 +133,7 @@ def test_manifest_records_the_timestep_check(tmp_path: Path) -> None:
     assert check["rows"] == 4000 // check["every_steps"]
 
 
-def test_two_ranks_use_x_slabs_and_resume(interrupted: Path, tmp_path: Path) -> None:
+def test_two_ranks_use_x_slabs(tmp_path: Path) -> None:
     scene = scene_of("small", steps=400)
     one = liggghts.render(scene, tmp_path / "one", packing=packing_of(scene),
                           print_fidelity=False)
@@ -145,7 +145,12 @@ def test_two_ranks_use_x_slabs_and_resume(interrupted: Path, tmp_path: Path) -> 
     out = (tmp_path / "r2" / liggghts.STDOUT_FILE).read_text()
     assert "2 by 1 by 1 MPI processor grid" in out
     assert "on 2 procs" in out
-    # a run interrupted on one rank continues on two
+
+
+@pytest.mark.slow
+def test_a_run_interrupted_on_one_rank_continues_on_two(interrupted: Path,
+                                                        tmp_path: Path) -> None:
+    """(About 50 s: 400000 steps of 20 grains, slower on two ranks than on one.)"""
     run = _copy(interrupted, tmp_path)
     res = run_cli("run", "--resume", str(run), "--engine", "liggghts", "--ranks", "2",
                   "--quiet")
