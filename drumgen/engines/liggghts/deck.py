@@ -23,7 +23,8 @@ Besides the physics a run deck carries three things for the runner:
 - on more than one rank, a processor grid of ``N`` slabs along x (``processors N 1 1``): this
   build has neither ``balance`` nor ``fix balance``, and its default grid for the square box
   cuts along y, which puts the bed at the drum's bottom on one rank (measured on 200 grains, 2
-  ranks: 158/42 atoms per rank with the default grid, 101/99 with 2 x-slabs).
+  ranks: 158/42 atoms per rank with the default grid, 101/99 with 2 x-slabs); bonded clumps
+  there also need ghost atoms out to their longest bond (:func:`comm_cutoff`).
 """
 
 from __future__ import annotations
@@ -144,6 +145,18 @@ def _box(scene: Scene, packing: Packing, mesh: liggghts_mesh.MeshSpec | None) ->
     return box
 
 
+def comm_cutoff(scene: Scene, packing: Packing,
+                bonds: liggghts_clumps.BondTable | None) -> float | None:
+    """The ghost cutoff (m) of bonded clumps on more than one rank: 1.5 × the longest bond
+    (LAMMPS's own margin for bonded systems) or the largest pair, plus the skin. Without it
+    LIGGGHTS 3.8.0 stops at step 0 with ``Bond atoms 73 74 missing on proc 0`` (measured on 24
+    clumps, 2 ranks). None without bonds (the pair cutoff suffices)."""
+    if bonds is None:
+        return None
+    longest = float(np.max(bonds.rest_lengths))
+    return max(1.5 * longest, 2.0 * float(packing.radius.max())) + 1.01 * neighbour_skin(scene)
+
+
 #: Most steps between thermo rows of a deck.
 MAX_THERMO_EVERY = 10000
 
@@ -210,6 +223,7 @@ def deck_context(scene: Scene, packing: Packing, *, steps: int | None = None,
         "bonds": None if bonds is None else {"include": BONDS_FILE},
         "rigid": variant == "rigid",
         "skin": neighbour_skin(scene),
+        "comm_cutoff": comm_cutoff(scene, packing, bonds) if ranks > 1 else None,
         "wall": wall,
         "gravity": scene.gravity if eff.has("gravity") else None,
         "rotation": eff.has("rotation") and variant != "rigid",

@@ -21,7 +21,7 @@ from helpers.lifecycle import (
     tiny_scene,
     write_scene,
 )
-from helpers.liggghts_scenes import needs_liggghts, packing_of, scene_of
+from helpers.liggghts_scenes import needs_liggghts, packing_of, scene_of, small_clumps
 
 from drumgen.engines import liggghts
 from drumgen.scene import load_scene
@@ -145,6 +145,18 @@ def test_two_ranks_use_x_slabs(tmp_path: Path) -> None:
     out = (tmp_path / "r2" / liggghts.STDOUT_FILE).read_text()
     assert "2 by 1 by 1 MPI processor grid" in out
     assert "on 2 procs" in out
+
+
+def test_bonded_clumps_run_on_two_ranks(tmp_path: Path) -> None:
+    """Ghost atoms out to the longest bond (else "Bond atoms ... missing" at step 0)."""
+    scene = small_clumps(steps=400)
+    m = liggghts.run(scene, tmp_path / "c2", ranks=2, progress=False, packing=packing_of(scene))
+    assert m["completed"], m["failure"]
+    deck = (tmp_path / "c2" / "in.drum").read_text()
+    assert "communicate     single cutoff " in deck
+    one = liggghts.render(scene, tmp_path / "c1", packing=packing_of(scene),
+                          print_fidelity=False)
+    assert "communicate     single vel yes\n" in one.entry.read_text()
 
 
 @pytest.mark.slow
