@@ -17,7 +17,9 @@ is refused, with one line, when
   holds its lock.
 
 Every check reads only; the folder is created and locked after them, so a refusal writes
-nothing. Folders written before these rules (no ``run_id``) resume the same way.
+nothing. :func:`truncate_dump` then cuts a resumed run's dump before its restart step (both
+deck engines use it), so that no frame appears twice and no torn frame stays. Folders written
+before these rules (no ``run_id``) resume the same way.
 """
 
 from __future__ import annotations
