@@ -50,8 +50,8 @@ def restart_files(run_dir: Path) -> dict[int, Path]:
 def _sha256(path: Path) -> str:
     h = hashlib.sha256()
     with open(path, "rb") as f:
-        while chunk := f.read(1 << 20):
-            h.update(chunk)
+        while block := f.read(1 << 20):
+            h.update(block)
     return h.hexdigest()
 
 
