@@ -141,3 +141,54 @@ def check_parts(m: dict, *, killed: bool) -> None:
     assert m["wall_s"] == sum(r["wall_s"] for r in runs)
     steps = sum(r["to_step"] - r["from_step"] for r in runs)
     assert m["particle_steps_per_s"] == m["particles"] * steps / m["wall_s"]
+def sealed_restart_steps(out: Path) -> list[int]:
+    """Steps of the LIGGGHTS restart files of ``out`` that carry a seal (``.sha256``)."""
+    steps = []
+    for p in out.glob("restart.*.drum.sha256"):
+        part = p.name.split(".")[1]
+        if part.isdigit():
+            steps.append(int(part))
+    return sorted(steps)
+
+
+def liggghts_split_templates(folder: Path, k: int, steps: int, checkpoint_every: int) -> Path:
+    """A user template folder whose LIGGGHTS deck is LIGGGHTS's own restart at step ``k``:
+    ``run k`` then ``run steps upto`` in one process (what a resume from step ``k`` must
+    equal)."""
+    user = folder / "liggghts"
+    user.mkdir(parents=True, exist_ok=True)
+    (user / "in.drum.j2").write_text(
+        '{% extends "liggghts/base.j2" %}\n{% block run %}\n'
+        f"restart {checkpoint_every} restart.*.drum\nrun {k}\nrun {steps} upto\n"
+        "{% endblock %}\n")
+    return folder
+
+
+def dump_frames(path: Path, columns: tuple[str, ...] = ("x", "y", "vx", "vy")
+                ) -> dict[int, dict[str, Any]]:
+    """Every frame of a dump by step: the given columns as arrays."""
+    import numpy as np
+
+    from drumgen import dumps
+
+    with dumps.read(path) as traj:
+        return {int(f.step): {c: np.asarray(f[c]).copy() for c in columns} for f in traj}
+
+
+def interrupted_run(engine: str, scene: Path, out: Path, *, at_sealed: int,
+                    sig: int = signal.SIGTERM) -> subprocess.CompletedProcess[str]:
+    """``drumgen run SCENE --engine ENGINE --out OUT`` signalled once a LIGGGHTS restart file
+    at step ``at_sealed`` or later is sealed; returns the ended process's output."""
+    proc = start_cli("run", str(scene), "--engine", engine, "--out", str(out), "--quiet")
+    wait_for(lambda: any(k >= at_sealed for k in sealed_restart_steps(out)), proc,
+             f"a sealed restart file at step {at_sealed} or later")
+    signal_to(proc, sig)
+    stdout, stderr = proc.communicate(timeout=WAIT_S)
+    return subprocess.CompletedProcess(proc.args, proc.returncode, stdout, stderr)
+
+
+def folder_state(folder: Path) -> dict[str, tuple[int, int]]:
+    """Every file of a folder (relative name) with its size and mtime in ns: equal before and
+    after means nothing was written."""
+    return {str(p.relative_to(folder)): (p.stat().st_size, p.stat().st_mtime_ns)
+            for p in sorted(folder.rglob("*")) if p.is_file()}
