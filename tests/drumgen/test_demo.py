@@ -117,11 +117,9 @@ def test_demo_exit_code_follows_runs_and_checks(tmp_path: Path, monkeypatch: pyt
                                                 ) -> None:
     """The wiring, engines and comparison faked: 0 only when every run finished and every check
     passed; the page is written either way."""
-    import drumgen.crossval.compare
-    import drumgen.engines.settle
     from drumgen.model.packing import make_packing
 
-    monkeypatch.setattr(drumgen.engines.settle, "start_state", make_packing)
+    monkeypatch.setattr(demo, "start_state", make_packing)
 
     for passed, expected in ((True, 0), (False, 1)):
         out = tmp_path / f"d{expected}"
@@ -134,7 +132,7 @@ def test_demo_exit_code_follows_runs_and_checks(tmp_path: Path, monkeypatch: pyt
         def fake_run(engine, scene_path, where, packing, root=out):  # type: ignore[no-untyped-def]
             return _run_folder(root, engine, 30.0)
 
-        monkeypatch.setattr(drumgen.crossval.compare, "run_compare", fake_compare)
+        monkeypatch.setattr(demo, "run_compare", fake_compare)
         monkeypatch.setattr(demo, "_run_one", fake_run)
         monkeypatch.setattr(demo, "ProcessPoolExecutor", _InlinePool)
         assert demo.run_demo(out) == expected
