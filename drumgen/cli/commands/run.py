@@ -22,8 +22,8 @@ from drumgen.model.packing import Packing
 from drumgen.scene import load_scene
 
 #: The engines that settle a run's start in its locked run folder (a run stopped or killed while
-#: settling resumes); LIGGGHTS, which cannot resume, settles before the folder is touched.
-SETTLE_IN_FOLDER = ("reference", "lammps")
+#: settling resumes): every engine.
+SETTLE_IN_FOLDER = ("reference", "lammps", "liggghts")
 
 
 def main(args: argparse.Namespace) -> int:
@@ -53,7 +53,7 @@ def main(args: argparse.Namespace) -> int:
             return start_state(scene)
     else:
         try:
-            with Stop():  # settling (LIGGGHTS): a signal stops it before the folder is touched
+            with Stop():  # a signal stops it before the folder is touched
                 start = start_state(scene)  # else no computation: the cache or the packing
         except Interrupted as stop:
             sys.stderr.write(f"error: interrupted by {stop} while settling (nothing written)\n")

@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import logging
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -84,10 +85,14 @@ _HINT = "continue with drumgen run --resume"
 
 def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int = 1,
         resume: bool = False, allow_unstable_dt: bool = False, progress: bool = True,
-        templates: Path | None = None, packing: Packing | None = None,
+        templates: Path | None = None,
+        packing: Packing | Callable[[], Packing] | None = None,
         force: bool = False) -> dict[str, Any]:
     """Render and run the deck in the run directory ``out`` (module docstring); return the
-    manifest. Raises :class:`EngineError` on a LIGGGHTS ERROR (after writing the manifest); a
+    manifest. ``packing``: the start state (default: the generated packing), or a callable
+    that settles it, called in the locked run folder
+    (:func:`drumgen.engines.rundir.settled_start`: a run killed while settling resumes).
+    Raises :class:`EngineError` on a LIGGGHTS ERROR (after writing the manifest); a
     run without the completion marker returns a manifest with ``completed = false``. ``force``
     empties a folder holding another run; ``resume`` continues the run in ``out`` from its
     newest intact restart file (a complete run is returned as it is)."""
@@ -97,6 +102,8 @@ def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int =
                   checkpoint=lambda o, m: restarts.check_restart(o, m, scene)) as folder:
         if folder.manifest is not None and folder.manifest.get("completed"):
             return folder.manifest
+        packing = rundir.settled_start(folder, scene, ENGINE, version(), packing,
+                                       allow_unstable_dt=allow_unstable_dt)
         return _run(scene, folder, ranks=ranks, allow_unstable_dt=allow_unstable_dt,
                     progress=progress, templates=templates, packing=packing)
 
@@ -144,6 +151,8 @@ def _run(scene: Scene, folder: RunFolder, *, ranks: int, allow_unstable_dt: bool
         assert got is not None  # check_restart found it
         restart_file, start = got
         restarts.clear(out, after=start)
+        # a part killed earlier is closed from the folder's file times before this one writes
+        rundir.open_part(out, manifest, from_step=start, end=folder.last_write)
         truncate_from(out / DUMP_FILE, start)
         deck = render(scene, out, templates=templates, packing=packing, print_fidelity=False,
                       ranks=ranks, resume=True, restart_file=restart_file)
@@ -163,6 +172,8 @@ def _run(scene: Scene, folder: RunFolder, *, ranks: int, allow_unstable_dt: bool
             scene, ENGINE, version(), deck=ENTRY, ranks=ranks, particles=packing.n,
             wall_types=wall_types, dt_crit_s=report.dt_crit, fidelity=FIDELITY_FILE,
             log=LOG_FILE, logs=[LOG_FILE], dumps=[DUMP_FILE])
+        rundir.carry_over(manifest, folder.manifest)  # the same run, started again from 0
+        rundir.open_part(out, manifest, from_step=0, end=folder.last_write)
     manifest["completed"] = False
     rundir.write_manifest(out, manifest)
 

@@ -232,7 +232,7 @@ def test_liggghts_fault_then_resume_equals_its_own_restart(sig: str, tmp_path: P
     k = m["resumed_from"][-1]
     assert k >= GSTEPS // 3
     assert (m["runs"][-1]["from_step"], m["runs"][-1]["to_step"]) == (k, GSTEPS)
-    assert len(m["runs"]) == (1 if sig == "SIGKILL" else 2)  # a killed part records nothing
+    check_parts(m, killed=sig == "SIGKILL")  # both parts, a killed one closed by the resume
     # every frame once, none torn
     text = (out / "dump.drum").read_text()
     assert text.count("ITEM: TIMESTEP\n") == GSTEPS // G_DUMP + 1

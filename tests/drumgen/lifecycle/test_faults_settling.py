@@ -9,14 +9,15 @@ runs with its own empty settle cache, so the resume's settled start is recompute
 The resumed run must end as the uninterrupted one:
 
 * reference: bitwise (dump and energy ledger);
-* LAMMPS: bitwise too, since the resume starts again at step 0 (no restart file exists yet):
-  it is one uninterrupted ``run N`` from the same settled start, the case LAMMPS's restart
-  guarantee (test_faults.py) reduces to when the restart's step is 0.
+* LAMMPS and LIGGGHTS: bitwise too, since the resume starts again at step 0 (no restart file
+  exists yet): it is one uninterrupted ``run N`` from the same settled start, the case the
+  engines' restart guarantee (test_faults.py) reduces to when the restart's step is 0.
 
-Settling is done by LAMMPS (the default settler) for both engines."""
+Settling is done by LAMMPS (the default settler) for every engine."""
 
 from __future__ import annotations
 
+import shutil
 import signal
 from pathlib import Path
 
@@ -127,5 +128,19 @@ def test_lammps_fault_while_settling_then_resume_equals_the_whole_run(
     out, cache = tmp_path / "run", tmp_path / "cache"
     rc = _fault_while_settling("lammps", scene, out, sig, cache)
     m = _check_and_resume("lammps", out, sig, rc, cache)
+    assert "resumed_from" not in m  # no restart file existed: it ran again from step 0
+    assert (out / "dump.drum").read_bytes() == (ref / "dump.drum").read_bytes()
+
+
+@pytest.mark.liggghts
+@pytest.mark.parametrize("sig", _cases("liggghts"))
+def test_liggghts_fault_while_settling_then_resume_equals_the_whole_run(
+        whole: dict[str, tuple[Path, Path]], sig: str, tmp_path: Path) -> None:
+    if shutil.which("liggghts") is None:
+        pytest.skip("liggghts not installed")
+    scene, ref = whole["liggghts"]
+    out, cache = tmp_path / "run", tmp_path / "cache"
+    rc = _fault_while_settling("liggghts", scene, out, sig, cache)
+    m = _check_and_resume("liggghts", out, sig, rc, cache)
     assert "resumed_from" not in m  # no restart file existed: it ran again from step 0
     assert (out / "dump.drum").read_bytes() == (ref / "dump.drum").read_bytes()
