@@ -4,6 +4,7 @@ that overflowed or underflowed."""
 
 from __future__ import annotations
 
+import json
 import math
 import tomllib
 from pathlib import Path
@@ -24,6 +25,10 @@ INVALID_ON_PURPOSE = {
     "validation/hard_cases/07a_overlap_wall.toml": "outside the drum",
     "validation/hard_cases/07b_overlap_pair.toml": "overlaps explicit grain 0",
 }
+#: committed records of runs planned beyond the step budget on purpose: the similarity study
+#: plans its labelled runs with --allow-long (validation/paper/similarity.py); each record's
+#: scene must still load and be the scene its manifest says was run to the end
+ALLOWED_LONG = "validation/paper/similarity/runs/"
 
 
 def _committed_scenes() -> list[str]:
@@ -49,6 +54,12 @@ def test_committed_scene_passes_the_bounds(rel: str) -> None:
         return
     scene = load_scene(ROOT / rel)
     est = resources.estimate(scene)
+    if rel.startswith(ALLOWED_LONG) and est.steps > resources.STEP_BUDGET:
+        run = json.loads((ROOT / rel).with_name("manifest.json").read_text())
+        assert run["completed"] is True
+        assert run["scene_sha256"] == scene.sha256()
+        assert run["steps"] == est.steps
+        return
     assert est.steps <= resources.STEP_BUDGET
 
 
