@@ -53,7 +53,7 @@ def _reference_scene(run):  # type: ignore[no-untyped-def]
     import tomllib
 
     base = tomllib.loads((SIM.SCENES / f"{run.scene}.toml").read_text())
-    (point,) = points(parse_vary([f"froude={run.ref_froude or REF_FROUDE!r}"]))
+    (point,) = points(parse_vary([f"froude={SIM.reference_froude(run, REF_FROUDE)!r}"]))
     from drumgen.scene import scene_from_dict
 
     return scene_from_dict(point_data(base, point.values))
@@ -83,7 +83,7 @@ def test_each_run_holds_the_groups_it_claims(run) -> None:  # type: ignore[no-un
                 pi_group(s.contact.gamma_n, s.drum.omega, s.drum.radius, s.gravity))
 
     (ps, pn), (ps_ref, pn_ref) = pis(scene), pis(ref)
-    ratio = math.sqrt(run.froude / (run.ref_froude or REF_FROUDE))
+    ratio = math.sqrt(run.froude / SIM.reference_froude(run, REF_FROUDE))
     if run.scale == "all":
         assert ps == pytest.approx(ps_ref, rel=ROUND_OFF)
         assert pn == pytest.approx(pn_ref, rel=ROUND_OFF)
@@ -106,15 +106,16 @@ def test_the_scenes_differ_from_the_pilot_only_where_they_say() -> None:
     assert make.loader is not None
     mod = importlib.util.module_from_spec(make)
     make.loader.exec_module(mod)
-    pilot = mod.scene_dicts()["spheres-pilot"]
+    dicts = mod.scene_dicts()
     for path in sorted(SIM.SCENES.glob("*.toml")):
         data = tomllib.loads(path.read_text())
-        assert data["outputs"]["observables"] == [*pilot["outputs"]["observables"],
+        base = dicts["spheres" if path.stem.startswith("spheres-full") else "spheres-pilot"]
+        assert data["outputs"]["observables"] == [*base["outputs"]["observables"],
                                                   "sliding_fraction"]
         for section in ("grains", "run", "settle"):
-            assert data[section] == pilot[section], (path.name, section)
-        assert data["drum"]["radius"] == pilot["drum"]["radius"]
-        assert load_scene(path).grains.n_grains() == 400
+            assert data[section] == base[section], (path.name, section)
+        assert data["drum"]["radius"] == base["drum"]["radius"]
+        assert load_scene(path).grains.n_grains() == base["grains"]["count"]
 
 
 @pytest.mark.skipif(not SIM.TABLE.is_file(), reason="no committed similarity table yet")
@@ -130,3 +131,22 @@ def test_committed_table_regenerates(tmp_path: Path) -> None:
                                        rtol=RTOL, atol=0, equal_nan=True, err_msg=c)
         else:
             assert got[c].tolist() == ref[c].tolist(), c
+
+
+@pytest.mark.parametrize(("reading", "omega"), [("ref_omega", 0.002),
+                                                ("ref_rev_per_s", 2.0 * math.pi * 0.002)])
+def test_e3_keeps_the_paper_omegas_groups(reading: str, omega: float) -> None:
+    """E3's scaled runs hold the Pi_S of the paper's 0.002 s^-1 in its reading, on the full
+    drum: Pi_S = gamma_S |Omega| R / g with the scene's gamma_S and that Omega."""
+    e3 = [r for r in RUNS if r.experiment == "E3" and getattr(r, reading) is not None]
+    assert e3
+    for run in e3:
+        scene = _scene_of(run)
+        import tomllib
+
+        base = tomllib.loads((SIM.SCENES / f"{run.scene}.toml").read_text())
+        want = pi_group(base["contact"]["gamma_s"], omega, scene.drum.radius, scene.gravity)
+        got = pi_group(scene.contact.gamma_s, scene.drum.omega, scene.drum.radius,
+                       scene.gravity)
+        assert got == pytest.approx(want, rel=ROUND_OFF)
+        assert scene.grains.n_grains() == 2400

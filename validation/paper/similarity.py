@@ -27,6 +27,9 @@ Damping scaled with Omega (``scale = "all"``): gamma_N and gamma_S of the grains
 wall are multiplied by Omega_ref / |Omega| = sqrt(ref_froude / froude) (the same drum), which
 keeps Pi_S = gamma_S |Omega| R_drum / g and Pi_N = gamma_N |Omega| R_drum / g at the values of
 the reference Froude number with the scene's gammas. ``scale = "shear"`` scales gamma_S only.
+The reference is ``[study].ref_froude``, or a run's own ``ref_froude``, ``ref_omega`` (rad/s)
+or ``ref_rev_per_s`` (turns per second: Omega_ref = 2 pi ref_rev_per_s), the last two read on
+the run's own drum: Fr_ref = Omega_ref^2 R_drum / g (:func:`reference_froude`).
 """
 
 from __future__ import annotations
@@ -83,6 +86,8 @@ class LabelledRun:
     what: str
     set: dict[str, float] = field(default_factory=dict)
     ref_froude: float | None = None
+    ref_omega: float | None = None
+    ref_rev_per_s: float | None = None
 
 
 def runs_root() -> Path:
@@ -101,6 +106,11 @@ def load_study(path: Path = STUDY) -> tuple[float, list[LabelledRun]]:
             raise SystemExit(f"{path}: run[{k}].scale = {run.scale!r} (allowed: {SCALES})")
         if not (SCENES / f"{run.scene}.toml").is_file():
             raise SystemExit(f"{path}: run[{k}].scene = {run.scene!r} (no scenes/{run.scene}.toml)")
+        given = [f for f in ("ref_froude", "ref_omega", "ref_rev_per_s")
+                 if getattr(run, f) is not None]
+        if len(given) > 1:
+            raise SystemExit(f"{path}: run[{k}]: {', '.join(given)} (allowed: at most one "
+                             "reference)")
         runs.append(run)
     names = [r.name for r in runs]
     if len(set(names)) != len(names):
@@ -120,10 +130,24 @@ def scene_gammas(scene: str) -> dict[str, float]:
     return out
 
 
+def reference_froude(run: LabelledRun, ref_froude: float) -> float:
+    """The Froude number whose Pi's a scaled run keeps: the run's ``ref_froude``, else its
+    ``ref_omega`` (rad/s) or ``ref_rev_per_s`` (1/s, Omega = 2 pi f) as Fr = Omega^2 R / g on
+    the run's scene's drum, else the study's ``ref_froude``."""
+    if run.ref_froude is not None:
+        return run.ref_froude
+    omega = run.ref_omega if run.ref_omega is not None else (
+        None if run.ref_rev_per_s is None else 2.0 * math.pi * run.ref_rev_per_s)
+    if omega is None:
+        return ref_froude
+    data = tomllib.loads((SCENES / f"{run.scene}.toml").read_text())
+    return omega * omega * float(data["drum"]["radius"]) / float(data["gravity"])
+
+
 def vary_spec(run: LabelledRun, ref_froude: float) -> str:
     """The run's one ``--vary`` axis (one point: every key zipped)."""
     values: dict[str, float] = {"froude": run.froude, "revolutions": run.turns}
-    factor = math.sqrt((run.ref_froude or ref_froude) / run.froude)
+    factor = math.sqrt(reference_froude(run, ref_froude) / run.froude)
     gammas = scene_gammas(run.scene)
     for key in GAMMA_KEYS[run.scale]:
         values[key] = gammas[key] * factor
