@@ -34,7 +34,9 @@ from drumgen.crossval.forces import (
     lammps_reference_forces,
     random_state,
 )
+from drumgen.crossval.forces import transition_speed as lammps_transition_speed
 from drumgen.crossval.liggghts_forces import liggghts_forces, liggghts_reference_forces
+from drumgen.crossval.liggghts_forces import transition_speed as liggghts_transition_speed
 from drumgen.crossval.runs import baseline_scene, engine_scene
 from drumgen.model.effects import active_effects
 from drumgen.model.packing import Packing, make_packing
@@ -114,10 +116,8 @@ def _reference(engine: str, scene: Scene, state: Packing) -> ReferenceForces:
 
 def random_state_for(engine: str, scene: Scene, packing: Packing, seed: int) -> Packing:
     """The harness's seeded random state with the transition speed of ``engine``'s law."""
-    if engine == "lammps":
-        from drumgen.crossval.forces import transition_speed
-    else:
-        from drumgen.crossval.liggghts_forces import transition_speed
+    transition_speed = (lammps_transition_speed if engine == "lammps"
+                        else liggghts_transition_speed)
     return random_state(packing, seed, contact_speed=transition_speed(scene, packing),
                         rotation="rotation" in active_effects(scene))
 

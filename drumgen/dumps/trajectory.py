@@ -19,6 +19,7 @@ import numpy as np
 from drumgen.core.errors import DrumgenError
 from drumgen.dumps.errors import DumpFormatError
 from drumgen.dumps.frame import Frame, _readonly
+from drumgen.dumps.frame_time import manifest_dt
 from drumgen.dumps.mdanalysis import _integer_types, _is_mda_dump_reader, _universe_reader_class
 from drumgen.dumps.parse import _frame_from_block, _parse_block
 from drumgen.dumps.scanner import _Entry, _line_at, _Lines, _open, _scan
@@ -363,8 +364,6 @@ def read(path: str | os.PathLike[str], *, warn: bool = True,
         lines.close()
     if any(e.time is None for e in entries):
         if dt is None:
-            from drumgen.dumps.frame_time import manifest_dt
-
             dt = manifest_dt(p)
         if dt is not None:
             entries = [e if e.time is not None else dataclasses.replace(e, time=e.step * dt)

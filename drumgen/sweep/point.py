@@ -41,6 +41,8 @@ from drumgen.core.atomic import write_text
 from drumgen.core.errors import DrumgenError
 from drumgen.core.signals import interruptible
 from drumgen.engines import get_engine, rundir
+from drumgen.lifecycle import INTERRUPTED_EXIT
+from drumgen.lifecycle.lock import Busy, hold
 from drumgen.model.packing import Packing
 from drumgen.observables.run import observe_run
 from drumgen.scene import load_scene
@@ -111,7 +113,6 @@ def point_lock(plan: sweep_plan.Plan, p: dict[str, Any]) -> Iterator[None]:
     a second runner of the same point (a ``--resume`` started beside a running sweep) is
     refused with one line instead of writing into the same run directory. (The run folder
     has its own lock too; this one also covers removing a folder that cannot resume.)"""
-    from drumgen.lifecycle.lock import Busy, hold
 
     path = plan.lock_path(p)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -195,7 +196,6 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--ranks", type=int, default=None, help="override the plan's ranks")
     ap.add_argument("--no-observe", action="store_true")
     args = ap.parse_args(argv)
-    from drumgen.lifecycle import INTERRUPTED_EXIT
 
     interruptible()  # stop cleanly on SIGINT/SIGTERM/SIGHUP even when started in the background
     try:
