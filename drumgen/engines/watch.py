@@ -75,6 +75,7 @@ from drumgen.model import effects as physics
 from drumgen.model.bonds import clump_bonds
 from drumgen.model.rough_wall import pocket_radius_of, ring_count
 from drumgen.scene import derived
+from reference_impl.neighbours import cell_list_pairs
 
 if TYPE_CHECKING:
     from drumgen.model.packing import Packing
@@ -299,18 +300,10 @@ def _normal_force(youngs: float, xi: np.ndarray, linear: bool) -> np.ndarray:
 
 
 def _pairs(x: np.ndarray, y: np.ndarray, r: np.ndarray) -> np.ndarray:
-    """Index pairs (i < j) closer than R_i + R_j (k, 2), by a k-d tree."""
-    if x.size < 2:
-        return np.zeros((0, 2), np.int64)
-    from scipy.spatial import cKDTree
-
-    pts = np.column_stack([x, y])
-    tree = cKDTree(pts)
-    cand = tree.query_pairs(2.0 * float(r.max()), output_type="ndarray")
-    if cand.size == 0:
-        return np.zeros((0, 2), np.int64)
-    d = np.hypot(x[cand[:, 0]] - x[cand[:, 1]], y[cand[:, 0]] - y[cand[:, 1]])
-    return cand[d < r[cand[:, 0]] + r[cand[:, 1]]]
+    """Index pairs (i < j) closer than R_i + R_j, (k, 2) sorted by (i, j): the reference's
+    cell list (:func:`reference_impl.neighbours.cell_list_pairs`)."""
+    i, j = cell_list_pairs(np.column_stack([x, y]), r, 0.0)
+    return np.column_stack([i, j])
 
 
 @dataclass
