@@ -213,8 +213,7 @@ class PairLaw:
     rstar: float
 
 
-def _pair_laws(scene: Scene) -> list[list[PairLaw]]:
-    eff = physics.active_effects(scene)
+def _pair_laws(scene: Scene, eff: physics.Effects) -> list[list[PairLaw]]:
     c = scene.contact
     wc = scene.drum.wall_contact
     radii = type_radii(scene)
@@ -249,13 +248,14 @@ def _pair_laws(scene: Scene) -> list[list[PairLaw]]:
     return table
 
 
-def pair_coefficients(scene: Scene, packing: Packing) -> dict[str, np.ndarray]:
+def pair_coefficients(scene: Scene, packing: Packing, effects: physics.Effects | None = None
+                      ) -> dict[str, np.ndarray]:
     """The five LIGGGHTS properties as (ntypes, ntypes) arrays (SI; kn in N/m² for hertz,
     N/m for hooke; gamman, gammat in 1/(s m) for hertz, 1/s for hooke)."""
     model = normal_model(scene)
     xi_ref = reference_overlap(scene, packing)
     linear = scene.contact.law == "linear"
-    laws = _pair_laws(scene)
+    laws = _pair_laws(scene, physics.active_effects(scene) if effects is None else effects)
     nt = len(laws)
     out = {name: np.zeros((nt, nt)) for name in PROPERTIES}
     for i in range(nt):
@@ -278,12 +278,13 @@ def pair_coefficients(scene: Scene, packing: Packing) -> dict[str, np.ndarray]:
     return out
 
 
-def coefficients(scene: Scene, packing: Packing) -> dict[str, Any]:
+def coefficients(scene: Scene, packing: Packing, effects: physics.Effects | None = None
+                 ) -> dict[str, Any]:
     """What the LIGGGHTS templates need for the contact law: ``normal_model`` ("hertz" or
     "hooke"), ``limit_force`` (bool), ``n_types``, ``wall_type``, ``properties`` (name ->
     row-major list of lists), ``xi_ref`` (m), ``type_radii`` (m, grain types), and
     ``wall_velocity_at`` ("centre" for the primitive wall, "contact" for the mesh, None)."""
-    props = pair_coefficients(scene, packing)
+    props = pair_coefficients(scene, packing, effects)
     wall = scene.drum.wall
     style = scene.engines.liggghts.wall_style
     at = None
@@ -335,11 +336,13 @@ def _overlap_sample(ov: Overlaps) -> tuple[np.ndarray, np.ndarray, str]:
     return ov.pair_xi, ov.pair_rstar / ov.pair_rstar_type, "contact overlaps"
 
 
-def fidelity(scene: Scene, packing: Packing) -> list[Fidelity]:
+def fidelity(scene: Scene, packing: Packing, effects: physics.Effects | None = None
+             ) -> list[Fidelity]:
     """The fidelity verdicts of the LIGGGHTS deck for the scene, on ``packing`` (one row per
     term of the scene's active effects; bounds are relative deviations over the 10-90 %
-    range of the packing's overlaps)."""
-    eff = physics.active_effects(scene)
+    range of the packing's overlaps). ``effects``: the scene's active effects, as the deck
+    resolved them (default: derived from the scene)."""
+    eff = physics.active_effects(scene) if effects is None else effects
     law = scene.contact.law
     model = normal_model(scene)
     levels = scene.contact.radius_levels > 0

@@ -164,7 +164,8 @@ MAX_THERMO_EVERY = 10000
 
 def deck_context(scene: Scene, packing: Packing, *, steps: int | None = None,
                  extra_columns: tuple[str, ...] = (), dump_every: int | None = None,
-                 ranks: int = 1, resume: bool = False, restart_file: str | None = None
+                 ranks: int = 1, resume: bool = False, restart_file: str | None = None,
+                 effects: physics.Effects | None = None
                  ) -> tuple[dict[str, Any], dict[str, Any]]:
     """The template context for ``scene`` on ``packing`` and the side data the renderer
     writes (layout, mesh spec, bond table). ``steps`` overrides the run length (0 = a single
@@ -172,8 +173,8 @@ def deck_context(scene: Scene, packing: Packing, *, steps: int | None = None,
     ``dump_every`` the dump interval (steps), ``ranks`` the MPI ranks the deck is for (the
     processor grid); ``resume``: the deck continues from ``restart_file`` (``read_restart``,
     the dump appended to, ``run N upto``)."""
-    eff = physics.active_effects(scene)
-    coeffs = catalogue.coefficients(scene, packing)
+    eff = physics.active_effects(scene) if effects is None else effects
+    coeffs = catalogue.coefficients(scene, packing, eff)
     n_steps = scene.run.n_steps if steps is None else steps
     t_grain = len(coeffs["type_radii"])
     wtype = coeffs["wall_type"]
@@ -267,9 +268,10 @@ def render(scene: Scene, out: Path, *, scene_path: Path | None = None,
         packing = unsettled_start(scene)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
+    eff = physics.active_effects(scene)  # once per deck: the context and the verdicts
     ctx, side = deck_context(scene, packing, steps=steps, extra_columns=extra_columns,
                              dump_every=dump_every, ranks=ranks, resume=resume,
-                             restart_file=restart_file)
+                             restart_file=restart_file, effects=eff)
     text = render_template(TEMPLATE, ctx, templates)
     if not resume:
         liggghts_data.write_data(out / DATA_FILE, packing, side["layout"],
@@ -283,7 +285,7 @@ def render(scene: Scene, out: Path, *, scene_path: Path | None = None,
     if side["bonds"] is not None:
         liggghts_clumps.write_bond_coeffs(out / BONDS_FILE, side["bonds"])
         includes.append(BONDS_FILE)
-    rows = tuple(catalogue.fidelity(scene, packing))
+    rows = tuple(catalogue.fidelity(scene, packing, eff))
     write_json(out / FIDELITY_FILE, {
         "engine": ENGINE, "scene_name": scene.name, "scene_sha256": scene.sha256(),
         "law": scene.contact.law, "normal_model": side["coefficients"]["normal_model"],
