@@ -36,6 +36,7 @@ import numpy as np
 from . import laws as L
 from .bonds import Bonds
 from .errors import require
+from .fused import FusedLammps
 from .neighbours import NeighbourList
 from .state import State
 from .walls import RigidRotation, SmoothDrum
@@ -588,6 +589,7 @@ class _WallEffect:
         self.cand = self.grains
         self.fused = False  # set by the system when the pair effect evaluates the wall too
         self.pending: tuple[Any, ...] | None = None
+        self.pending_fused: tuple[Any, ...] | None = None  # left by :class:`FusedLammps`
 
     def rebuild(self, X: np.ndarray, skin: float) -> None:
         s = self.sys
@@ -665,6 +667,28 @@ class _WallEffect:
             _add_powers(energy, res, part)
             if vw is not None:  # a wall at rest does no work
                 energy["wall"] += float(np.sum(f[0] * vw[0] + f[1] * vw[1]))
+
+    def add_fused(self, st: State) -> None:
+        """Add the wall forces and torques :class:`FusedLammps` left: F[idx] += f through the
+        flat (components, N) arrays (each grain touches the wall once). ``flat`` and ``w`` are
+        (components, k): flat indices and f_x, f_y (, τ)."""
+        pending, self.pending_fused = self.pending_fused, None
+        if pending is None:
+            return
+        flat, w, joint = pending
+        if joint:
+            FT = st.F.base.reshape(-1)
+            g = FT.take(flat)
+            g += w
+            FT.put(flat, g)
+            return
+        F = st.F.reshape(-1)
+        g = F.take(flat[:2])
+        g += w[:2]
+        F.put(flat[:2], g)
+        if flat.shape[0] == 3 and st.T is not None:
+            idx = flat[2] - 2 * st.n
+            st.T.put(idx, st.T.take(idx) + w[2])
 
     def elastic_energy(self, st: State) -> float:
         c = self.cand
@@ -777,6 +801,8 @@ class System:
         self._fused = self._fusable()
         if self._fused:
             self._effects["wall"].fused = True
+        self._kernel = self._fused_kernel()
+        self._after_pair = [e for e in self._sequence[1:]]
 
         free = self.motion == FREE
         self.inverse_mass = np.where(free, 1.0 / self.mass, 0.0)
@@ -799,6 +825,18 @@ class System:
         return (pair.law_name == wall.law_name and pp.floor == wp.floor
                 and pair.flags.tangential == wall.flags.tangential
                 and pair.flags.damping == wall.flags.damping)
+
+    def _fused_kernel(self) -> FusedLammps | None:
+        """The one-batch evaluation of :mod:`.fused` when it computes this system: the pair
+        effect first, the ``lammps`` law, and a smooth wall (if any) fused with the pairs in the
+        ``exact`` or ``lammps`` convention."""
+        pair, wall = self._effects.get("pair"), self._effects.get("wall")
+        if pair is None or self._sequence[0] is not pair or pair.law_name != "lammps":
+            return None
+        if wall is not None and not (self._fused
+                                     and wall.drum.convention in ("exact", "lammps")):
+            return None
+        return FusedLammps(self, pair, wall)
 
     # ------------------------------------------------------------------ description
 
@@ -882,6 +920,18 @@ class System:
         nb = self.neighbours
         if nb is not None and (nb.moved_too_far(st.x) or (setup and nb.builds == 0)):
             self.rebuild(st)
+        kernel = self._kernel
+        if kernel is not None and not self.track_energy:
+            if kernel.dirty:
+                kernel.build(st)
+            if kernel.wall_ok:
+                kernel.compute(st, dt, setup)
+                for e in self._after_pair:
+                    if e.name == "wall":
+                        e.add_fused(st)
+                    else:
+                        e.compute(st, None)
+                return
         st.F.fill(0.0)
         if st.T is not None:
             st.T.fill(0.0)
@@ -918,6 +968,8 @@ class System:
             self._effects["pair"].rebuild(nb.i, nb.j)
         if "wall" in self._effects:
             self._effects["wall"].rebuild(st.X, self.skin)
+        if self._kernel is not None:
+            self._kernel.dirty = True
 
     def after_restore(self) -> None:
         """Recompute the per-pair constants after a neighbour list was loaded from a checkpoint."""
@@ -929,6 +981,8 @@ class System:
         if "wall" in self._effects and nb._ref is not None:
             # wall candidates from the reference positions of the last build, as in the run
             self._effects["wall"].rebuild(nb._ref, self.skin)
+        if self._kernel is not None:
+            self._kernel.dirty = True
 
     # ------------------------------------------------------------------ energy
 

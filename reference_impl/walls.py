@@ -219,6 +219,82 @@ class SmoothDrum:
             np.multiply(px, w, out=vw[1])
         return index, xi, n, vw, gap
 
+    def candidate_rows(
+        self,
+        X: np.ndarray,
+        radius: np.ndarray,
+        gap: np.ndarray,
+        n: np.ndarray,
+        xi: np.ndarray,
+        v_wall: np.ndarray,
+        *,
+        step: int = 0,
+        dt: float = 0.0,
+        setup: bool = False,
+        work: np.ndarray | None = None,
+    ) -> None:
+        """The values of :meth:`contact_rows` for every grain of ``X`` (2, k) (m), touching or
+        not, written into ``gap`` (k,) (m), ``n`` (2, k), ``xi`` (k,) (m) and ``v_wall`` (2, k)
+        (m/s, zero when the wall is at rest at this step); the caller selects the contacts
+        (0 <= gap < R_i). Conventions ``"exact"`` and ``"lammps"``; each value is the one
+        :meth:`contact_rows` gives (the same IEEE operations, both components at once).
+        ``work``: an optional (2, 1) scratch array."""
+        if self.convention == "liggghts_primitive":
+            raise ValueError("SmoothDrum.candidate_rows: conventions exact and lammps only")
+        if work is None:
+            work = np.empty((2, 1))
+        cx, cy = self.centre
+        centred = cx == 0.0 and cy == 0.0
+        C = None if centred else np.array([[cx], [cy]])
+        lammps = self.convention == "lammps"
+        if lammps:
+            theta = self.angle(step, dt)
+            Xr = _rotate_rows(C, X, math.sin(-theta), math.cos(-theta), work)
+            D = Xr if C is None else Xr - C
+        else:
+            Xr = None
+            D = X if C is None else X - C
+        r = D * D
+        r = np.add(r[0], r[1])
+        np.sqrt(r, out=r)
+        np.subtract(self.R, r, out=gap)
+        scale = np.divide(self.R, r, out=r)
+        np.subtract(1.0, scale, out=scale)
+        Del = D * scale  # from the surface point to the centre
+        if Xr is not None:
+            # forward transform of the surface point (Region::surface): x - (x_s rotated back)
+            S = np.subtract(Xr, Del, out=Xr)
+            S = _rotate_rows(C, S, math.sin(theta), math.cos(theta), work)
+            Del = np.subtract(X, S, out=S)
+        np.subtract(radius, gap, out=xi)
+        rinv = np.divide(1.0, gap)
+        np.multiply(Del, rinv, out=n)
+        w = self.angular_velocity(step, dt, setup)
+        if w != 0.0:
+            Pc = np.subtract(X, Del, out=Del)  # the contact point
+            if C is not None:
+                Pc -= C
+            work[0, 0] = -w
+            work[1, 0] = w
+            np.multiply(Pc[::-1], work, out=v_wall)  # (-(w p_y), w p_x)
+        else:
+            v_wall.fill(0.0)
+
+
+def _rotate_rows(C: np.ndarray | None, X: np.ndarray, sine: float, cosine: float,
+                 work: np.ndarray) -> np.ndarray:
+    """:func:`_rotate_fast` on component-major rows ``X`` (2, k) about the column ``C`` (2, 1)
+    (None: the origin): x' = a_x cos + a_y (-sin), y' = a_y cos + a_x sin, a = X - C, then + C.
+    ``work``: a (2, 1) scratch array."""
+    A = X if C is None else X - C
+    out = A * cosine
+    work[0, 0] = -sine
+    work[1, 0] = sine
+    out += A[::-1] * work
+    if C is not None:
+        out += C
+    return out
+
 
 def _shift(x: np.ndarray, y: np.ndarray, cx: float, cy: float, sign: float
            ) -> tuple[np.ndarray, np.ndarray]:
