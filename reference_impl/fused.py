@@ -2,21 +2,27 @@
 number of array operations per step.
 
 The candidates (the neighbour list's pairs, then the grains within a skin of the smooth wall)
-are the columns of one float table whose constant rows (R_i + R_j, R_i, R_j, R_eff, K,
-eta m_eff, x_t eta m_eff, mu, the torque arm's ξ factor) are filled once per neighbour rebuild.
-Each step writes the geometry rows of every candidate (pairs: d = r_i - r_j and |d|^2; wall:
-gap, ξ, n from :meth:`~reference_impl.walls.SmoothDrum.candidate_rows`), finds the contacts of
-both kinds with one comparison, gathers their columns with one ``take`` (pairs first, then the
-wall, each in candidate order: the order of the contacts of :mod:`reference_impl.system`'s
-evaluation) and runs the law on (2, k) arrays.
+have their constants (R_i + R_j, R_i, R_j, R_eff, K, eta m_eff, x_t eta m_eff, mu, the torque
+arm's ξ factor) and their index arrays laid out once per neighbour rebuild. Each step writes the
+geometry of every candidate (pairs: d = r_i - r_j, |d|^2, |d|; wall: gap and the vector from
+the contact point to the centre, :meth:`~reference_impl.walls.SmoothDrum.candidate_rows`), finds
+the contacts of both kinds with one comparison, and evaluates the law on (2, k) rows of the
+contacts (pairs first, then the wall, each in candidate order: the order of the contacts in
+:mod:`reference_impl.system`'s evaluation). The constants and indices of the contacts are kept
+while the set of contacts stays the same (in a settled bed it changes in a few steps of a
+thousand), so a step gathers only the geometry and the velocities.
 
 Every force, torque and their sums are the IEEE results of :func:`reference_impl.laws.lammps`
-and of :mod:`reference_impl.system`'s summation: the same operations on the same operands in the
-same order. The rewrites used are exact identities: a product computed once per rebuild instead
-of once per step (eta m_eff, x_t (eta m_eff)); ``a + s n_y`` as ``a + (n_y s)``; ``0 <= x < c``
-for non-negative floats as the same comparison of their bit patterns as unsigned integers (a
-NaN or a negative number compares larger); the wall's torque arm R_i - 0 ξ = R_i; the wall's
-ω_j = 0 and v_j = v_wall through extra columns of the velocity table (v - 0 is v).
+and of :mod:`reference_impl.system`'s summation: the same operations on the same operands in
+the same order. The rewrites used are exact identities: a product computed once per rebuild
+instead of once per step (eta m_eff, x_t (eta m_eff)); ``0 <= x < c`` for non-negative floats
+as the same comparison of their bit patterns as unsigned integers (a NaN or a negative number
+compares larger); the wall's torque arm R_i - 0 ξ = R_i; the wall's ω_j = 0 and v_j = v_wall
+through extra entries of the velocity array (v - 0 is v, and R_wall 0 adds ±0 to R_i ω_i);
+``f + (-q) v`` as ``f - q v``. The last rewrite, (-q) v = -(q v), and forming -F_t as
+g_y n_x - g_x n_y from g = q v_tr can change the sign of an exact zero of a contact's
+tangential force or torque, never a value; such a zero is added to a sum of ``np.bincount``
+(which starts from +0, so a bin is never -0) or to one, where +0 and -0 give the same bits.
 
 Used by :class:`reference_impl.system.System` when the pair effect is first in the summation
 order, both the pairs and the wall (if any) use the ``lammps`` law with the same active parts,
@@ -32,34 +38,34 @@ import numpy as np
 from .laws import _TINY
 from .state import State
 
-# rows of the candidate table
-_Q, _D, _XI, _RR, _REFF, _K, _DP, _XTDP, _MU, _HF = 0, 1, 3, 4, 6, 7, 8, 9, 10, 11
-_ROWS = 12
+# rows of the per-candidate constants
+_XI, _RI, _RJ, _REFF, _K, _DP, _XTDP, _MU, _HF = range(9)
+_CONST_ROWS = 9
 
 
 class FusedLammps:
     """The pair contacts and the smooth-wall contacts of a :class:`System` in one batch.
 
     ``pair`` and ``wall`` are the system's effects (``wall`` may be None). :meth:`compute`
-    replaces the pair effect's evaluation; the wall's forces are left in ``wall.pending`` for
-    the wall effect to add in its place of the summation order.
+    replaces the pair effect's evaluation; the wall's forces are left in ``wall.pending_fused``
+    for the wall effect to add in its place of the summation order.
     """
 
     def __init__(self, system: Any, pair: Any, wall: Any | None) -> None:
         self.sys = system
         self.pair = pair
         self.wall = wall
-        self.floor_zero = pair.params.floor == "zero" if not pair.is_table else (
-            next(iter(pair.table.values())).floor == "zero")
+        first = next(iter(pair.table.values())) if pair.is_table else pair.params
+        self.floor_zero = first.floor == "zero"
         self.damping = pair.flags.damping
         self.tangential = pair.flags.tangential and self.damping
         self.dirty = True
-        self._sign = np.array([[1.0], [-1.0]])
+        self.wall_ok = True
 
     # ------------------------------------------------------------------ per rebuild
 
     def build(self, st: State) -> None:
-        """Fill the candidate tables from the current neighbour list and wall candidates."""
+        """Lay out the candidates of the current neighbour list and wall candidate set."""
         s, pair, wall = self.sys, self.pair, self.wall
         N = s.n
         I, J = pair.I, pair.J
@@ -69,102 +75,172 @@ class FusedLammps:
         M = P + Wc
         self.torque = st.T is not None and self.tangential
         nt = 3 if self.torque else 2
-        self.nt = nt
         self.rot = st.W is not None
-        T = np.zeros((_ROWS, M))
+        rv = 3 if self.rot else 2
+        self.P, self.Wc, self.M, self.N, self.nt, self.rv = P, Wc, M, N, nt, rv
+
+        Tc = np.zeros((_CONST_ROWS, M))
         pp = pair.params
-        T[_XI, :P] = pair.radsum
-        T[_RR, :P] = pair.Ri
-        T[_RR + 1, :P] = pair.Rj
-        T[_REFF, :P] = pair.Reff
-        T[_K, :P] = pp.K
+        Tc[_XI, :P] = pair.radsum
+        Tc[_RI, :P] = pair.Ri
+        Tc[_RJ, :P] = pair.Rj
+        Tc[_REFF, :P] = pair.Reff
+        Tc[_K, :P] = pp.K
         dp = pp.eta * pair.meff
-        T[_DP, :P] = dp
-        T[_XTDP, :P] = pp.x_t * dp
-        T[_MU, :P] = pp.mu
-        T[_HF, :P] = 0.5
+        Tc[_DP, :P] = dp
+        Tc[_XTDP, :P] = pp.x_t * dp
+        Tc[_MU, :P] = pp.mu
+        Tc[_HF, :P] = 0.5
         qmax = np.empty(M)
         qmax[:P] = pair.radsum2
-        # index rows: 0 j (velocity table: the wall's j is column N + w), 1 i; then the flat
-        # (component-major) force indices of i and of j for the pair sums (a wall contact sends
-        # its part to the spare bin nt N), then those of the wall contacts
-        IJ = np.zeros((2 + 3 * nt, M), dtype=np.int64)
-        IJ[0, :P] = J
-        IJ[1, :P] = I
+
+        # per-step geometry, flat: [test value of all candidates (pairs |d|^2, wall gap)],
+        # then pairs [|d|, d_x, d_y], then wall [gap, del_x, del_y] (blocks of P and Wc)
+        self.G = np.empty(M + 3 * M)
+        G = self.G
+        self.Q = G[:M]
+        self.Qu = self.Q.view(np.uint64)
+        o = M
+        self.Rp = G[o:o + P]
+        self.Dp = G[o + P:o + 3 * P].reshape(2, P)
+        o = M + 3 * P
+        self.Rw = G[o:o + Wc]
+        self.Dw = G[o + Wc:o + 3 * Wc].reshape(2, Wc)
+        self.D2p = np.empty((2, P))
+
+        # velocities, flat: [v_x, v_y (, ω) of the N particles], then v_wall x, y (, ω_j = 0)
+        # of the wall candidates
+        self.Vf = np.zeros(rv * N + rv * Wc)
+        self.Vw = self.Vf[rv * N:rv * N + 2 * Wc].reshape(2, Wc)
+
+        # index rows per candidate (into G: |d| or gap, d_x, d_y; into Vf: v_x,i v_y,i v_x,j
+        # v_y,j (ω_i ω_j); force sums of i, of j (a wall contact adds to the spare bin nt N);
+        # the wall's own flat force indices)
+        ng, nv = 3, 2 * rv
+        self._rows = (ng, nv, nt, nt, nt)
+        IX = np.zeros((ng + nv + 3 * nt, M), dtype=np.int64)
+        ar_p = np.arange(P)
+        IX[0, :P] = M + ar_p
+        IX[1, :P] = M + P + ar_p
+        IX[2, :P] = M + 2 * P + ar_p
+        IX[ng + 0, :P] = I
+        IX[ng + 1, :P] = I + N
+        IX[ng + 2, :P] = J
+        IX[ng + 3, :P] = J + N
+        if rv == 3:
+            IX[ng + 4, :P] = I + 2 * N
+            IX[ng + 5, :P] = J + 2 * N
         for r in range(nt):
-            IJ[2 + r, :P] = I + r * N
-            IJ[2 + nt + r, :P] = J + r * N
-        IJ[2:2 + 2 * nt, P:] = nt * N
-        pairs = np.empty((2, P), dtype=np.int64)
-        pairs[0] = I
-        pairs[1] = J
-        self.pairs = pairs
+            IX[ng + nv + r, :P] = I + r * N
+            IX[ng + nv + nt + r, :P] = J + r * N
+        IX[ng + nv:ng + nv + 2 * nt, P:] = nt * N
+        self.pidx = np.concatenate([I, I + N, J, J + N]).reshape(2, 2, P)
         if Wc:
             wp = wall.params_c if wall.is_table else wall.params
-            T[_RR, P:] = wall.R
-            T[_RR + 1, P:] = wall.drum.R_wall
-            T[_REFF, P:] = wall.Reff
-            T[_K, P:] = wp.K
+            Tc[_XI, P:] = wall.R
+            Tc[_RI, P:] = wall.R
+            Tc[_RJ, P:] = wall.drum.R_wall
+            Tc[_REFF, P:] = wall.Reff
+            Tc[_K, P:] = wp.K
             dpw = wp.eta * wall.m
-            T[_DP, P:] = dpw
-            T[_XTDP, P:] = wp.x_t * dpw
-            T[_MU, P:] = wp.mu
-            T[_HF, P:] = 0.0
+            Tc[_DP, P:] = dpw
+            Tc[_XTDP, P:] = wp.x_t * dpw
+            Tc[_MU, P:] = wp.mu
+            Tc[_HF, P:] = 0.0
             qmax[P:] = wall.R
-            IJ[0, P:] = N + np.arange(Wc)
-            IJ[1, P:] = c
+            ar_w = np.arange(Wc)
+            o = M + 3 * P
+            IX[0, P:] = o + ar_w
+            IX[1, P:] = o + Wc + ar_w
+            IX[2, P:] = o + 2 * Wc + ar_w
+            IX[ng + 0, P:] = c
+            IX[ng + 1, P:] = c + N
+            IX[ng + 2, P:] = rv * N + ar_w
+            IX[ng + 3, P:] = rv * N + Wc + ar_w
+            if rv == 3:
+                IX[ng + 4, P:] = c + 2 * N
+                IX[ng + 5, P:] = rv * N + 2 * Wc + ar_w  # ω_j = 0
             for r in range(nt):
-                IJ[2 + 2 * nt + r, P:] = c + r * N
+                IX[ng + nv + 2 * nt + r, P:] = c + r * N
+            self.widx = np.concatenate([c, c + N, c + N, c]).reshape(4, Wc)
             # 0 <= gap < R_i implies |x - centre| > 0 (the general test) when R_i < R_drum;
             # otherwise the system uses its general evaluation
             self.wall_ok = bool(np.all(wall.R < wall.drum.R))
-        else:
-            self.wall_ok = True
-        self.P, self.Wc, self.M, self.N = P, Wc, M, N
-        self.T = T
-        self.Qu = T[_Q].view(np.uint64)
+        self.Tc = Tc
         self.qmax_u = qmax.view(np.uint64).copy()
+        self.IX = IX
         self.mask = np.empty(M, dtype=bool)
-        self.IJ = IJ
-        self.c = c
-        rows_v = 3 if self.rot else 2
-        self.Vx = np.zeros((rows_v, N + Wc))
-        # per-step views
-        self.T_D_p = T[_D:_D + 2, :P]
-        self.T_Q_p = T[_Q, :P]
-        self.D2_p = np.empty((2, P))
-        self.XX_p = np.empty((2, 2, P))
-        self.rot_buf = np.empty((2, 1))
-        self.wall_out = (T[_Q, P:], T[_D:_D + 2, P:], T[_XI, P:], self.Vx[:2, N:])
-        self.Xc = np.empty((2, Wc))
-        self.R_c = wall.R if wall is not None else None
+        self.mask_bytes = b""
+        self.work = np.empty((2, 1))
+        self.K = -1
         self.dirty = False
+
+    def _contacts(self) -> None:
+        """The constants, index rows and work arrays of the current set of contacts
+        (``self.mask``)."""
+        k = self.mask.nonzero()[0]
+        K = k.size
+        self.K = K
+        self.kp = kp = int(k.searchsorted(self.P))
+        if K == 0:
+            return
+        off = np.arange(_CONST_ROWS).reshape(-1, 1) * self.M
+        C = self.Tc.reshape(-1).take(off + k)
+        X = self.IX.take(k, axis=1)
+        ng, nv, nt, _, _ = self._rows
+        ntn = nt * self.N
+        self.gidx = X[0:ng].copy()
+        self.vidx = X[ng:ng + nv].copy()
+        # one sum for both sides: the j side in bins ntn + 1 ... 2 ntn + 1
+        self.sij = np.concatenate([X[ng + nv:ng + nv + nt].reshape(-1),
+                                   X[ng + nv + nt:ng + nv + 2 * nt].reshape(-1) + (ntn + 1)])
+        self.sw = X[ng + nv + 2 * nt:, kp:].copy()
+        e = np.empty
+        Gk = e((ng, K))
+        VG = e((nv, K))
+        WT = e((2 * nt, K))
+        vt = e((2, K))
+        vr = e((2, K))
+        self.bufs = (
+            C[_XI], C[_RI:_RJ + 1], C[_REFF], C[_K], C[_DP], C[_XTDP], C[_MU], C[_HF],
+            Gk, Gk[0], Gk[1:3], VG, VG[0:2], VG[2:4], VG[4:6] if nv == 6 else None,
+            WT.reshape(-1), WT[0:2], WT[nt - 1::nt], WT[nt:nt + 2],
+            e(K), e((2, K)), e(K), e(K), e(K), vt, vt[0], vt[1], e((2, K)), e(K), vr, vr[0],
+            e(K), e(K), e(K), e((2, K)), WT[:nt, kp:], 2 * (ntn + 1), ntn)
 
     # ------------------------------------------------------------------ per step
 
     def compute(self, st: State, dt: float, setup: bool) -> None:
         """The pair forces into ``st.F``/``st.T`` (overwritten: the pair effect comes first) and
-        the wall's into ``wall.pending``."""
+        the wall's into ``wall.pending_fused``."""
         if self.dirty:
             self.build(st)
         wall = self.wall
         if wall is not None:
             wall.pending = wall.pending_fused = None
-        P, Wc, N, nt = self.P, self.Wc, self.N, self.nt
-        X = st.X
+        P, Wc, N = self.P, self.Wc, self.N
+        Xf = st.X.reshape(-1)
         if P:
-            XX = X.take(self.pairs, axis=1, out=self.XX_p)  # [component, i or j, pair]
-            D = self.T_D_p
-            np.subtract(XX[:, 0], XX[:, 1], out=D)
-            D2 = np.multiply(D, D, out=self.D2_p)
-            np.add(D2[0], D2[1], out=self.T_Q_p)
+            XX = Xf.take(self.pidx)  # [i or j, component, pair]
+            D = np.subtract(XX[0], XX[1], out=self.Dp)
+            D2 = np.multiply(D, D, out=self.D2p)
+            Qp = self.Q[:P]
+            np.add(D2[0], D2[1], out=Qp)
+            np.sqrt(Qp, out=self.Rp)
+        Vf = self.Vf
         if Wc:
-            X.take(self.c, axis=1, out=self.Xc)
-            wall.drum.candidate_rows(self.Xc, self.R_c, *self.wall_out, step=st.step, dt=dt,
-                                     setup=setup, work=self.rot_buf)
+            X4 = Xf.take(self.widx)  # rows x, y, y, x of the wall candidates
+            Qw = self.Q[P:]
+            wall.drum.candidate_rows(X4, Qw, self.Dw, self.Vw, step=st.step, dt=dt,
+                                     setup=setup, work=self.work)
+            self.Rw[...] = Qw
         # pairs: |d|^2 < (R_i + R_j)^2; wall: 0 <= gap < R_i (both as unsigned bit patterns)
-        k = np.less(self.Qu, self.qmax_u, out=self.mask).nonzero()[0]
-        K = k.size
+        np.less(self.Qu, self.qmax_u, out=self.mask)
+        mb = self.mask.tobytes()
+        if mb != self.mask_bytes:
+            self.mask_bytes = mb
+            self._contacts()
+        K, kp = self.K, self.kp
         FT = st.F.base
         joint = (self.torque and FT is not None and FT.shape[0] == 3 and st.T.base is FT
                  and FT.flags.c_contiguous)
@@ -173,90 +249,84 @@ class FusedLammps:
             if st.T is not None:
                 st.T.fill(0.0)
             return
-        kp = int(k.searchsorted(P))
-        B = self.T.take(k, axis=1)
-        IJ = self.IJ.take(k, axis=1)
-        if kp:
-            Bq = B[_Q, :kp]
-            r = np.sqrt(Bq)
-            rinv = np.divide(1.0, r, out=Bq)
-            Bx = B[_XI, :kp]
-            np.subtract(Bx, r, out=Bx)
-            Bd = B[_D:_D + 2, :kp]
-            np.multiply(Bd, rinv, out=Bd)
-        n = B[_D:_D + 2]
-        xi = B[_XI]
-        # velocities (and spins) of i and j: the wall's j columns hold v_wall and ω = 0
-        Vx = self.Vx
+        # velocities (and spins) of i and j: the wall's j entries hold v_wall and ω = 0
         VW = st.V.base
-        if self.rot and VW is not None and VW.shape[0] == 3 and st.W.base is VW:
-            Vx[:, :N] = VW
+        if self.rot and VW is not None and VW.shape[0] == 3 and st.W.base is VW and (
+                VW.flags.c_contiguous):
+            Vf[:3 * N] = VW.reshape(-1)
         else:
-            Vx[:2, :N] = st.V
+            Vf[:2 * N] = st.V.reshape(-1)
             if self.rot:
-                Vx[2, :N] = st.W
-        A = Vx.take(IJ[0:2], axis=1)  # (rows, 2, K): [component, j or i, contact]
-        v = np.subtract(A[:2, 1], A[:2, 0])
+                Vf[2 * N:3 * N] = st.W
+        (cXI, cRR, cREFF, cK, cDP, cXTDP, cMU, cHF, Gk, Rk, n, VG, v, vj, W2, WTf,
+         f, tq, fneg, xi, vn, vnnr, F_el, F, vt, vtx, vty, RW, t, vr, vrel, cap, fsmag, cr,
+         arm, f_wall, nbins, ntn) = self.bufs
+        mul, sub, add = np.multiply, np.subtract, np.add
+        # pairs: ξ = (R_i + R_j) - r, n = d (1/r); wall: ξ = R_i - gap, n = del (1/gap)
+        self.G.take(self.gidx, out=Gk)
+        sub(cXI, Rk, xi)
+        np.divide(1.0, Rk, Rk)
+        mul(n, Rk, n)
+        Vf.take(self.vidx, out=VG)
+        sub(v, vj, v)
         # laws.lammps, term by term on (2, K) rows
-        vn = v * n
-        vnnr = np.add(vn[0], vn[1])
-        F_el = np.multiply(xi, B[_REFF])
-        np.sqrt(F_el, out=F_el)
-        np.multiply(B[_K], F_el, out=F_el)
-        F_el *= xi
+        mul(v, n, vn)
+        add(vn[0], vn[1], vnnr)
+        mul(xi, cREFF, F_el)
+        np.sqrt(F_el, F_el)
+        mul(cK, F_el, F_el)
+        mul(F_el, xi, F_el)
         if self.damping:
-            F = np.multiply(B[_DP], vnnr)
-            np.subtract(F_el, F, out=F)
+            mul(cDP, vnnr, F)
+            sub(F_el, F, F)
         else:
             F = F_el
         if self.floor_zero:
             np.maximum(F, 0.0, out=F)
         # the weights of the sums: rows f_x, f_y (, τ_i) of i, then -f_x, -f_y (, τ_j) of j
-        WT = np.empty((2 * nt, K))
-        f = WT[0:2]
-        np.multiply(n, F, out=f)
+        mul(n, F, f)
         if self.tangential:
-            vt = np.multiply(n, vnnr)
-            np.subtract(v, vt, out=vt)
-            if self.rot:
+            mul(n, vnnr, vt)
+            sub(v, vt, vt)
+            if W2 is not None:
                 # spin = R_i ω_i + R_j ω_j; v_tr = (v_t,x + spin n_y, v_t,y - spin n_x)
-                RW = np.multiply(B[_RR:_RR + 2], A[2, ::-1])
-                spin = np.add(RW[0], RW[1])
-                sn = np.multiply(n[::-1], spin)
-                sn *= self._sign
-                vt += sn
-            vr = np.multiply(vt, vt)
-            vrel = np.add(vr[0], vr[1])
-            np.sqrt(vrel, out=vrel)
-            cap = np.abs(F)
-            np.multiply(B[_MU], cap, out=cap)
-            fsmag = np.multiply(B[_XTDP], vrel)
-            Ft = np.minimum(cap, fsmag, out=cap)
+                mul(cRR, W2, RW)
+                spin = add(RW[0], RW[1], RW[0])
+                mul(n[1], spin, t)
+                add(vtx, t, vtx)
+                mul(n[0], spin, t)
+                sub(vty, t, vty)
+            mul(vt, vt, vr)
+            add(vr[0], vr[1], vrel)
+            np.sqrt(vrel, vrel)
+            np.abs(F, cap)
+            mul(cMU, cap, cap)
+            mul(cXTDP, vrel, fsmag)
+            q = np.minimum(cap, fsmag, out=cap)
             np.maximum(vrel, _TINY, out=vrel)
-            Ft /= vrel
-            np.negative(Ft, out=Ft)
-            fs = np.multiply(vt, Ft, out=vt)
-            f += fs
+            np.divide(q, vrel, q)
+            # fs = (-q) v_tr = -g with g = q v_tr: f + fs = f - g
+            g = mul(vt, q, vt)
+            sub(f, g, f)
             if self.torque:
-                # F_t = fs_y n_x - fs_x n_y; torques (R - hf ξ)(-F_t), hf = 1/2 (pairs), 0 (wall)
-                c2 = np.multiply(fs[::-1], n)
-                cr = np.subtract(c2[0], c2[1])
-                np.negative(cr, out=cr)
-                half = np.multiply(B[_HF], xi)
-                arm = np.subtract(B[_RR:_RR + 2], half)
-                np.multiply(arm, cr, out=WT[nt - 1::nt])
-        np.negative(f, out=WT[nt:nt + 2])
+                # -F_t = -(fs_y n_x - fs_x n_y) = g_y n_x - g_x n_y; torques (R - hf ξ)(-F_t),
+                # hf = 1/2 (pairs), 0 (wall)
+                mul(g[1], n[0], cr)
+                sub(cr, mul(g[0], n[1], fsmag), cr)
+                half = mul(cHF, xi, xi)
+                sub(cRR, half, arm)
+                mul(arm, cr, tq)
+        np.negative(f, fneg)
         if kp:
-            ntn = nt * N
-            b_i = np.bincount(IJ[2:2 + nt].ravel(), WT[:nt].ravel(), ntn + 1)
-            b_j = np.bincount(IJ[2 + nt:2 + 2 * nt].ravel(), WT[nt:].ravel(), ntn + 1)
+            b = np.bincount(self.sij, WTf, nbins)
             if joint:
-                np.add(b_i[:ntn], b_j[:ntn], out=FT.reshape(-1))
+                add(b[:ntn], b[ntn + 1:2 * ntn + 1], FT.reshape(-1))
             else:
-                np.add(b_i[:2 * N].reshape(2, N), b_j[:2 * N].reshape(2, N), out=st.F)
+                b_i, b_j = b[:ntn], b[ntn + 1:2 * ntn + 1]
+                add(b_i[:2 * N].reshape(2, N), b_j[:2 * N].reshape(2, N), st.F)
                 if st.T is not None:
                     if self.torque:
-                        np.add(b_i[2 * N:ntn], b_j[2 * N:ntn], out=st.T)
+                        add(b_i[2 * N:], b_j[2 * N:], st.T)
                     else:
                         st.T.fill(0.0)
         else:
@@ -264,4 +334,4 @@ class FusedLammps:
             if st.T is not None:
                 st.T.fill(0.0)
         if kp < K:
-            wall.pending_fused = (IJ[2 + 2 * nt:, kp:], WT[:nt, kp:], joint)
+            wall.pending_fused = (self.sw, f_wall, joint)

@@ -221,11 +221,9 @@ class SmoothDrum:
 
     def candidate_rows(
         self,
-        X: np.ndarray,
-        radius: np.ndarray,
+        X4: np.ndarray,
         gap: np.ndarray,
-        n: np.ndarray,
-        xi: np.ndarray,
+        delta: np.ndarray,
         v_wall: np.ndarray,
         *,
         step: int = 0,
@@ -233,64 +231,68 @@ class SmoothDrum:
         setup: bool = False,
         work: np.ndarray | None = None,
     ) -> None:
-        """The values of :meth:`contact_rows` for every grain of ``X`` (2, k) (m), touching or
-        not, written into ``gap`` (k,) (m), ``n`` (2, k), ``xi`` (k,) (m) and ``v_wall`` (2, k)
-        (m/s, zero when the wall is at rest at this step); the caller selects the contacts
-        (0 <= gap < R_i). Conventions ``"exact"`` and ``"lammps"``; each value is the one
-        :meth:`contact_rows` gives (the same IEEE operations, both components at once).
-        ``work``: an optional (2, 1) scratch array."""
+        """The geometry of :meth:`contact_rows` for every grain, touching or not, from the rows
+        x, y, y, x of their centres ``X4`` (4, k) (m): ``gap`` (k,) (m), ``delta`` (2, k), the
+        vector from the contact point to the grain's centre (m; the normal is n = delta (1/gap)
+        and ξ = R_i - gap), and ``v_wall`` (2, k) (m/s, zero when the wall is at rest at this
+        step), written into the given arrays; the caller selects the contacts (0 <= gap < R_i).
+        Conventions ``"exact"`` and ``"lammps"``; each value is the one :meth:`contact_rows`
+        gives (the same IEEE operations, both components at once). ``work``: an optional
+        (2, 1) scratch array."""
         if self.convention == "liggghts_primitive":
             raise ValueError("SmoothDrum.candidate_rows: conventions exact and lammps only")
         if work is None:
             work = np.empty((2, 1))
         cx, cy = self.centre
-        centred = cx == 0.0 and cy == 0.0
-        C = None if centred else np.array([[cx], [cy]])
-        lammps = self.convention == "lammps"
-        if lammps:
+        C = None if cx == 0.0 and cy == 0.0 else np.array([[cx], [cy]])
+        X = X4[0:2]
+        if self.convention == "lammps":
             theta = self.angle(step, dt)
-            Xr = _rotate_rows(C, X, math.sin(-theta), math.cos(-theta), work)
+            # into the region frame (Region::surface): _rotate_fast about the centre by -θ
+            sine, cosine = math.sin(-theta), math.cos(-theta)
+            if C is None:
+                Xr = X * cosine
+                work[0, 0] = -sine
+                work[1, 0] = sine
+                Xr += np.multiply(X4[2:4], work)  # (a_y (-sin), a_x sin)
+            else:
+                Xr = _rotate_rows(C, X, sine, cosine)
             D = Xr if C is None else Xr - C
         else:
             Xr = None
             D = X if C is None else X - C
         r = D * D
-        r = np.add(r[0], r[1])
+        r = np.add(r[0], r[1], out=r[0])
         np.sqrt(r, out=r)
         np.subtract(self.R, r, out=gap)
         scale = np.divide(self.R, r, out=r)
         np.subtract(1.0, scale, out=scale)
-        Del = D * scale  # from the surface point to the centre
-        if Xr is not None:
+        if Xr is None:
+            Del = np.multiply(D, scale, out=delta)  # from the surface point to the centre
+        else:
+            Del = D * scale
             # forward transform of the surface point (Region::surface): x - (x_s rotated back)
             S = np.subtract(Xr, Del, out=Xr)
-            S = _rotate_rows(C, S, math.sin(theta), math.cos(theta), work)
-            Del = np.subtract(X, S, out=S)
-        np.subtract(radius, gap, out=xi)
-        rinv = np.divide(1.0, gap)
-        np.multiply(Del, rinv, out=n)
+            S = _rotate_rows(C, S, math.sin(theta), math.cos(theta))
+            Del = np.subtract(X, S, out=delta)
         w = self.angular_velocity(step, dt, setup)
         if w != 0.0:
-            Pc = np.subtract(X, Del, out=Del)  # the contact point
+            Pc = np.subtract(X, Del)  # the contact point
             if C is not None:
                 Pc -= C
-            work[0, 0] = -w
-            work[1, 0] = w
-            np.multiply(Pc[::-1], work, out=v_wall)  # (-(w p_y), w p_x)
+            np.multiply(Pc[1], -w, out=v_wall[0])  # -(w p_y), exactly
+            np.multiply(Pc[0], w, out=v_wall[1])
         else:
             v_wall.fill(0.0)
 
 
-def _rotate_rows(C: np.ndarray | None, X: np.ndarray, sine: float, cosine: float,
-                 work: np.ndarray) -> np.ndarray:
+def _rotate_rows(C: np.ndarray | None, X: np.ndarray, sine: float, cosine: float) -> np.ndarray:
     """:func:`_rotate_fast` on component-major rows ``X`` (2, k) about the column ``C`` (2, 1)
-    (None: the origin): x' = a_x cos + a_y (-sin), y' = a_y cos + a_x sin, a = X - C, then + C.
-    ``work``: a (2, 1) scratch array."""
+    (None: the origin): x' = a_x cos + a_y (-sin), y' = a_y cos + a_x sin, a = X - C, then + C."""
     A = X if C is None else X - C
     out = A * cosine
-    work[0, 0] = -sine
-    work[1, 0] = sine
-    out += A[::-1] * work
+    out[0] += A[1] * (-sine)
+    out[1] += A[0] * sine
     if C is not None:
         out += C
     return out
