@@ -43,6 +43,11 @@ _XI, _RI, _RJ, _REFF, _K, _DP, _XTDP, _MU, _HF = range(9)
 _CONST_ROWS = 9
 
 
+def _col(*values: int) -> np.ndarray:
+    """A column (len, 1) of integers."""
+    return np.array(values, dtype=np.int64).reshape(-1, 1)
+
+
 class FusedLammps:
     """The pair contacts and the smooth-wall contacts of a :class:`System` in one batch.
 
@@ -62,6 +67,10 @@ class FusedLammps:
         self.dirty = True
         self.wall_ok = True
 
+    def candidates(self) -> int:
+        """Pairs plus wall candidates of the current neighbour list."""
+        return self.pair.I.size + (self.wall.cand.size if self.wall is not None else 0)
+
     # ------------------------------------------------------------------ per rebuild
 
     def build(self, st: State) -> None:
@@ -78,6 +87,7 @@ class FusedLammps:
         self.rot = st.W is not None
         rv = 3 if self.rot else 2
         self.P, self.Wc, self.M, self.N, self.nt, self.rv = P, Wc, M, N, nt, rv
+        self.wall_ok = True
 
         Tc = np.zeros((_CONST_ROWS, M))
         pp = pair.params
@@ -113,27 +123,9 @@ class FusedLammps:
         self.Vf = np.zeros(rv * N + rv * Wc)
         self.Vw = self.Vf[rv * N:rv * N + 2 * Wc].reshape(2, Wc)
 
-        # index rows per candidate (into G: |d| or gap, d_x, d_y; into Vf: v_x,i v_y,i v_x,j
-        # v_y,j (ω_i ω_j); force sums of i, of j (a wall contact adds to the spare bin nt N);
-        # the wall's own flat force indices)
-        ng, nv = 3, 2 * rv
-        self._rows = (ng, nv, nt, nt, nt)
-        IX = np.zeros((ng + nv + 3 * nt, M), dtype=np.int64)
-        ar_p = np.arange(P)
-        IX[0, :P] = M + ar_p
-        IX[1, :P] = M + P + ar_p
-        IX[2, :P] = M + 2 * P + ar_p
-        IX[ng + 0, :P] = I
-        IX[ng + 1, :P] = I + N
-        IX[ng + 2, :P] = J
-        IX[ng + 3, :P] = J + N
-        if rv == 3:
-            IX[ng + 4, :P] = I + 2 * N
-            IX[ng + 5, :P] = J + 2 * N
-        for r in range(nt):
-            IX[ng + nv + r, :P] = I + r * N
-            IX[ng + nv + nt + r, :P] = J + r * N
-        IX[ng + nv:ng + nv + 2 * nt, P:] = nt * N
+        # i and j of each candidate (the wall's j: its v_wall entry rv N + w in Vf)
+        self.Iall = np.concatenate([I, c])
+        self.Jall = np.concatenate([J, rv * N + np.arange(Wc)])
         self.pidx = np.concatenate([I, I + N, J, J + N]).reshape(2, 2, P)
         if Wc:
             wp = wall.params_c if wall.is_table else wall.params
@@ -148,27 +140,12 @@ class FusedLammps:
             Tc[_MU, P:] = wp.mu
             Tc[_HF, P:] = 0.0
             qmax[P:] = wall.R
-            ar_w = np.arange(Wc)
-            o = M + 3 * P
-            IX[0, P:] = o + ar_w
-            IX[1, P:] = o + Wc + ar_w
-            IX[2, P:] = o + 2 * Wc + ar_w
-            IX[ng + 0, P:] = c
-            IX[ng + 1, P:] = c + N
-            IX[ng + 2, P:] = rv * N + ar_w
-            IX[ng + 3, P:] = rv * N + Wc + ar_w
-            if rv == 3:
-                IX[ng + 4, P:] = c + 2 * N
-                IX[ng + 5, P:] = rv * N + 2 * Wc + ar_w  # ω_j = 0
-            for r in range(nt):
-                IX[ng + nv + 2 * nt + r, P:] = c + r * N
             self.widx = np.concatenate([c, c + N, c + N, c]).reshape(4, Wc)
             # 0 <= gap < R_i implies |x - centre| > 0 (the general test) when R_i < R_drum;
             # otherwise the system uses its general evaluation
             self.wall_ok = bool(np.all(wall.R < wall.drum.R))
         self.Tc = Tc
         self.qmax_u = qmax.view(np.uint64).copy()
-        self.IX = IX
         self.mask = np.empty(M, dtype=bool)
         self.mask_bytes = b""
         self.work = np.empty((2, 1))
@@ -184,19 +161,41 @@ class FusedLammps:
         self.kp = kp = int(k.searchsorted(self.P))
         if K == 0:
             return
-        off = np.arange(_CONST_ROWS).reshape(-1, 1) * self.M
-        C = self.Tc.reshape(-1).take(off + k)
-        X = self.IX.take(k, axis=1)
-        ng, nv, nt, _, _ = self._rows
-        ntn = nt * self.N
-        self.gidx = X[0:ng].copy()
-        self.vidx = X[ng:ng + nv].copy()
-        # one sum for both sides: the j side in bins ntn + 1 ... 2 ntn + 1
-        self.sij = np.concatenate([X[ng + nv:ng + nv + nt].reshape(-1),
-                                   X[ng + nv + nt:ng + nv + 2 * nt].reshape(-1) + (ntn + 1)])
-        self.sw = X[ng + nv + 2 * nt:, kp:].copy()
+        P, Wc, M, N, nt, rv = self.P, self.Wc, self.M, self.N, self.nt, self.rv
+        ntn = nt * N
+        C = self.Tc.take(k, axis=1)
+        ik = self.Iall.take(k)
+        jk = self.Jall.take(k)
+        # positions in G of |d| (gap), d_x, d_y: pairs M + (0, P, 2P) + k, wall M + 3P +
+        # (0, Wc, 2 Wc) + (k - P)
+        gidx = np.empty((3, K), dtype=np.int64)
+        add = np.add
+        add(k[:kp], _col(M, M + P, M + 2 * P), out=gidx[:, :kp])
+        add(k[kp:], _col(M + 2 * P, M + 2 * P + Wc, M + 2 * P + 2 * Wc), out=gidx[:, kp:])
+        # in Vf: v_x,i v_y,i v_x,j v_y,j (ω_i ω_j); the wall's j entries are v_wall (and 0)
+        nv = 2 * rv
+        vidx = np.empty((nv, K), dtype=np.int64)
+        vidx[0] = ik
+        add(ik, N, out=vidx[1])
+        vidx[2] = jk
+        add(jk[:kp], N, out=vidx[3, :kp])
+        add(jk[kp:], Wc, out=vidx[3, kp:])
+        if rv == 3:
+            add(ik, 2 * N, out=vidx[4])
+            add(jk[:kp], 2 * N, out=vidx[5, :kp])
+            add(jk[kp:], 2 * Wc, out=vidx[5, kp:])
+        # the flat force indices of both sides for one bincount (j side from bin ntn + 1; the
+        # wall contacts' parts to the spare bins ntn and 2 ntn + 1), and the wall's own
+        rows = np.arange(nt).reshape(-1, 1) * N
+        sij = np.empty((2 * nt, K), dtype=np.int64)
+        add(ik[:kp], rows, out=sij[:nt, :kp])
+        add(jk[:kp], rows + (ntn + 1), out=sij[nt:, :kp])
+        sij[:nt, kp:] = ntn
+        sij[nt:, kp:] = 2 * ntn + 1
+        self.gidx, self.vidx, self.sij = gidx, vidx, sij.reshape(-1)
+        self.sw = np.add(ik[kp:], rows)
         e = np.empty
-        Gk = e((ng, K))
+        Gk = e((3, K))
         VG = e((nv, K))
         WT = e((2 * nt, K))
         vt = e((2, K))

@@ -50,6 +50,13 @@ EFFECT_ORDER = ("pair", "bonds", "gravity", "wall")
 #: Both evaluations give the same numbers, so the choice changes nothing but the time.
 FUSE_MAX_CANDIDATES = 3000
 
+#: The batch evaluation of :mod:`.fused` runs up to this many candidates (pairs plus wall
+#: candidates). There a step costs mostly a fixed number of array operations, which it cuts;
+#: for more, its gathers of many rows at once cost more than the general path's (measured:
+#: 1.7x faster at 200 grains (440 candidates), 1.2x at 2400 (5500), 0.7x at 10 000 (22 000)
+#: and 20 000). Both give the same numbers.
+KERNEL_MAX_CANDIDATES = 8000
+
 
 # --------------------------------------------------------------------------- particles
 
@@ -921,7 +928,8 @@ class System:
         if nb is not None and (nb.moved_too_far(st.x) or (setup and nb.builds == 0)):
             self.rebuild(st)
         kernel = self._kernel
-        if kernel is not None and not self.track_energy:
+        if kernel is not None and not self.track_energy and kernel.candidates() <= (
+                KERNEL_MAX_CANDIDATES):
             if kernel.dirty:
                 kernel.build(st)
             if kernel.wall_ok:
