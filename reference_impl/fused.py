@@ -150,7 +150,23 @@ class FusedLammps:
         self.mask_bytes = b""
         self.work = np.empty((2, 1))
         self.K = -1
+        self._layout: tuple[Any, ...] | None = None
         self.dirty = False
+
+    def _bind(self, st: State) -> tuple[Any, ...]:
+        """How the state keeps its arrays: (F, V, W, joint, flat F and T, flat V and ω) with
+        ``joint`` when F and T are rows of one C-contiguous (3, N) array (the integrator's);
+        the flat velocity source when v and ω are rows of one."""
+        FT = st.F.base
+        joint = bool(self.torque and FT is not None and FT.shape == (3, self.N)
+                     and st.T.base is FT and FT.flags.c_contiguous
+                     and st.F.flags.c_contiguous)
+        VW = st.V.base
+        vjoint = bool(self.rot and VW is not None and VW.shape == (3, self.N)
+                      and st.W.base is VW and VW.flags.c_contiguous)
+        self.Vf_particles = self.Vf[:3 * self.N] if vjoint else None
+        return (st.F, st.V, st.W, joint, FT.reshape(-1) if joint else None,
+                VW.reshape(-1) if vjoint else None)
 
     def _contacts(self) -> None:
         """The constants, index rows and work arrays of the current set of contacts
@@ -240,19 +256,18 @@ class FusedLammps:
             self.mask_bytes = mb
             self._contacts()
         K, kp = self.K, self.kp
-        FT = st.F.base
-        joint = (self.torque and FT is not None and FT.shape[0] == 3 and st.T.base is FT
-                 and FT.flags.c_contiguous)
+        lay = self._layout
+        if lay is None or lay[0] is not st.F or lay[1] is not st.V or lay[2] is not st.W:
+            lay = self._layout = self._bind(st)
+        joint, FTf, Vsrc = lay[3], lay[4], lay[5]
         if K == 0:
             st.F.fill(0.0)
             if st.T is not None:
                 st.T.fill(0.0)
             return
         # velocities (and spins) of i and j: the wall's j entries hold v_wall and ω = 0
-        VW = st.V.base
-        if self.rot and VW is not None and VW.shape[0] == 3 and st.W.base is VW and (
-                VW.flags.c_contiguous):
-            Vf[:3 * N] = VW.reshape(-1)
+        if Vsrc is not None:
+            self.Vf_particles[...] = Vsrc
         else:
             Vf[:2 * N] = st.V.reshape(-1)
             if self.rot:
@@ -319,7 +334,7 @@ class FusedLammps:
         if kp:
             b = np.bincount(self.sij, WTf, nbins)
             if joint:
-                add(b[:ntn], b[ntn + 1:2 * ntn + 1], FT.reshape(-1))
+                add(b[:ntn], b[ntn + 1:2 * ntn + 1], FTf)
             else:
                 b_i, b_j = b[:ntn], b[ntn + 1:2 * ntn + 1]
                 add(b_i[:2 * N].reshape(2, N), b_j[:2 * N].reshape(2, N), st.F)
@@ -333,4 +348,4 @@ class FusedLammps:
             if st.T is not None:
                 st.T.fill(0.0)
         if kp < K:
-            wall.pending_fused = (self.sw, f_wall, joint)
+            wall.pending_fused = (self.sw, f_wall, FTf if joint else None)

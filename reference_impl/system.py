@@ -682,20 +682,16 @@ class _WallEffect:
         pending, self.pending_fused = self.pending_fused, None
         if pending is None:
             return
-        flat, w, joint = pending
-        if joint:
-            FT = st.F.base.reshape(-1)
+        flat, w, FT = pending
+        if FT is not None:  # F and T as one flat array
             g = FT.take(flat)
             g += w
             FT.put(flat, g)
             return
-        F = st.F.reshape(-1)
-        g = F.take(flat[:2])
-        g += w[:2]
-        F.put(flat[:2], g)
+        idx = flat[0]
+        st.F[:, idx] += w[:2]
         if flat.shape[0] == 3 and st.T is not None:
-            idx = flat[2] - 2 * st.n
-            st.T.put(idx, st.T.take(idx) + w[2])
+            st.T[idx] += w[2]
 
     def elastic_energy(self, st: State) -> float:
         c = self.cand

@@ -246,8 +246,9 @@ class SmoothDrum:
         cx, cy = self.centre
         C = None if cx == 0.0 and cy == 0.0 else np.array([[cx], [cy]])
         X = X4[0:2]
-        if self.convention == "lammps":
-            theta = self.angle(step, dt)
+        lammps = self.convention == "lammps"
+        if lammps:
+            theta = self.omega * (step * dt)  # self.angle(step, dt)
             # into the region frame (Region::surface): _rotate_fast about the centre by -θ
             sine, cosine = math.sin(-theta), math.cos(-theta)
             if C is None:
@@ -275,7 +276,13 @@ class SmoothDrum:
             S = np.subtract(Xr, Del, out=Xr)
             S = _rotate_rows(C, S, math.sin(theta), math.cos(theta))
             Del = np.subtract(X, S, out=delta)
-        w = self.angular_velocity(step, dt, setup)
+        # self.angular_velocity(step, dt, setup)
+        if not lammps:
+            w = self.omega
+        elif setup or step <= 0:
+            w = 0.0
+        else:
+            w = (theta - self.omega * ((step - 1) * dt)) / dt
         if w != 0.0:
             Pc = np.subtract(X, Del)  # the contact point
             if C is not None:
