@@ -38,9 +38,10 @@ import numpy as np
 from .laws import _TINY
 from .state import State
 
-# rows of the per-candidate constants
-_XI, _RI, _RJ, _REFF, _K, _DP, _XTDP, _MU, _HF = range(9)
-_CONST_ROWS = 9
+# rows of the per-candidate constants (R_i + R_j or R_i, and the arm's factor of ξ, twice: they
+# meet (2, k) rows)
+_XI, _XI2, _HF, _HF2, _RI, _RJ, _REFF, _K, _DP, _XTDP, _MU = range(11)
+_CONST_ROWS = 11
 
 
 def _col(*values: int) -> np.ndarray:
@@ -65,6 +66,7 @@ class FusedLammps:
         self.damping = pair.flags.damping
         self.tangential = pair.flags.tangential and self.damping
         self.dirty = True
+        self.in_use = False  # set by the system at each neighbour rebuild (a size limit)
         self.wall_ok = True
 
     def candidates(self) -> int:
@@ -92,6 +94,7 @@ class FusedLammps:
         Tc = np.zeros((_CONST_ROWS, M))
         pp = pair.params
         Tc[_XI, :P] = pair.radsum
+        Tc[_XI2, :P] = pair.radsum
         Tc[_RI, :P] = pair.Ri
         Tc[_RJ, :P] = pair.Rj
         Tc[_REFF, :P] = pair.Reff
@@ -100,7 +103,7 @@ class FusedLammps:
         Tc[_DP, :P] = dp
         Tc[_XTDP, :P] = pp.x_t * dp
         Tc[_MU, :P] = pp.mu
-        Tc[_HF, :P] = 0.5
+        Tc[_HF:_HF2 + 1, :P] = 0.5
         qmax = np.empty(M)
         qmax[:P] = pair.radsum2
 
@@ -130,6 +133,7 @@ class FusedLammps:
         if Wc:
             wp = wall.params_c if wall.is_table else wall.params
             Tc[_XI, P:] = wall.R
+            Tc[_XI2, P:] = wall.R
             Tc[_RI, P:] = wall.R
             Tc[_RJ, P:] = wall.drum.R_wall
             Tc[_REFF, P:] = wall.Reff
@@ -138,9 +142,9 @@ class FusedLammps:
             Tc[_DP, P:] = dpw
             Tc[_XTDP, P:] = wp.x_t * dpw
             Tc[_MU, P:] = wp.mu
-            Tc[_HF, P:] = 0.0
+            Tc[_HF:_HF2 + 1, P:] = 0.0
             qmax[P:] = wall.R
-            self.widx = np.concatenate([c, c + N, c + N, c]).reshape(4, Wc)
+            self.widx = np.concatenate([c, c + N, c + N, c, c, c + N]).reshape(6, Wc)
             # 0 <= gap < R_i implies |x - centre| > 0 (the general test) when R_i < R_drum;
             # otherwise the system uses its general evaluation
             self.wall_ok = bool(np.all(wall.R < wall.drum.R))
@@ -148,7 +152,7 @@ class FusedLammps:
         self.qmax_u = qmax.view(np.uint64).copy()
         self.mask = np.empty(M, dtype=bool)
         self.mask_bytes = b""
-        self.work = np.empty((2, 1))
+        self.work = np.empty((4, 1))
         self.K = -1
         self._layout: tuple[Any, ...] | None = None
         self.dirty = False
@@ -182,12 +186,13 @@ class FusedLammps:
         C = self.Tc.take(k, axis=1)
         ik = self.Iall.take(k)
         jk = self.Jall.take(k)
-        # positions in G of |d| (gap), d_x, d_y: pairs M + (0, P, 2P) + k, wall M + 3P +
-        # (0, Wc, 2 Wc) + (k - P)
-        gidx = np.empty((3, K), dtype=np.int64)
+        # positions in G of |d| (gap) twice, d_x, d_y: pairs M + (0, 0, P, 2P) + k, wall
+        # M + 3P + (0, 0, Wc, 2 Wc) + (k - P)
+        gidx = np.empty((4, K), dtype=np.int64)
         add = np.add
-        add(k[:kp], _col(M, M + P, M + 2 * P), out=gidx[:, :kp])
-        add(k[kp:], _col(M + 2 * P, M + 2 * P + Wc, M + 2 * P + 2 * Wc), out=gidx[:, kp:])
+        add(k[:kp], _col(M, M, M + P, M + 2 * P), out=gidx[:, :kp])
+        add(k[kp:], _col(M + 2 * P, M + 2 * P, M + 2 * P + Wc, M + 2 * P + 2 * Wc),
+            out=gidx[:, kp:])
         # in Vf: v_x,i v_y,i v_x,j v_y,j (ω_i ω_j); the wall's j entries are v_wall (and 0)
         nv = 2 * rv
         vidx = np.empty((nv, K), dtype=np.int64)
@@ -211,16 +216,16 @@ class FusedLammps:
         self.gidx, self.vidx, self.sij = gidx, vidx, sij.reshape(-1)
         self.sw = np.add(ik[kp:], rows)
         e = np.empty
-        Gk = e((3, K))
+        Gk = e((4, K))
         VG = e((nv, K))
         WT = e((2 * nt, K))
         vt = e((2, K))
         vr = e((2, K))
         self.bufs = (
-            C[_XI], C[_RI:_RJ + 1], C[_REFF], C[_K], C[_DP], C[_XTDP], C[_MU], C[_HF],
-            Gk, Gk[0], Gk[1:3], VG, VG[0:2], VG[2:4], VG[4:6] if nv == 6 else None,
-            WT.reshape(-1), WT[0:2], WT[nt - 1::nt], WT[nt:nt + 2],
-            e(K), e((2, K)), e(K), e(K), e(K), vt, vt[0], vt[1], e((2, K)), e(K), vr, vr[0],
+            C[_XI:_XI2 + 1], C[_RI:_RJ + 1], C[_REFF], C[_K], C[_DP], C[_XTDP], C[_MU],
+            C[_HF:_HF2 + 1], Gk, Gk[0:2], Gk[2:4], VG, VG[0:2], VG[2:4],
+            VG[4:6] if nv == 6 else None, WT.reshape(-1), WT[0:2], WT[nt - 1::nt], WT[nt:nt + 2],
+            e((2, K)), e((2, K)), e(K), e(K), e(K), vt, vt[0], vt[1], e((2, K)), e(K), vr, vr[0],
             e(K), e(K), e(K), e((2, K)), WT[:nt, kp:], 2 * (ntn + 1), ntn)
 
     # ------------------------------------------------------------------ per step
@@ -244,9 +249,9 @@ class FusedLammps:
             np.sqrt(Qp, out=self.Rp)
         Vf = self.Vf
         if Wc:
-            X4 = Xf.take(self.widx)  # rows x, y, y, x of the wall candidates
+            X6 = Xf.take(self.widx)  # rows x, y, y, x, x, y of the wall candidates
             Qw = self.Q[P:]
-            wall.drum.candidate_rows(X4, Qw, self.Dw, self.Vw, step=st.step, dt=dt,
+            wall.drum.candidate_rows(X6, Qw, self.Dw, self.Vw, step=st.step, dt=dt,
                                      setup=setup, work=self.work)
             self.Rw[...] = Qw
         # pairs: |d|^2 < (R_i + R_j)^2; wall: 0 <= gap < R_i (both as unsigned bit patterns)
@@ -272,15 +277,16 @@ class FusedLammps:
             Vf[:2 * N] = st.V.reshape(-1)
             if self.rot:
                 Vf[2 * N:3 * N] = st.W
-        (cXI, cRR, cREFF, cK, cDP, cXTDP, cMU, cHF, Gk, Rk, n, VG, v, vj, W2, WTf,
-         f, tq, fneg, xi, vn, vnnr, F_el, F, vt, vtx, vty, RW, t, vr, vrel, cap, fsmag, cr,
+        (cXI2, cRR, cREFF, cK, cDP, cXTDP, cMU, cHF2, Gk, R2, n, VG, v, vj, W2, WTf,
+         f, tq, fneg, xi2, vn, vnnr, F_el, F, vt, vtx, vty, RW, t, vr, vrel, cap, fsmag, cr,
          arm, f_wall, nbins, ntn) = self.bufs
         mul, sub, add = np.multiply, np.subtract, np.add
         # pairs: ξ = (R_i + R_j) - r, n = d (1/r); wall: ξ = R_i - gap, n = del (1/gap)
         self.G.take(self.gidx, out=Gk)
-        sub(cXI, Rk, xi)
-        np.divide(1.0, Rk, Rk)
-        mul(n, Rk, n)
+        sub(cXI2, R2, xi2)  # ξ in both rows
+        xi = xi2[0]
+        np.divide(1.0, R2, R2)
+        mul(n, R2, n)
         Vf.take(self.vidx, out=VG)
         sub(v, vj, v)
         # laws.lammps, term by term on (2, K) rows
@@ -327,7 +333,7 @@ class FusedLammps:
                 # hf = 1/2 (pairs), 0 (wall)
                 mul(g[1], n[0], cr)
                 sub(cr, mul(g[0], n[1], fsmag), cr)
-                half = mul(cHF, xi, xi)
+                half = mul(cHF2, xi2, xi2)
                 sub(cRR, half, arm)
                 mul(arm, cr, tq)
         np.negative(f, fneg)

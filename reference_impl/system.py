@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, fields
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -805,7 +806,9 @@ class System:
         if self._fused:
             self._effects["wall"].fused = True
         self._kernel = self._fused_kernel()
-        self._after_pair = [e for e in self._sequence[1:]]
+        # the effects after the pair effect, when the kernel evaluated pairs and wall
+        self._after_kernel = [e.add_fused if e.name == "wall" else partial(e.compute, energy=None)
+                              for e in self._sequence[1:]]
 
         free = self.motion == FREE
         self.inverse_mass = np.where(free, 1.0 / self.mass, 0.0)
@@ -924,17 +927,13 @@ class System:
         if nb is not None and (nb.moved_too_far(st.x) or (setup and nb.builds == 0)):
             self.rebuild(st)
         kernel = self._kernel
-        if kernel is not None and not self.track_energy and kernel.candidates() <= (
-                KERNEL_MAX_CANDIDATES):
+        if kernel is not None and not self.track_energy and kernel.in_use:
             if kernel.dirty:
                 kernel.build(st)
             if kernel.wall_ok:
                 kernel.compute(st, dt, setup)
-                for e in self._after_pair:
-                    if e.name == "wall":
-                        e.add_fused(st)
-                    else:
-                        e.compute(st, None)
+                for add in self._after_kernel:
+                    add(st)
                 return
         st.F.fill(0.0)
         if st.T is not None:
@@ -974,6 +973,7 @@ class System:
             self._effects["wall"].rebuild(st.X, self.skin)
         if self._kernel is not None:
             self._kernel.dirty = True
+            self._kernel.in_use = self._kernel.candidates() <= KERNEL_MAX_CANDIDATES
 
     def after_restore(self) -> None:
         """Recompute the per-pair constants after a neighbour list was loaded from a checkpoint."""
@@ -987,6 +987,7 @@ class System:
             self._effects["wall"].rebuild(nb._ref, self.skin)
         if self._kernel is not None:
             self._kernel.dirty = True
+            self._kernel.in_use = self._kernel.candidates() <= KERNEL_MAX_CANDIDATES
 
     # ------------------------------------------------------------------ energy
 

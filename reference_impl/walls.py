@@ -221,7 +221,7 @@ class SmoothDrum:
 
     def candidate_rows(
         self,
-        X4: np.ndarray,
+        X6: np.ndarray,
         gap: np.ndarray,
         delta: np.ndarray,
         v_wall: np.ndarray,
@@ -232,35 +232,37 @@ class SmoothDrum:
         work: np.ndarray | None = None,
     ) -> None:
         """The geometry of :meth:`contact_rows` for every grain, touching or not, from the rows
-        x, y, y, x of their centres ``X4`` (4, k) (m): ``gap`` (k,) (m), ``delta`` (2, k), the
-        vector from the contact point to the grain's centre (m; the normal is n = delta (1/gap)
-        and ξ = R_i - gap), and ``v_wall`` (2, k) (m/s, zero when the wall is at rest at this
-        step), written into the given arrays; the caller selects the contacts (0 <= gap < R_i).
-        Conventions ``"exact"`` and ``"lammps"``; each value is the one :meth:`contact_rows`
-        gives (the same IEEE operations, both components at once). ``work``: an optional
-        (2, 1) scratch array."""
+        x, y, y, x, x, y of their centres ``X6`` (6, k) (m): ``gap`` (k,) (m), ``delta`` (2, k),
+        the vector from the contact point to the grain's centre (m; the normal is
+        n = delta (1/gap) and ξ = R_i - gap), and ``v_wall`` (2, k) (m/s, zero when the wall is
+        at rest at this step), written into the given arrays; the caller selects the contacts
+        (0 <= gap < R_i). Conventions ``"exact"`` and ``"lammps"``; each value is the one
+        :meth:`contact_rows` gives (the same IEEE operations on rows of both components).
+        ``work``: an optional (4, 1) scratch array."""
         if self.convention == "liggghts_primitive":
             raise ValueError("SmoothDrum.candidate_rows: conventions exact and lammps only")
         if work is None:
-            work = np.empty((2, 1))
+            work = np.empty((4, 1))
         cx, cy = self.centre
         C = None if cx == 0.0 and cy == 0.0 else np.array([[cx], [cy]])
-        X = X4[0:2]
+        X = X6[0:2]
         lammps = self.convention == "lammps"
+        Xr4 = None
         if lammps:
             theta = self.omega * (step * dt)  # self.angle(step, dt)
             # into the region frame (Region::surface): _rotate_fast about the centre by -θ
             sine, cosine = math.sin(-theta), math.cos(-theta)
             if C is None:
-                Xr = X * cosine
-                work[0, 0] = -sine
-                work[1, 0] = sine
-                Xr += np.multiply(X4[2:4], work)  # (a_y (-sin), a_x sin)
+                # rows x_r, y_r, y_r, x_r: a cos + a_swapped (-sin, sin, sin, -sin)
+                Xr4 = X6[0:4] * cosine
+                work[0, 0] = work[3, 0] = -sine
+                work[1, 0] = work[2, 0] = sine
+                Xr4 += np.multiply(X6[2:6], work)
+                D = Xr4[0:2]
             else:
                 Xr = _rotate_rows(C, X, sine, cosine)
-            D = Xr if C is None else Xr - C
+                D = Xr - C
         else:
-            Xr = None
             D = X if C is None else X - C
         r = D * D
         r = np.add(r[0], r[1], out=r[0])
@@ -268,12 +270,21 @@ class SmoothDrum:
         np.subtract(self.R, r, out=gap)
         scale = np.divide(self.R, r, out=r)
         np.subtract(1.0, scale, out=scale)
-        if Xr is None:
+        if not lammps:
             Del = np.multiply(D, scale, out=delta)  # from the surface point to the centre
-        else:
-            Del = D * scale
+        elif Xr4 is not None:
             # forward transform of the surface point (Region::surface): x - (x_s rotated back)
-            S = np.subtract(Xr, Del, out=Xr)
+            S4 = np.multiply(Xr4, scale)
+            np.subtract(Xr4, S4, out=S4)
+            sine, cosine = math.sin(theta), math.cos(theta)
+            S = S4[0:2] * cosine
+            w2 = work[0:2]
+            work[0, 0] = -sine
+            work[1, 0] = sine
+            S += np.multiply(S4[2:4], w2)
+            Del = np.subtract(X, S, out=delta)
+        else:
+            S = np.subtract(Xr, D * scale, out=Xr)
             S = _rotate_rows(C, S, math.sin(theta), math.cos(theta))
             Del = np.subtract(X, S, out=delta)
         # self.angular_velocity(step, dt, setup)
