@@ -15,7 +15,7 @@ import math
 import numpy as np
 import pytest
 
-from reference_impl.integrators import VelocityVerlet
+from reference_impl.integrators import Gear, VelocityVerlet
 from reference_impl.laws import LammpsParams, LiggghtsParams, PaperParams
 from reference_impl.simulation import Simulation
 from reference_impl.system import Particles, System
@@ -95,3 +95,103 @@ def test_one_law_call_equals_two(law, convention, friction, table):
         system._fused = True
         wall.fused = True
     assert compared > 0  # states with both kinds of contact were compared
+
+
+# --------------------------------------------------------------------------- the batch kernel
+
+
+def _kernel_system(convention, friction, table, floor, centre, wall=True, rotation=None):
+    x, r, v, types = _bed()
+    x = x + np.array(centre)
+    w = np.random.default_rng(11).standard_normal(r.size) * 30.0
+    parts = Particles(x=x, radius=r, mass=4 / 3 * np.pi * r**3 * 2500, v=v, omega=w,
+                      type=types, inertia_factor=0.4)
+    f = 1.0 if friction else 0.0
+
+    def p(scale):
+        return LammpsParams(K=3e5 * scale, eta=1.5e4, x_t=2.0 * f, mu=0.5 * f, floor=floor)
+
+    pair = {(1, 1): p(1.0), (1, 2): p(1.3), (2, 2): p(0.8)} if table else p(1.0)
+    wall_p = {1: p(1.7), 2: p(1.5)} if table else p(1.7)
+    drum = SmoothDrum(R_DRUM, 0.8, centre=centre, convention=convention) if wall else None
+    return System(parts, contact=pair, wall=drum, wall_contact=wall_p if wall else None,
+                  gravity=(0.0, -9.81), skin=5e-5, rotation=rotation)
+
+
+KERNEL_CASES = {
+    "lammps-wall": dict(convention="lammps", friction=True, table=True, floor="zero",
+                        centre=(0.0, 0.0)),
+    "lammps-wall-one-law-no-floor": dict(convention="lammps", friction=True, table=False,
+                                         floor="none", centre=(0.0, 0.0)),
+    "lammps-wall-off-centre": dict(convention="lammps", friction=True, table=True,
+                                   floor="zero", centre=(1e-3, -2e-3)),
+    "exact-wall": dict(convention="exact", friction=True, table=True, floor="zero",
+                       centre=(0.0, 0.0)),
+    "exact-wall-off-centre": dict(convention="exact", friction=True, table=False,
+                                  floor="none", centre=(-3e-3, 1e-3)),
+    "frictionless": dict(convention="lammps", friction=False, table=True, floor="zero",
+                         centre=(0.0, 0.0)),
+    "frictionless-with-rotation": dict(convention="lammps", friction=False, table=False,
+                                       floor="zero", centre=(0.0, 0.0), rotation=True),
+    "no-wall": dict(convention="lammps", friction=True, table=True, floor="zero",
+                    centre=(0.0, 0.0), wall=False),
+}
+
+
+@pytest.mark.parametrize("integrator", ["verlet", "gear"])
+@pytest.mark.parametrize("case", list(KERNEL_CASES))
+def test_batch_kernel_equals_general_path(case, integrator):
+    """:mod:`reference_impl.fused` and the general evaluation (one law call per batch, or pairs
+    and wall apart) give the same bytes of x, v, ω, F and τ at every step: a bed falling onto
+    the turning wall, contacts forming and breaking, neighbour rebuilds."""
+    sims = []
+    for kernel in (True, False):
+        system = _kernel_system(**KERNEL_CASES[case])
+        assert system._kernel is not None
+        if not kernel:
+            system._kernel = None
+        integ = VelocityVerlet(2e-6) if integrator == "verlet" else Gear(5e-7, q=6, q_rot=4)
+        sims.append(Simulation(system, integ))
+    a, b = sims
+    for _ in range(300):
+        a.run(1)
+        b.run(1)
+        for name in ("X", "V", "F", "W", "T"):
+            x, y = getattr(a.state, name), getattr(b.state, name)
+            assert (x is None) == (y is None)
+            if x is not None:
+                assert x.tobytes() == y.tobytes(), (name, a.step)
+    kern = a.system._kernel
+    assert kern.in_use
+    assert kern.K > 0
+    if KERNEL_CASES[case].get("wall", True):
+        assert kern.kp < kern.K  # wall contacts were in the batch
+
+
+@pytest.mark.parametrize("convention", ["exact", "lammps"])
+@pytest.mark.parametrize("centre", [(0.0, 0.0), (2e-3, -1e-3)])
+@pytest.mark.parametrize(("step", "setup"), [(0, True), (7, False), (123456, False)])
+def test_candidate_rows_equal_contact_rows(convention, centre, step, setup):
+    """SmoothDrum.candidate_rows gives, for the touching grains, the bytes of contact_rows:
+    ξ = R_i - gap, n = delta (1/gap), v_wall."""
+    rng = np.random.default_rng(4)
+    drum = SmoothDrum(R_DRUM, 0.37, centre=centre, convention=convention)
+    k = 500
+    phi = rng.uniform(0, 2 * np.pi, k)
+    rad = R_DRUM - rng.uniform(-0.2e-3, 1.5e-3, k)
+    X = np.vstack([centre[0] + rad * np.cos(phi), centre[1] + rad * np.sin(phi)])
+    radius = rng.uniform(0.9e-3, 1.1e-3, k)
+    index, xi, n, vw, gap = drum.contact_rows(X, radius, step=step, dt=2e-6, setup=setup)
+    assert 0 < index.size < k
+    X6 = X[[0, 1, 1, 0, 0, 1]]
+    g, d, v = np.empty(k), np.empty((2, k)), np.empty((2, k))
+    drum.candidate_rows(X6, g, d, v, step=step, dt=2e-6, setup=setup)
+    touch = (g >= 0.0) & (g < radius)
+    assert np.array_equal(np.flatnonzero(touch), index)
+    assert g[index].tobytes() == gap.tobytes()
+    assert (radius[index] - g[index]).tobytes() == xi.tobytes()
+    assert (d[:, index] * (1.0 / g[index])).tobytes() == n.tobytes()
+    if vw is None:
+        assert not v.any()
+    else:
+        assert v[:, index].tobytes() == vw.tobytes()
