@@ -228,11 +228,33 @@ class FusedLammps:
             e((2, K)), e((2, K)), e(K), e(K), e(K), vt, vt[0], vt[1], e((2, K)), e(K), vr, vr[0],
             e(K), e(K), e(K), e((2, K)), WT[:nt, kp:], 2 * (ntn + 1), ntn)
 
+    def _add_powers(self, energy: dict[str, float], P_n: np.ndarray, P_t: np.ndarray | None,
+                    sliding: np.ndarray | None, f: np.ndarray, v_wall: np.ndarray,
+                    w_wall: float) -> None:
+        """Add the pairs' and then the wall's dissipated powers (W), and the wall's work on the
+        grains F · v_wall (W, when the wall turns at this step), as
+        :func:`reference_impl.system._add_powers` and the wall effect do."""
+        kp, K = self.kp, self.K
+        for part in (slice(0, kp), slice(kp, K)):
+            if part.start == part.stop:
+                continue
+            energy["normal"] += float(P_n[part].sum())
+            if P_t is not None and sliding is not None:
+                P = P_t[part]
+                slide = sliding[part]
+                energy["sliding"] += float(P[slide].sum())
+                energy["tangential"] += float(P[~slide].sum())
+        if kp < K and w_wall != 0.0:
+            fw, vw = f[:, kp:], v_wall[:, kp:]
+            energy["wall"] += float(np.sum(fw[0] * vw[0] + fw[1] * vw[1]))
+
     # ------------------------------------------------------------------ per step
 
-    def compute(self, st: State, dt: float, setup: bool) -> None:
+    def compute(self, st: State, dt: float, setup: bool,
+                energy: dict[str, float] | None = None) -> None:
         """The pair forces into ``st.F``/``st.T`` (overwritten: the pair effect comes first) and
-        the wall's into ``wall.pending_fused``."""
+        the wall's into ``wall.pending_fused``; with ``energy``, the dissipated powers and the
+        wall's work added to it (W), the pairs' first, as the general path adds them."""
         if self.dirty:
             self.build(st)
         wall = self.wall
@@ -251,8 +273,8 @@ class FusedLammps:
         if Wc:
             X6 = Xf.take(self.widx)  # rows x, y, y, x, x, y of the wall candidates
             Qw = self.Q[P:]
-            wall.drum.candidate_rows(X6, Qw, self.Dw, self.Vw, step=st.step, dt=dt,
-                                     setup=setup, work=self.work)
+            w_wall = wall.drum.candidate_rows(X6, Qw, self.Dw, self.Vw, step=st.step, dt=dt,
+                                              setup=setup, work=self.work)
             self.Rw[...] = Qw
         # pairs: |d|^2 < (R_i + R_j)^2; wall: 0 <= gap < R_i (both as unsigned bit patterns)
         np.less(self.Qu, self.qmax_u, out=self.mask)
@@ -303,6 +325,11 @@ class FusedLammps:
             F = F_el
         if self.floor_zero:
             np.maximum(F, 0.0, out=F)
+        P_n = P_t = sliding = None
+        if energy is not None:
+            P_n = F - F_el  # laws.lammps: -(F - F_el) vnnr
+            np.negative(P_n, out=P_n)
+            P_n *= vnnr
         # the weights of the sums: rows f_x, f_y (, τ_i) of i, then -f_x, -f_y (, τ_j) of j
         mul(n, F, f)
         if self.tangential:
@@ -322,6 +349,8 @@ class FusedLammps:
             np.abs(F, cap)
             mul(cMU, cap, cap)
             mul(cXTDP, vrel, fsmag)
+            if energy is not None:
+                sliding = fsmag > cap
             q = np.minimum(cap, fsmag, out=cap)
             np.maximum(vrel, _TINY, out=vrel)
             np.divide(q, vrel, q)
@@ -336,7 +365,17 @@ class FusedLammps:
                 half = mul(cHF2, xi2, xi2)
                 sub(cRR, half, arm)
                 mul(arm, cr, tq)
+            if energy is not None:
+                # laws.lammps: -(fs_x v_x + fs_y v_y + τ_i ω_i + τ_j ω_j), fs = -g
+                fs = np.negative(g)
+                P_t = fs[0] * v[0] + fs[1] * v[1]
+                if W2 is not None:
+                    P_t = P_t + tq[0] * W2[0]
+                    P_t = P_t + tq[1] * W2[1]
+                P_t = -P_t
         np.negative(f, fneg)
+        if energy is not None:
+            self._add_powers(energy, P_n, P_t, sliding, f, vj, w_wall if Wc else 0.0)
         if kp:
             b = np.bincount(self.sij, WTf, nbins)
             if joint:

@@ -34,7 +34,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, fields
-from functools import partial
 from typing import Any
 
 import numpy as np
@@ -681,10 +680,11 @@ class _WallEffect:
             if vw is not None:  # a wall at rest does no work
                 energy["wall"] += float(np.sum(f[0] * vw[0] + f[1] * vw[1]))
 
-    def add_fused(self, st: State) -> None:
+    def add_fused(self, st: State, energy: dict[str, float] | None = None) -> None:
         """Add the wall forces and torques :class:`FusedLammps` left: F[idx] += f through the
         flat (components, N) arrays (each grain touches the wall once). ``flat`` and ``w`` are
-        (components, k): flat indices and f_x, f_y (, τ)."""
+        (components, k): flat indices and f_x, f_y (, τ). The powers were added by the kernel
+        (``energy`` is unused)."""
         pending, self.pending_fused = self.pending_fused, None
         if pending is None:
             return
@@ -812,7 +812,7 @@ class System:
             self._effects["wall"].fused = True
         self._kernel = self._fused_kernel()
         # the effects after the pair effect, when the kernel evaluated pairs and wall
-        self._after_kernel = [e.add_fused if e.name == "wall" else partial(e.compute, energy=None)
+        self._after_kernel = [e.add_fused if e.name == "wall" else e.compute
                               for e in self._sequence[1:]]
 
         free = self.motion == FREE
@@ -932,13 +932,20 @@ class System:
         if nb is not None and (nb.moved_too_far(st.x) or (setup and nb.builds == 0)):
             self.rebuild(st)
         kernel = self._kernel
-        if kernel is not None and not self.track_energy and kernel.in_use:
+        if kernel is not None and kernel.in_use:
             if kernel.dirty:
                 kernel.build(st)
             if kernel.wall_ok:
-                kernel.compute(st, dt, setup)
+                energy = None
+                if self.track_energy:
+                    energy = self.powers
+                    for k in energy:
+                        energy[k] = 0.0
+                kernel.compute(st, dt, setup, energy)
                 for add in self._after_kernel:
-                    add(st)
+                    add(st, energy)
+                if energy is not None and self.prescribed:
+                    self._prescribed_power(st, energy)
                 return
         st.F.fill(0.0)
         if st.T is not None:
@@ -959,12 +966,16 @@ class System:
             else:
                 e.compute(st, energy)
         if energy is not None and self.prescribed:
-            # power delivered by the driven wall spheres: -(F_w · v_w + τ_w ω_w)
-            idx = self.constrained[self.motion[self.constrained] == PRESCRIBED]
-            P = st.F[0, idx] * st.V[0, idx] + st.F[1, idx] * st.V[1, idx]
-            if st.T is not None:
-                P = P + st.T[idx] * st.W[idx]
-            energy["wall"] -= float(P.sum())
+            self._prescribed_power(st, energy)
+
+    def _prescribed_power(self, st: State, energy: dict[str, float]) -> None:
+        """Subtract the power delivered by the driven wall spheres, -(F_w · v_w + τ_w ω_w) (W),
+        from ``energy["wall"]``."""
+        idx = self.constrained[self.motion[self.constrained] == PRESCRIBED]
+        P = st.F[0, idx] * st.V[0, idx] + st.F[1, idx] * st.V[1, idx]
+        if st.T is not None:
+            P = P + st.T[idx] * st.W[idx]
+        energy["wall"] -= float(P.sum())
 
     def rebuild(self, st: State) -> None:
         """Rebuild the neighbour list and the wall candidates from ``st``'s positions."""

@@ -230,7 +230,7 @@ class SmoothDrum:
         dt: float = 0.0,
         setup: bool = False,
         work: np.ndarray | None = None,
-    ) -> None:
+    ) -> float:
         """The geometry of :meth:`contact_rows` for every grain, touching or not, from the rows
         x, y, y, x, x, y of their centres ``X6`` (6, k) (m): ``gap`` (k,) (m), ``delta`` (2, k),
         the vector from the contact point to the grain's centre (m; the normal is
@@ -238,7 +238,8 @@ class SmoothDrum:
         at rest at this step), written into the given arrays; the caller selects the contacts
         (0 <= gap < R_i). Conventions ``"exact"`` and ``"lammps"``; each value is the one
         :meth:`contact_rows` gives (the same IEEE operations on rows of both components).
-        ``work``: an optional (4, 1) scratch array."""
+        ``work``: an optional (4, 1) scratch array. Returns the wall's angular velocity used
+        (rad/s, :meth:`angular_velocity`)."""
         if self.convention == "liggghts_primitive":
             raise ValueError("SmoothDrum.candidate_rows: conventions exact and lammps only")
         if work is None:
@@ -302,6 +303,7 @@ class SmoothDrum:
             np.multiply(Pc[0], w, out=v_wall[1])
         else:
             v_wall.fill(0.0)
+        return w
 
 
 def _rotate_rows(C: np.ndarray | None, X: np.ndarray, sine: float, cosine: float) -> np.ndarray:

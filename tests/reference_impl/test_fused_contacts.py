@@ -63,6 +63,7 @@ def _system(law, convention, friction, table):
 
 
 def _evaluate(system, st, dt, fused):
+    system._kernel = None  # the general evaluation (the batch kernel is tested below)
     system._fused = fused
     system._effects["wall"].fused = fused
     system.compute_forces(st, dt)
@@ -100,7 +101,8 @@ def test_one_law_call_equals_two(law, convention, friction, table):
 # --------------------------------------------------------------------------- the batch kernel
 
 
-def _kernel_system(convention, friction, table, floor, centre, wall=True, rotation=None):
+def _kernel_system(convention, friction, table, floor, centre, wall=True, rotation=None,
+                   energy=False):
     x, r, v, types = _bed()
     x = x + np.array(centre)
     w = np.random.default_rng(11).standard_normal(r.size) * 30.0
@@ -115,7 +117,7 @@ def _kernel_system(convention, friction, table, floor, centre, wall=True, rotati
     wall_p = {1: p(1.7), 2: p(1.5)} if table else p(1.7)
     drum = SmoothDrum(R_DRUM, 0.8, centre=centre, convention=convention) if wall else None
     return System(parts, contact=pair, wall=drum, wall_contact=wall_p if wall else None,
-                  gravity=(0.0, -9.81), skin=5e-5, rotation=rotation)
+                  gravity=(0.0, -9.81), skin=5e-5, rotation=rotation, track_energy=energy)
 
 
 KERNEL_CASES = {
@@ -135,6 +137,12 @@ KERNEL_CASES = {
                                        floor="zero", centre=(0.0, 0.0), rotation=True),
     "no-wall": dict(convention="lammps", friction=True, table=True, floor="zero",
                     centre=(0.0, 0.0), wall=False),
+    "lammps-wall-energy": dict(convention="lammps", friction=True, table=True, floor="zero",
+                               centre=(0.0, 0.0), energy=True),
+    "exact-wall-energy-no-floor": dict(convention="exact", friction=True, table=False,
+                                       floor="none", centre=(1e-3, 0.0), energy=True),
+    "frictionless-energy": dict(convention="lammps", friction=False, table=True, floor="zero",
+                                centre=(0.0, 0.0), energy=True),
 }
 
 
@@ -161,6 +169,12 @@ def test_batch_kernel_equals_general_path(case, integrator):
             assert (x is None) == (y is None)
             if x is not None:
                 assert x.tobytes() == y.tobytes(), (name, a.step)
+        if a.system.track_energy:
+            for key in a.ledger:
+                assert repr(a.system.powers[key]) == repr(b.system.powers[key]), (key, a.step)
+                assert repr(a.ledger[key]) == repr(b.ledger[key]), (key, a.step)
+    if a.system.track_energy:
+        assert a.ledger["normal"] > 0.0
     kern = a.system._kernel
     assert kern.in_use
     assert kern.K > 0
