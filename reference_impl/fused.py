@@ -37,6 +37,7 @@ import numpy as np
 
 from .laws import _TINY
 from .state import State
+from .walls import candidate_work
 
 # rows of the per-candidate constants (R_i + R_j or R_i, and the arm's factor of ξ, twice: they
 # meet (2, k) rows)
@@ -152,7 +153,7 @@ class FusedLammps:
         self.qmax_u = qmax.view(np.uint64).copy()
         self.mask = np.empty(M, dtype=bool)
         self.mask_bytes = b""
-        self.work = np.empty((4, 1))
+        self.work = candidate_work(Wc)
         self.K = -1
         self._layout: tuple[Any, ...] | None = None
         self.dirty = False

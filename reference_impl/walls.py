@@ -238,12 +238,13 @@ class SmoothDrum:
         at rest at this step), written into the given arrays; the caller selects the contacts
         (0 <= gap < R_i). Conventions ``"exact"`` and ``"lammps"``; each value is the one
         :meth:`contact_rows` gives (the same IEEE operations on rows of both components).
-        ``work``: an optional (4, 1) scratch array. Returns the wall's angular velocity used
-        (rad/s, :meth:`angular_velocity`)."""
+        ``work``: optional scratch arrays from :func:`candidate_work`. Returns the wall's angular
+        velocity used (rad/s, :meth:`angular_velocity`)."""
         if self.convention == "liggghts_primitive":
             raise ValueError("SmoothDrum.candidate_rows: conventions exact and lammps only")
         if work is None:
-            work = np.empty((4, 1))
+            work = candidate_work(X6.shape[1])
+        w41, B4, T4, B2, T2 = work
         cx, cy = self.centre
         C = None if cx == 0.0 and cy == 0.0 else np.array([[cx], [cy]])
         X = X6[0:2]
@@ -255,17 +256,17 @@ class SmoothDrum:
             sine, cosine = math.sin(-theta), math.cos(-theta)
             if C is None:
                 # rows x_r, y_r, y_r, x_r: a cos + a_swapped (-sin, sin, sin, -sin)
-                Xr4 = X6[0:4] * cosine
-                work[0, 0] = work[3, 0] = -sine
-                work[1, 0] = work[2, 0] = sine
-                Xr4 += np.multiply(X6[2:6], work)
+                Xr4 = np.multiply(X6[0:4], cosine, out=B4)
+                w41[0, 0] = w41[3, 0] = -sine
+                w41[1, 0] = w41[2, 0] = sine
+                np.add(Xr4, np.multiply(X6[2:6], w41, out=T4), out=Xr4)
                 D = Xr4[0:2]
             else:
                 Xr = _rotate_rows(C, X, sine, cosine)
                 D = Xr - C
         else:
             D = X if C is None else X - C
-        r = D * D
+        r = np.multiply(D, D, out=B2)
         r = np.add(r[0], r[1], out=r[0])
         np.sqrt(r, out=r)
         np.subtract(self.R, r, out=gap)
@@ -275,14 +276,14 @@ class SmoothDrum:
             Del = np.multiply(D, scale, out=delta)  # from the surface point to the centre
         elif Xr4 is not None:
             # forward transform of the surface point (Region::surface): x - (x_s rotated back)
-            S4 = np.multiply(Xr4, scale)
+            S4 = np.multiply(Xr4, scale, out=T4)
             np.subtract(Xr4, S4, out=S4)
             sine, cosine = math.sin(theta), math.cos(theta)
-            S = S4[0:2] * cosine
-            w2 = work[0:2]
-            work[0, 0] = -sine
-            work[1, 0] = sine
-            S += np.multiply(S4[2:4], w2)
+            S = np.multiply(S4[0:2], cosine, out=T2)
+            w21 = w41[0:2]
+            w21[0, 0] = -sine
+            w21[1, 0] = sine
+            np.add(S, np.multiply(S4[2:4], w21, out=B4[0:2]), out=S)
             Del = np.subtract(X, S, out=delta)
         else:
             S = np.subtract(Xr, D * scale, out=Xr)
@@ -296,7 +297,7 @@ class SmoothDrum:
         else:
             w = (theta - self.omega * ((step - 1) * dt)) / dt
         if w != 0.0:
-            Pc = np.subtract(X, Del)  # the contact point
+            Pc = np.subtract(X, Del, out=T2)  # the contact point
             if C is not None:
                 Pc -= C
             np.multiply(Pc[1], -w, out=v_wall[0])  # -(w p_y), exactly
@@ -304,6 +305,12 @@ class SmoothDrum:
         else:
             v_wall.fill(0.0)
         return w
+
+
+def candidate_work(k: int) -> tuple[np.ndarray, ...]:
+    """Scratch arrays of :meth:`SmoothDrum.candidate_rows` for ``k`` grains."""
+    return (np.empty((4, 1)), np.empty((4, k)), np.empty((4, k)), np.empty((2, k)),
+            np.empty((2, k)))
 
 
 def _rotate_rows(C: np.ndarray | None, X: np.ndarray, sine: float, cosine: float) -> np.ndarray:
