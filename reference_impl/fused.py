@@ -26,7 +26,8 @@ tangential force or torque, never a value; such a zero is added to a sum of ``np
 
 Used by :class:`reference_impl.system.System` when the pair effect is first in the summation
 order, both the pairs and the wall (if any) use the ``lammps`` law with the same active parts,
-and no energy is recorded (the powers need the general path).
+with or without the energy ledger (the dissipated powers and the wall's work are added in the
+general path's order).
 """
 
 from __future__ import annotations

@@ -20,10 +20,10 @@ LAMMPS to the last bit. Rotational degrees of freedom exist only when some activ
 tangential force (or when asked for): otherwise ω and the torque are never allocated. The damping
 terms of a law are skipped when its damping coefficients are zero; no wall code runs without a wall.
 
-With the ``lammps`` law (pairs first, the wall fused with them or absent) and no energy ledger,
-the pairs and the smooth wall go through :class:`~reference_impl.fused.FusedLammps`, which keeps
-per-contact constants between changes of the contact set and computes the same numbers with
-fewer array operations (up to :data:`KERNEL_MAX_CANDIDATES` candidates).
+With the ``lammps`` law (pairs first, the wall fused with them or absent), the pairs and the
+smooth wall go through :class:`~reference_impl.fused.FusedLammps`, which keeps per-contact
+constants between changes of the contact set and computes the same numbers with fewer array
+operations (up to :data:`KERNEL_MAX_CANDIDATES` candidates).
 
 Motion flags (``Particles.motion``): ``FREE`` (0) integrated; ``HELD`` (1) centre fixed (v = 0),
 spin free (the wall-drag test); ``PRESCRIBED`` (2) x, v, ω set from a :class:`RigidRotation` at
