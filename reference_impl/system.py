@@ -20,6 +20,11 @@ LAMMPS to the last bit. Rotational degrees of freedom exist only when some activ
 tangential force (or when asked for): otherwise ω and the torque are never allocated. The damping
 terms of a law are skipped when its damping coefficients are zero; no wall code runs without a wall.
 
+With the ``lammps`` law (pairs first, the wall fused with them or absent), the pairs and the
+smooth wall go through :class:`~reference_impl.fused.FusedLammps`, which keeps per-contact
+constants between changes of the contact set and computes the same numbers with fewer array
+operations (up to :data:`KERNEL_MAX_CANDIDATES` candidates).
+
 Motion flags (``Particles.motion``): ``FREE`` (0) integrated; ``HELD`` (1) centre fixed (v = 0),
 spin free (the wall-drag test); ``PRESCRIBED`` (2) x, v, ω set from a :class:`RigidRotation` at
 every step (wall spheres; LAMMPS ``fix move rotate``).
@@ -36,6 +41,7 @@ import numpy as np
 from . import laws as L
 from .bonds import Bonds
 from .errors import require
+from .fused import FusedLammps
 from .neighbours import NeighbourList
 from .state import State
 from .walls import RigidRotation, SmoothDrum
@@ -48,6 +54,13 @@ EFFECT_ORDER = ("pair", "bonds", "gravity", "wall")
 #: more, copying the per-contact parameters into one batch costs more than a second call saves.
 #: Both evaluations give the same numbers, so the choice changes nothing but the time.
 FUSE_MAX_CANDIDATES = 3000
+
+#: The batch evaluation of :mod:`.fused` runs up to this many candidates (pairs plus wall
+#: candidates). There a step costs mostly a fixed number of array operations, which it cuts;
+#: for more, its gathers of many rows at once cost more than the general path's (measured:
+#: 1.7x faster at 200 grains (440 candidates), 1.2x at 2400 (5500), 0.7x at 10 000 (22 000)
+#: and 20 000). Both give the same numbers.
+KERNEL_MAX_CANDIDATES = 8000
 
 
 # --------------------------------------------------------------------------- particles
@@ -588,6 +601,7 @@ class _WallEffect:
         self.cand = self.grains
         self.fused = False  # set by the system when the pair effect evaluates the wall too
         self.pending: tuple[Any, ...] | None = None
+        self.pending_fused: tuple[Any, ...] | None = None  # left by :class:`FusedLammps`
 
     def rebuild(self, X: np.ndarray, skin: float) -> None:
         s = self.sys
@@ -665,6 +679,25 @@ class _WallEffect:
             _add_powers(energy, res, part)
             if vw is not None:  # a wall at rest does no work
                 energy["wall"] += float(np.sum(f[0] * vw[0] + f[1] * vw[1]))
+
+    def add_fused(self, st: State, energy: dict[str, float] | None = None) -> None:
+        """Add the wall forces and torques :class:`FusedLammps` left: F[idx] += f through the
+        flat (components, N) arrays (each grain touches the wall once). ``flat`` and ``w`` are
+        (components, k): flat indices and f_x, f_y (, τ). The powers were added by the kernel
+        (``energy`` is unused)."""
+        pending, self.pending_fused = self.pending_fused, None
+        if pending is None:
+            return
+        flat, w, FT = pending
+        if FT is not None:  # F and T as one flat array
+            g = FT.take(flat)
+            g += w
+            FT.put(flat, g)
+            return
+        idx = flat[0]
+        st.F[:, idx] += w[:2]
+        if flat.shape[0] == 3 and st.T is not None:
+            st.T[idx] += w[2]
 
     def elastic_energy(self, st: State) -> float:
         c = self.cand
@@ -778,6 +811,10 @@ class System:
         self._fused = self._fusable()
         if self._fused:
             self._effects["wall"].fused = True
+        self._kernel = self._fused_kernel()
+        # the effects after the pair effect, when the kernel evaluated pairs and wall
+        self._after_kernel = [e.add_fused if e.name == "wall" else e.compute
+                              for e in self._sequence[1:]]
 
         free = self.motion == FREE
         self.inverse_mass = np.where(free, 1.0 / self.mass, 0.0)
@@ -800,6 +837,18 @@ class System:
         return (pair.law_name == wall.law_name and pp.floor == wp.floor
                 and pair.flags.tangential == wall.flags.tangential
                 and pair.flags.damping == wall.flags.damping)
+
+    def _fused_kernel(self) -> FusedLammps | None:
+        """The one-batch evaluation of :mod:`.fused` when it computes this system: the pair
+        effect first, the ``lammps`` law, and a smooth wall (if any) fused with the pairs in the
+        ``exact`` or ``lammps`` convention."""
+        pair, wall = self._effects.get("pair"), self._effects.get("wall")
+        if pair is None or self._sequence[0] is not pair or pair.law_name != "lammps":
+            return None
+        if wall is not None and not (self._fused
+                                     and wall.drum.convention in ("exact", "lammps")):
+            return None
+        return FusedLammps(self, pair, wall)
 
     # ------------------------------------------------------------------ description
 
@@ -883,6 +932,22 @@ class System:
         nb = self.neighbours
         if nb is not None and (nb.moved_too_far(st.x) or (setup and nb.builds == 0)):
             self.rebuild(st)
+        kernel = self._kernel
+        if kernel is not None and kernel.in_use:
+            if kernel.dirty:
+                kernel.build(st)
+            if kernel.wall_ok:
+                energy = None
+                if self.track_energy:
+                    energy = self.powers
+                    for k in energy:
+                        energy[k] = 0.0
+                kernel.compute(st, dt, setup, energy)
+                for add in self._after_kernel:
+                    add(st, energy)
+                if energy is not None and self.prescribed:
+                    self._prescribed_power(st, energy)
+                return
         st.F.fill(0.0)
         if st.T is not None:
             st.T.fill(0.0)
@@ -902,12 +967,16 @@ class System:
             else:
                 e.compute(st, energy)
         if energy is not None and self.prescribed:
-            # power delivered by the driven wall spheres: -(F_w · v_w + τ_w ω_w)
-            idx = self.constrained[self.motion[self.constrained] == PRESCRIBED]
-            P = st.F[0, idx] * st.V[0, idx] + st.F[1, idx] * st.V[1, idx]
-            if st.T is not None:
-                P = P + st.T[idx] * st.W[idx]
-            energy["wall"] -= float(P.sum())
+            self._prescribed_power(st, energy)
+
+    def _prescribed_power(self, st: State, energy: dict[str, float]) -> None:
+        """Subtract the power delivered by the driven wall spheres, -(F_w · v_w + τ_w ω_w) (W),
+        from ``energy["wall"]``."""
+        idx = self.constrained[self.motion[self.constrained] == PRESCRIBED]
+        P = st.F[0, idx] * st.V[0, idx] + st.F[1, idx] * st.V[1, idx]
+        if st.T is not None:
+            P = P + st.T[idx] * st.W[idx]
+        energy["wall"] -= float(P.sum())
 
     def rebuild(self, st: State) -> None:
         """Rebuild the neighbour list and the wall candidates from ``st``'s positions."""
@@ -919,6 +988,9 @@ class System:
             self._effects["pair"].rebuild(nb.i, nb.j)
         if "wall" in self._effects:
             self._effects["wall"].rebuild(st.X, self.skin)
+        if self._kernel is not None:
+            self._kernel.dirty = True
+            self._kernel.in_use = self._kernel.candidates() <= KERNEL_MAX_CANDIDATES
 
     def after_restore(self) -> None:
         """Recompute the per-pair constants after a neighbour list was loaded from a checkpoint."""
@@ -930,6 +1002,9 @@ class System:
         if "wall" in self._effects and nb._ref is not None:
             # wall candidates from the reference positions of the last build, as in the run
             self._effects["wall"].rebuild(nb._ref, self.skin)
+        if self._kernel is not None:
+            self._kernel.dirty = True
+            self._kernel.in_use = self._kernel.candidates() <= KERNEL_MAX_CANDIDATES
 
     # ------------------------------------------------------------------ energy
 

@@ -219,6 +219,111 @@ class SmoothDrum:
             np.multiply(px, w, out=vw[1])
         return index, xi, n, vw, gap
 
+    def candidate_rows(
+        self,
+        X6: np.ndarray,
+        gap: np.ndarray,
+        delta: np.ndarray,
+        v_wall: np.ndarray,
+        *,
+        step: int = 0,
+        dt: float = 0.0,
+        setup: bool = False,
+        work: np.ndarray | None = None,
+    ) -> float:
+        """The geometry of :meth:`contact_rows` for every grain, touching or not, from the rows
+        x, y, y, x, x, y of their centres ``X6`` (6, k) (m): ``gap`` (k,) (m), ``delta`` (2, k),
+        the vector from the contact point to the grain's centre (m; the normal is
+        n = delta (1/gap) and ξ = R_i - gap), and ``v_wall`` (2, k) (m/s, zero when the wall is
+        at rest at this step), written into the given arrays; the caller selects the contacts
+        (0 <= gap < R_i). Conventions ``"exact"`` and ``"lammps"``; each value is the one
+        :meth:`contact_rows` gives (the same IEEE operations on rows of both components).
+        ``work``: optional scratch arrays from :func:`candidate_work`. Returns the wall's angular
+        velocity used (rad/s, :meth:`angular_velocity`)."""
+        if self.convention == "liggghts_primitive":
+            raise ValueError("SmoothDrum.candidate_rows: conventions exact and lammps only")
+        if work is None:
+            work = candidate_work(X6.shape[1])
+        w41, B4, T4, B2, T2 = work
+        cx, cy = self.centre
+        C = None if cx == 0.0 and cy == 0.0 else np.array([[cx], [cy]])
+        X = X6[0:2]
+        lammps = self.convention == "lammps"
+        Xr4 = None
+        if lammps:
+            theta = self.omega * (step * dt)  # self.angle(step, dt)
+            # into the region frame (Region::surface): _rotate_fast about the centre by -θ
+            sine, cosine = math.sin(-theta), math.cos(-theta)
+            if C is None:
+                # rows x_r, y_r, y_r, x_r: a cos + a_swapped (-sin, sin, sin, -sin)
+                Xr4 = np.multiply(X6[0:4], cosine, out=B4)
+                w41[0, 0] = w41[3, 0] = -sine
+                w41[1, 0] = w41[2, 0] = sine
+                np.add(Xr4, np.multiply(X6[2:6], w41, out=T4), out=Xr4)
+                D = Xr4[0:2]
+            else:
+                Xr = _rotate_rows(C, X, sine, cosine)
+                D = Xr - C
+        else:
+            D = X if C is None else X - C
+        r = np.multiply(D, D, out=B2)
+        r = np.add(r[0], r[1], out=r[0])
+        np.sqrt(r, out=r)
+        np.subtract(self.R, r, out=gap)
+        scale = np.divide(self.R, r, out=r)
+        np.subtract(1.0, scale, out=scale)
+        if not lammps:
+            Del = np.multiply(D, scale, out=delta)  # from the surface point to the centre
+        elif Xr4 is not None:
+            # forward transform of the surface point (Region::surface): x - (x_s rotated back)
+            S4 = np.multiply(Xr4, scale, out=T4)
+            np.subtract(Xr4, S4, out=S4)
+            sine, cosine = math.sin(theta), math.cos(theta)
+            S = np.multiply(S4[0:2], cosine, out=T2)
+            w21 = w41[0:2]
+            w21[0, 0] = -sine
+            w21[1, 0] = sine
+            np.add(S, np.multiply(S4[2:4], w21, out=B4[0:2]), out=S)
+            Del = np.subtract(X, S, out=delta)
+        else:
+            S = np.subtract(Xr, D * scale, out=Xr)
+            S = _rotate_rows(C, S, math.sin(theta), math.cos(theta))
+            Del = np.subtract(X, S, out=delta)
+        # self.angular_velocity(step, dt, setup)
+        if not lammps:
+            w = self.omega
+        elif setup or step <= 0:
+            w = 0.0
+        else:
+            w = (theta - self.omega * ((step - 1) * dt)) / dt
+        if w != 0.0:
+            Pc = np.subtract(X, Del, out=T2)  # the contact point
+            if C is not None:
+                Pc -= C
+            np.multiply(Pc[1], -w, out=v_wall[0])  # -(w p_y), exactly
+            np.multiply(Pc[0], w, out=v_wall[1])
+        else:
+            v_wall.fill(0.0)
+        return w
+
+
+def candidate_work(k: int) -> tuple[np.ndarray, ...]:
+    """Scratch arrays of :meth:`SmoothDrum.candidate_rows` for ``k`` grains."""
+    return (np.empty((4, 1)), np.empty((4, k)), np.empty((4, k)), np.empty((2, k)),
+            np.empty((2, k)))
+
+
+def _rotate_rows(C: np.ndarray | None, X: np.ndarray, sine: float, cosine: float) -> np.ndarray:
+    """:func:`_rotate_fast` on component-major rows ``X`` (2, k) about the column ``C`` (2, 1)
+    (None: the origin): x' = a_x cos + a_y (-sin), y' = a_y cos + a_x sin, a = X - C, then + C."""
+    A = X if C is None else X - C
+    out = A * cosine
+    out[0] += A[1] * (-sine)
+    out[1] += A[0] * sine
+    if C is not None:
+        out += C
+    return out
+
 
 def _shift(x: np.ndarray, y: np.ndarray, cx: float, cy: float, sign: float
            ) -> tuple[np.ndarray, np.ndarray]:
