@@ -80,9 +80,18 @@ def jobs(scene: Scene, engines: list[str]) -> list[tuple[str, str, Scene]]:
             continue
         names = run_names(e)
         out_ref.append((names["reference"], "reference", baseline_scene(ens, e)))
-        out_eng.append((names["engine"], e, ens))
-        out_eng.append((names["power"], e, mu_halved(ens)))
+        deck = without_restarts(ens) if e == "liggghts" else ens
+        out_eng.append((names["engine"], e, deck))
+        out_eng.append((names["power"], e, mu_halved(deck)))
     return out_ref + out_eng
+
+
+def without_restarts(scene: Scene) -> Scene:
+    """``scene`` writing no restart file before its end. LIGGGHTS builds its neighbour lists
+    again at every step it writes a restart file, which changes the summation order and so,
+    the flow being chaotic, the trajectory; tier 4's runs are never resumed, so its LIGGGHTS
+    runs write none and stay the runs its ensemble statistics were set up on."""
+    return with_updates(scene, run={"checkpoint_every": scene.run.n_steps + 1})
 
 
 def load_series(run_dir: Path) -> pd.DataFrame:

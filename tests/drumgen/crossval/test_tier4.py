@@ -114,3 +114,18 @@ def test_mu_halved_and_gear_refused() -> None:
     gear = scene.model_copy(update={"run": scene.run.model_copy(update={"integrator": "gear"})})
     with pytest.raises(DrumgenError, match="Gear-6"):
         tier4.jobs(gear, ["lammps"])
+
+
+def test_tier4_liggghts_runs_write_no_restart_before_their_end() -> None:
+    """LIGGGHTS rebuilds its neighbour lists at every restart step (two extra builds in
+    15 000 steps of the small scene changed its dump), so tier 4's LIGGGHTS runs, which are
+    never resumed, write no restart file within the run; the other runs are as the scene says."""
+    from drumgen.crossval import tier4
+    from drumgen.scene import load_scene
+
+    scene = load_scene(Path(__file__).resolve().parents[3] / "validation" / "ci" / "small.toml")
+    for name, engine, s in tier4.jobs(scene, ["reference", "lammps", "liggghts"]):
+        if engine == "liggghts":
+            assert s.run.checkpoint_every > s.run.n_steps, name
+        else:
+            assert s.run.checkpoint_every == scene.run.checkpoint_every, name
