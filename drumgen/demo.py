@@ -68,7 +68,8 @@ def _run_one(engine: str, scene_path: str, out: str, packing: Any) -> dict[str, 
     scene = load_scene(scene_path)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        manifest = run(engine, scene, Path(out), packing)
+        # the demo's folder is its own: a second demo into it runs its engines again
+        manifest = run(engine, scene, Path(out), packing, force=True)
         t_run = time.perf_counter() - t0
         observe_run(Path(out), names=list(OBSERVABLES))
     return {"engine": engine, "manifest": manifest, "run_s": t_run,

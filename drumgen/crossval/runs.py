@@ -83,15 +83,17 @@ def preflight(engines: list[str]) -> dict[str, str]:
 
 
 def run(engine: str, scene: Scene, out: Path, packing: Packing, *,
-        track_energy: bool = False) -> dict[str, Any]:
+        track_energy: bool = False, force: bool = False) -> dict[str, Any]:
     """Run ``scene`` on ``engine`` from ``packing`` into the run directory ``out`` (the
-    engines' own ``run``; progress bars and fidelity tables off). Raises
+    engines' own ``run``; progress bars and fidelity tables off). ``force``: empty ``out``
+    first when it holds another run (the engines' ``force``). Raises
     :class:`~drumgen.core.errors.EngineError` when the engine fails or stops early."""
     mod = get_engine(engine)
     quiet = io.StringIO()
     with contextlib.redirect_stdout(quiet):
         extra = {"track_energy": track_energy} if engine == "reference" else {}
-        manifest = mod.run(scene, Path(out), packing=packing, progress=False, **extra)
+        manifest = mod.run(scene, Path(out), packing=packing, progress=False, force=force,
+                           **extra)
     if not manifest.get("completed"):
         raise EngineError(f"{engine}: run in {out} incomplete "
                           f"({manifest.get('failure') or 'no completion marker'})")
