@@ -45,6 +45,9 @@ from .walls import candidate_work
 _XI, _XI2, _HF, _HF2, _RI, _RJ, _REFF, _K, _DP, _XTDP, _MU = range(11)
 _CONST_ROWS = 11
 
+#: the column (1, -1): multiplies the rows of a (2, k) array by +1 and -1 (exact)
+_PLUS_MINUS = np.array([[1.0], [-1.0]])
+
 
 def _col(*values: int) -> np.ndarray:
     """A column (len, 1) of integers."""
@@ -110,8 +113,9 @@ class FusedLammps:
         qmax[:P] = pair.radsum2
 
         # per-step geometry, flat: [test value of all candidates (pairs |d|^2, wall gap)],
-        # then pairs [|d|, d_x, d_y], then wall [gap, del_x, del_y] (blocks of P and Wc)
-        self.G = np.empty(M + 3 * M)
+        # then pairs [|d|, d_x, d_y], then wall [del_x, del_y] (blocks of P and Wc; the wall's
+        # gap is read from the test values)
+        self.G = np.empty(M + 3 * P + 2 * Wc)
         G = self.G
         self.Q = G[:M]
         self.Qu = self.Q.view(np.uint64)
@@ -119,9 +123,12 @@ class FusedLammps:
         self.Rp = G[o:o + P]
         self.Dp = G[o + P:o + 3 * P].reshape(2, P)
         o = M + 3 * P
-        self.Rw = G[o:o + Wc]
-        self.Dw = G[o + Wc:o + 3 * Wc].reshape(2, Wc)
+        self.Dw = G[o:o + 2 * Wc].reshape(2, Wc)
         self.D2p = np.empty((2, P))
+        self.D2p_0, self.D2p_1 = self.D2p[0], self.D2p[1]
+        self.XXp = np.empty((2, 2, P))
+        self.XXp_i, self.XXp_j = self.XXp[0], self.XXp[1]
+        self.Qp, self.Qw = self.Q[:P], self.Q[P:]
 
         # velocities, flat: [v_x, v_y (, ω) of the N particles], then v_wall x, y (, ω_j = 0)
         # of the wall candidates
@@ -188,13 +195,12 @@ class FusedLammps:
         C = self.Tc.take(k, axis=1)
         ik = self.Iall.take(k)
         jk = self.Jall.take(k)
-        # positions in G of |d| (gap) twice, d_x, d_y: pairs M + (0, 0, P, 2P) + k, wall
-        # M + 3P + (0, 0, Wc, 2 Wc) + (k - P)
+        # positions in G of |d| (gap) twice, d_x, d_y: pairs M + (0, 0, P, 2P) + k; wall: the
+        # gap at k itself (the test values), del at M + 3P + (0, Wc) + (k - P)
         gidx = np.empty((4, K), dtype=np.int64)
         add = np.add
         add(k[:kp], _col(M, M, M + P, M + 2 * P), out=gidx[:, :kp])
-        add(k[kp:], _col(M + 2 * P, M + 2 * P, M + 2 * P + Wc, M + 2 * P + 2 * Wc),
-            out=gidx[:, kp:])
+        add(k[kp:], _col(0, 0, M + 2 * P, M + 2 * P + Wc), out=gidx[:, kp:])
         # in Vf: v_x,i v_y,i v_x,j v_y,j (ω_i ω_j); the wall's j entries are v_wall (and 0)
         nv = 2 * rv
         vidx = np.empty((nv, K), dtype=np.int64)
@@ -223,11 +229,14 @@ class FusedLammps:
         WT = e((2 * nt, K))
         vt = e((2, K))
         vr = e((2, K))
+        t2 = e((2, K))
+        # rows n_y, n_x of the normals (Gk[2:4] once normalised), and the rows of t2
+        self.swapped = (Gk[3:1:-1], t2[0], t2[1])
         self.bufs = (
             C[_XI:_XI2 + 1], C[_RI:_RJ + 1], C[_REFF], C[_K], C[_DP], C[_XTDP], C[_MU],
             C[_HF:_HF2 + 1], Gk, Gk[0:2], Gk[2:4], VG, VG[0:2], VG[2:4],
             VG[4:6] if nv == 6 else None, WT.reshape(-1), WT[0:2], WT[nt - 1::nt], WT[nt:nt + 2],
-            e((2, K)), e((2, K)), e(K), e(K), e(K), vt, vt[0], vt[1], e((2, K)), e(K), vr, vr[0],
+            e((2, K)), e((2, K)), e(K), e(K), e(K), vt, e((2, K)), t2, vr, vr[0],
             e(K), e(K), e(K), e((2, K)), WT[:nt, kp:], 2 * (ntn + 1), ntn)
 
     def _add_powers(self, energy: dict[str, float], P_n: np.ndarray, P_t: np.ndarray | None,
@@ -265,19 +274,18 @@ class FusedLammps:
         P, Wc, N = self.P, self.Wc, self.N
         Xf = st.X.reshape(-1)
         if P:
-            XX = Xf.take(self.pidx)  # [i or j, component, pair]
-            D = np.subtract(XX[0], XX[1], out=self.Dp)
-            D2 = np.multiply(D, D, out=self.D2p)
-            Qp = self.Q[:P]
-            np.add(D2[0], D2[1], out=Qp)
+            Xf.take(self.pidx, out=self.XXp)  # [i or j, component, pair]
+            D = np.subtract(self.XXp_i, self.XXp_j, out=self.Dp)
+            np.multiply(D, D, out=self.D2p)
+            Qp = np.add(self.D2p_0, self.D2p_1, out=self.Qp)
             np.sqrt(Qp, out=self.Rp)
         Vf = self.Vf
         if Wc:
-            X6 = Xf.take(self.widx)  # rows x, y, y, x, x, y of the wall candidates
-            Qw = self.Q[P:]
+            work = self.work
+            X6 = Xf.take(self.widx, out=work.X6)  # rows x, y, y, x, x, y of the candidates
+            Qw = self.Qw
             w_wall = wall.drum.candidate_rows(X6, Qw, self.Dw, self.Vw, step=st.step, dt=dt,
-                                              setup=setup, work=self.work)
-            self.Rw[...] = Qw
+                                              setup=setup, work=work)
         # pairs: |d|^2 < (R_i + R_j)^2; wall: 0 <= gap < R_i (both as unsigned bit patterns)
         np.less(self.Qu, self.qmax_u, out=self.mask)
         mb = self.mask.tobytes()
@@ -302,7 +310,7 @@ class FusedLammps:
             if self.rot:
                 Vf[2 * N:3 * N] = st.W
         (cXI2, cRR, cREFF, cK, cDP, cXTDP, cMU, cHF2, Gk, R2, n, VG, v, vj, W2, WTf,
-         f, tq, fneg, xi2, vn, vnnr, F_el, F, vt, vtx, vty, RW, t, vr, vrel, cap, fsmag, cr,
+         f, tq, fneg, xi2, vn, vnnr, F_el, F, vt, RW, t2, vr, vrel, cap, fsmag, cr,
          arm, f_wall, nbins, ntn) = self.bufs
         mul, sub, add = np.multiply, np.subtract, np.add
         # pairs: ξ = (R_i + R_j) - r, n = d (1/r); wall: ξ = R_i - gap, n = del (1/gap)
@@ -341,10 +349,10 @@ class FusedLammps:
                 # spin = R_i ω_i + R_j ω_j; v_tr = (v_t,x + spin n_y, v_t,y - spin n_x)
                 mul(cRR, W2, RW)
                 spin = add(RW[0], RW[1], RW[0])
-                mul(n[1], spin, t)
-                add(vtx, t, vtx)
-                mul(n[0], spin, t)
-                sub(vty, t, vty)
+                # t2 = (n_y spin, -(n_x spin)); v_t,y + (-(n_x spin)) is v_t,y - n_x spin exactly
+                mul(self.swapped[0], spin, t2)
+                mul(t2, _PLUS_MINUS, t2)
+                add(vt, t2, vt)
             mul(vt, vt, vr)
             add(vr[0], vr[1], vrel)
             np.sqrt(vrel, vrel)
@@ -362,8 +370,9 @@ class FusedLammps:
             if self.torque:
                 # -F_t = -(fs_y n_x - fs_x n_y) = g_y n_x - g_x n_y; torques (R - hf ξ)(-F_t),
                 # hf = 1/2 (pairs), 0 (wall)
-                mul(g[1], n[0], cr)
-                sub(cr, mul(g[0], n[1], fsmag), cr)
+                n_yx, g0n1, g1n0 = self.swapped
+                mul(g, n_yx, t2)  # rows g_x n_y, g_y n_x
+                sub(g1n0, g0n1, cr)
                 half = mul(cHF2, xi2, xi2)
                 sub(cRR, half, arm)
                 mul(arm, cr, tq)

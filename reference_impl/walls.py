@@ -229,7 +229,7 @@ class SmoothDrum:
         step: int = 0,
         dt: float = 0.0,
         setup: bool = False,
-        work: np.ndarray | None = None,
+        work: CandidateWork | None = None,
     ) -> float:
         """The geometry of :meth:`contact_rows` for every grain, touching or not, from the rows
         x, y, y, x, x, y of their centres ``X6`` (6, k) (m): ``gap`` (k,) (m), ``delta`` (2, k),
@@ -238,17 +238,21 @@ class SmoothDrum:
         at rest at this step), written into the given arrays; the caller selects the contacts
         (0 <= gap < R_i). Conventions ``"exact"`` and ``"lammps"``; each value is the one
         :meth:`contact_rows` gives (the same IEEE operations on rows of both components).
-        ``work``: optional scratch arrays from :func:`candidate_work`. Returns the wall's angular
-        velocity used (rad/s, :meth:`angular_velocity`)."""
+        ``work``: optional scratch arrays from :func:`candidate_work` (fastest when ``X6`` is
+        its own ``X6`` buffer, whose row views it keeps). Returns the wall's angular velocity
+        used (rad/s, :meth:`angular_velocity`)."""
         if self.convention == "liggghts_primitive":
             raise ValueError("SmoothDrum.candidate_rows: conventions exact and lammps only")
-        if work is None:
+        if work is None or work.X6.shape != X6.shape:
             work = candidate_work(X6.shape[1])
-        w41, B4, T4, B2, T2 = work
+        if X6 is not work.X6:
+            work.X6[...] = X6
+        w = work
         cx, cy = self.centre
         C = None if cx == 0.0 and cy == 0.0 else np.array([[cx], [cy]])
-        X = X6[0:2]
+        X = w.X2
         lammps = self.convention == "lammps"
+        mul, sub, add = np.multiply, np.subtract, np.add
         Xr4 = None
         if lammps:
             theta = self.omega * (step * dt)  # self.angle(step, dt)
@@ -256,61 +260,104 @@ class SmoothDrum:
             sine, cosine = math.sin(-theta), math.cos(-theta)
             if C is None:
                 # rows x_r, y_r, y_r, x_r: a cos + a_swapped (-sin, sin, sin, -sin)
-                Xr4 = np.multiply(X6[0:4], cosine, out=B4)
+                Xr4 = mul(w.X4, cosine, out=w.B4)
+                w41 = w.w41
                 w41[0, 0] = w41[3, 0] = -sine
                 w41[1, 0] = w41[2, 0] = sine
-                np.add(Xr4, np.multiply(X6[2:6], w41, out=T4), out=Xr4)
-                D = Xr4[0:2]
+                add(Xr4, mul(w.X4s, w41, out=w.T4), out=Xr4)
+                D = w.B4_01
             else:
                 Xr = _rotate_rows(C, X, sine, cosine)
                 D = Xr - C
         else:
             D = X if C is None else X - C
-        r = np.multiply(D, D, out=B2)
-        r = np.add(r[0], r[1], out=r[0])
+        mul(D, D, out=w.B2)
+        r = add(w.B2_0, w.B2_1, out=w.B2_0)
         np.sqrt(r, out=r)
-        np.subtract(self.R, r, out=gap)
+        sub(self.R, r, out=gap)
         scale = np.divide(self.R, r, out=r)
-        np.subtract(1.0, scale, out=scale)
+        sub(1.0, scale, out=scale)
         if not lammps:
-            Del = np.multiply(D, scale, out=delta)  # from the surface point to the centre
+            Del = mul(D, scale, out=delta)  # from the surface point to the centre
         elif Xr4 is not None:
             # forward transform of the surface point (Region::surface): x - (x_s rotated back)
-            S4 = np.multiply(Xr4, scale, out=T4)
-            np.subtract(Xr4, S4, out=S4)
+            S4 = mul(Xr4, scale, out=w.T4)
+            sub(Xr4, S4, out=S4)
             sine, cosine = math.sin(theta), math.cos(theta)
-            S = np.multiply(S4[0:2], cosine, out=T2)
-            w21 = w41[0:2]
+            S = mul(w.T4_01, cosine, out=w.T2)
+            w21 = w.w21
             w21[0, 0] = -sine
             w21[1, 0] = sine
-            np.add(S, np.multiply(S4[2:4], w21, out=B4[0:2]), out=S)
-            Del = np.subtract(X, S, out=delta)
+            add(S, mul(w.T4_23, w21, out=w.B4_01), out=S)
+            Del = sub(X, S, out=delta)
         else:
-            S = np.subtract(Xr, D * scale, out=Xr)
+            S = sub(Xr, D * scale, out=Xr)
             S = _rotate_rows(C, S, math.sin(theta), math.cos(theta))
-            Del = np.subtract(X, S, out=delta)
+            Del = sub(X, S, out=delta)
         # self.angular_velocity(step, dt, setup)
         if not lammps:
-            w = self.omega
+            omega = self.omega
         elif setup or step <= 0:
-            w = 0.0
+            omega = 0.0
         else:
-            w = (theta - self.omega * ((step - 1) * dt)) / dt
-        if w != 0.0:
-            Pc = np.subtract(X, Del, out=T2)  # the contact point
+            omega = (theta - self.omega * ((step - 1) * dt)) / dt
+        if omega != 0.0:
+            Pc = sub(X, Del, out=w.T2)  # the contact point
             if C is not None:
                 Pc -= C
-            np.multiply(Pc[1], -w, out=v_wall[0])  # -(w p_y), exactly
-            np.multiply(Pc[0], w, out=v_wall[1])
+            # v_wall = (-(ω p_y), ω p_x), exactly: the rows p_y, p_x times (-ω, ω)
+            w21 = w.w21
+            w21[0, 0] = -omega
+            w21[1, 0] = omega
+            mul(w.T2_yx, w21, out=v_wall)
         else:
             v_wall.fill(0.0)
-        return w
+        return omega
 
 
-def candidate_work(k: int) -> tuple[np.ndarray, ...]:
+class CandidateWork:
+    """Scratch arrays of :meth:`SmoothDrum.candidate_rows` for ``k`` grains, with the row
+    views it uses made once: ``X6`` (6, k) the rows x, y, y, x, x, y of the centres (a caller
+    may gather into it), ``B4``, ``T4`` (4, k), ``B2``, ``T2`` (2, k), ``w41`` (4, 1)."""
+
+    __slots__ = (
+        "B2",
+        "B2_0",
+        "B2_1",
+        "B4",
+        "B4_01",
+        "T2",
+        "T2_yx",
+        "T4",
+        "T4_01",
+        "T4_23",
+        "X2",
+        "X4",
+        "X4s",
+        "X6",
+        "w21",
+        "w41",
+    )
+
+    def __init__(self, k: int) -> None:
+        e = np.empty
+        self.X6 = e((6, k))
+        self.X2, self.X4, self.X4s = self.X6[0:2], self.X6[0:4], self.X6[2:6]
+        self.w41 = e((4, 1))
+        self.w21 = self.w41[0:2]
+        self.B4 = e((4, k))
+        self.B4_01 = self.B4[0:2]
+        self.T4 = e((4, k))
+        self.T4_01, self.T4_23 = self.T4[0:2], self.T4[2:4]
+        self.B2 = e((2, k))
+        self.B2_0, self.B2_1 = self.B2[0], self.B2[1]
+        self.T2 = e((2, k))
+        self.T2_yx = self.T2[::-1]
+
+
+def candidate_work(k: int) -> CandidateWork:
     """Scratch arrays of :meth:`SmoothDrum.candidate_rows` for ``k`` grains."""
-    return (np.empty((4, 1)), np.empty((4, k)), np.empty((4, k)), np.empty((2, k)),
-            np.empty((2, k)))
+    return CandidateWork(k)
 
 
 def _rotate_rows(C: np.ndarray | None, X: np.ndarray, sine: float, cosine: float) -> np.ndarray:

@@ -8,6 +8,14 @@ computes. Every engine starts from the same settled bed (settled once by LAMMPS 
 :data:`SETTLE_S` s and cached). Dumps are off (one frame at the start and end). LAMMPS's rate is
 from its own loop time; the reference's from the wall time of its time loop.
 
+LAMMPS and the reference Verlet run alternately :data:`REPEATS` times at each size, and each
+is credited with its fastest repetition: on a machine whose cores are shared (with other jobs,
+or other machines on the same host) interference only ever slows a run, and the speed of the
+cores was seen to change by 1.6× within a minute here, so one run after the other can be off
+by that factor, while the fastest of interleaved repetitions is each engine's speed with the
+least interference (the rationale of ``timeit``). The range of the ratio over the interleaved
+pairs is reported beside it.
+
 Reported as ratios to LAMMPS measured in the same run, never as timed assertions. Outputs:
 ``throughput.csv``, ``throughput.md``, ``throughput.png`` (cost per particle-step against N).
 """
@@ -43,6 +51,10 @@ SIZES = (200, 2400, 10000, 20000)
 
 #: Particle-steps per measurement: ~10 s at 6e6 particle-steps/s.
 WORK = 6e7
+
+#: Interleaved repetitions of LAMMPS and the reference Verlet at each size (see the module
+#: docstring: each is credited with its fastest).
+REPEATS = 3
 
 
 def bench_scene(n: int, steps: int, *, friction: bool = True, integrator: str = "verlet",
@@ -85,35 +97,48 @@ def _lammps(scene: Scene, packing: Any, out: Path, ranks: int = 1) -> dict[str, 
 
 
 def run(out: Path, *, full: bool = False, sizes: tuple[int, ...] = SIZES,
-        work: float = WORK, parallel: bool = True) -> dict[str, Any]:
+        work: float = WORK, parallel: bool = True, repeats: int = REPEATS) -> dict[str, Any]:
     """Run the throughput benchmark into ``out``; returns a summary dict."""
     out = Path(out)
     load_start = os.getloadavg()[0]
     work = work * (3 if full else 1)
     scratch = out / "runs"
     rows: list[dict[str, Any]] = []
-    bar = Progress(len(sizes) * 4, "bench throughput (runs)")
+    bar = Progress(len(sizes) * (2 * repeats + 2), "bench throughput (runs)")
+    done = 0
     for n in sizes:
         steps = max(200, int(work / n))
         packing = _settled(n, steps)
         base = bench_scene(n, steps)
-        m = _lammps(base, packing, scratch / f"lammps-{n}")
-        lammps_rate = n * m["steps"] / m["loop_s"] if m.get("loop_s") else m["particle_steps_per_s"]
-        rows.append(_row("lammps-verlet", n, lammps_rate, base, "verlet", lammps_rate))
-        bar.update_to(len(rows))
-        for label, scene in (
-            ("reference-verlet", base),
-            ("reference-verlet-frictionless", bench_scene(n, steps, friction=False)),
-        ):
-            r = _reference(scene, packing, scratch / f"{label}-{n}")
-            rows.append(_row(label, n, r["particle_steps_per_s"], scene, "verlet", lammps_rate))
-            bar.update_to(len(rows))
+        lammps_rates: list[float] = []
+        verlet_rates: list[float] = []
+        for _ in range(repeats):  # interleaved: LAMMPS, reference, LAMMPS, reference, ...
+            m = _lammps(base, packing, scratch / f"lammps-{n}")
+            lammps_rates.append(n * m["steps"] / m["loop_s"] if m.get("loop_s")
+                                else m["particle_steps_per_s"])
+            r = _reference(base, packing, scratch / f"reference-verlet-{n}")
+            verlet_rates.append(r["particle_steps_per_s"])
+            done += 2
+            bar.update_to(done)
+        lammps_rate = max(lammps_rates)
+        pairs = [v / lam for v, lam in zip(verlet_rates, lammps_rates, strict=True)]
+        rows.append(_row("lammps-verlet", n, lammps_rate, base, "verlet", lammps_rate,
+                         lammps_rates))
+        rows.append(_row("reference-verlet", n, max(verlet_rates), base, "verlet", lammps_rate,
+                         verlet_rates, pairs))
+        scene = bench_scene(n, steps, friction=False)
+        r = _reference(scene, packing, scratch / f"reference-verlet-frictionless-{n}")
+        rows.append(_row("reference-verlet-frictionless", n, r["particle_steps_per_s"], scene,
+                         "verlet", lammps_rate))
+        done += 1
+        bar.update_to(done)
         dt6 = physics.critical_time_step(base, packing, integrator="gear6").dt_crit / 4
         g6 = bench_scene(n, max(200, steps // 2), integrator="gear6", dt=dt6)
         r = _reference(g6, packing, scratch / f"reference-gear6-{n}")
         rows.append(_row("reference-gear6", n, r["particle_steps_per_s"], g6, "gear6",
                          lammps_rate))
-        bar.update_to(len(rows))
+        done += 1
+        bar.update_to(done)
     bar.close()
     table = pd.DataFrame(rows)
     engines: dict[str, Any] = {}
@@ -128,6 +153,8 @@ def run(out: Path, *, full: bool = False, sizes: tuple[int, ...] = SIZES,
     summary = {
         "csv": str(out / "throughput.csv"),
         "ratio_verlet_to_lammps_at_smallest": float(ref.loc[small, "ratio_to_lammps"]),
+        "pair_ratio_range_at_smallest": [float(ref.loc[small, "pair_ratio_low"]),
+                                         float(ref.loc[small, "pair_ratio_high"])],
         "cost_growth_largest_over_smallest": float(
             ref.loc[large, "cost_per_particle_step_s"]
             / ref.loc[small, "cost_per_particle_step_s"]),
@@ -138,14 +165,23 @@ def run(out: Path, *, full: bool = False, sizes: tuple[int, ...] = SIZES,
     return summary
 
 
-def _row(method: str, n: int, rate: float, scene: Scene, integ: str,
-         lammps_rate: float) -> dict[str, Any]:
+def _row(method: str, n: int, rate: float, scene: Scene, integ: str, lammps_rate: float,
+         rates: list[float] | None = None, pair_ratios: list[float] | None = None
+         ) -> dict[str, Any]:
+    """One table row: ``rate`` the method's credited rate (particle-steps/s; the fastest of
+    ``rates`` where it was repeated), its ratio to LAMMPS's credited rate, and for the
+    interleaved methods the number of repetitions, their slowest rate and the range of the
+    ratio over the interleaved pairs (blank for a single run)."""
     dt_crit = physics.critical_time_step(scene, physics.reference_bed(scene),
                                          integrator=integ).dt_crit
     cost = 1.0 / rate
     return {
         "method": method, "n": n, "particle_steps_per_s": rate,
         "cost_per_particle_step_s": cost, "ratio_to_lammps": rate / lammps_rate,
+        "repeats": len(rates) if rates else 1,
+        "slowest_particle_steps_per_s": min(rates) if rates else rate,
+        "pair_ratio_low": min(pair_ratios) if pair_ratios else math.nan,
+        "pair_ratio_high": max(pair_ratios) if pair_ratios else math.nan,
         "dt_crit_s": dt_crit,
         # cost of one simulated second of n grains at dt_crit / 4
         "cost_per_simulated_s_at_quarter_dt_crit_s": cost * n / (dt_crit / 4),
@@ -203,12 +239,18 @@ def _write(out: Path, table: pd.DataFrame, engines: dict[str, Any],
              f"{machine['load_average_1min_start']:.2f} at the start and "
              f"{machine['load_average_1min_end']:.2f} at the end (a load near the core count "
              "means other jobs shared the cores: the multi-rank rows suffer first).", "",
-             "| method | N | particle-steps/s | ratio to LAMMPS (1 rank) | cost per simulated s "
-             "at dt_crit/4 (s) |", "|---|---|---|---|---|"]
+             "LAMMPS and the reference Verlet ran alternately; each is credited with its "
+             "fastest repetition (interference only slows a run), and the ratio's range over "
+             "the interleaved pairs is given beside it.", "",
+             "| method | N | runs | particle-steps/s | ratio to LAMMPS (1 rank) | ratio range "
+             "over the pairs | cost per simulated s at dt_crit/4 (s) |",
+             "|---|---|---|---|---|---|---|"]
     for r in table.itertuples():
         per_s = r.cost_per_simulated_s_at_quarter_dt_crit_s
-        lines.append(f"| {r.method} | {r.n} | {r.particle_steps_per_s:.3g} | "
-                     f"{r.ratio_to_lammps:.2f} | {per_s:.3g} |")
+        spread = ("-" if math.isnan(r.pair_ratio_low)
+                  else f"{r.pair_ratio_low:.2f}–{r.pair_ratio_high:.2f}")
+        lines.append(f"| {r.method} | {r.n} | {r.repeats} | {r.particle_steps_per_s:.3g} | "
+                     f"{r.ratio_to_lammps:.2f} | {spread} | {per_s:.3g} |")
     lines += ["", "## Parallel decks at 2400 grains (each engine's own loop time)", "",
               "| engine | ranks | particle-steps/s | speed-up over 1 rank |", "|---|---|---|---|"]
     for key in ("lammps", "liggghts"):

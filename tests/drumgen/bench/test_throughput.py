@@ -19,8 +19,9 @@ N = 120
 @pytest.fixture(scope="module")
 def result(tmp_path_factory):  # type: ignore[no-untyped-def]
     out = tmp_path_factory.mktemp("throughput")
-    # 120 grains x 1000 steps per measurement: seconds per method, no parallel decks
-    return out, throughput.run(out, sizes=(N,), work=N * 1000, parallel=False)
+    # 120 grains x 1000 steps per measurement: seconds per method, no parallel decks; two
+    # interleaved repetitions of LAMMPS and the reference Verlet
+    return out, throughput.run(out, sizes=(N,), work=N * 1000, parallel=False, repeats=2)
 
 
 def test_table_rows_and_ratios(result) -> None:  # type: ignore[no-untyped-def]
@@ -56,3 +57,20 @@ def test_frictionless_has_the_larger_stable_step(result) -> None:  # type: ignor
     df = pd.read_csv(out / "throughput.csv").set_index("method")
     assert (df.loc["reference-verlet-frictionless", "dt_crit_s"]
             > df.loc["reference-verlet", "dt_crit_s"])
+
+
+def test_interleaved_methods_are_credited_their_fastest_run(result) -> None:  # type: ignore[no-untyped-def]
+    """LAMMPS and the reference Verlet ran twice each, alternately: the credited rate is the
+    faster repetition, and the ratio's range over the two pairs brackets nothing it cannot."""
+    out, summary = result
+    df = pd.read_csv(out / "throughput.csv").set_index("method")
+    for method in ("lammps-verlet", "reference-verlet"):
+        assert df.loc[method, "repeats"] == 2
+        assert df.loc[method, "slowest_particle_steps_per_s"] <= df.loc[method,
+                                                                         "particle_steps_per_s"]
+    ref = df.loc["reference-verlet"]
+    assert 0 < ref.pair_ratio_low <= ref.pair_ratio_high
+    assert summary["pair_ratio_range_at_smallest"] == [ref.pair_ratio_low, ref.pair_ratio_high]
+    for method in ("reference-verlet-frictionless", "reference-gear6"):  # run once
+        assert df.loc[method, "repeats"] == 1
+        assert math.isnan(df.loc[method, "pair_ratio_low"])
