@@ -23,6 +23,7 @@ Reported as ratios to LAMMPS measured in the same run, never as timed assertions
 from __future__ import annotations
 
 import copy
+import json
 import math
 import os
 import shutil
@@ -143,15 +144,13 @@ def run(out: Path, *, full: bool = False, sizes: tuple[int, ...] = SIZES,
     table = pd.DataFrame(rows)
     engines: dict[str, Any] = {}
     if parallel:
-        engines = _parallel(out)
+        engines = _parallel(scratch)  # their run folders go with the scratch folder
     machine = {"cores": os.cpu_count(), "load_average_1min_start": load_start,
-               "load_average_1min_end": os.getloadavg()[0]}
-    _write(out, table, engines, machine)
-    shutil.rmtree(scratch, ignore_errors=True)
+               "load_average_1min_end": os.getloadavg()[0], "repeats": repeats}
     ref = table[table.method == "reference-verlet"].set_index("n")
     small, large = min(sizes), max(sizes)
     summary = {
-        "csv": str(out / "throughput.csv"),
+        "csv": "throughput.csv",
         "ratio_verlet_to_lammps_at_smallest": float(ref.loc[small, "ratio_to_lammps"]),
         "pair_ratio_range_at_smallest": [float(ref.loc[small, "pair_ratio_low"]),
                                          float(ref.loc[small, "pair_ratio_high"])],
@@ -160,8 +159,10 @@ def run(out: Path, *, full: bool = False, sizes: tuple[int, ...] = SIZES,
             / ref.loc[small, "cost_per_particle_step_s"]),
         "frictionless_speedup": _frictionless_speedup(table),
         **machine,
-        **{k: v for k, v in engines.items() if not isinstance(v, list | dict)},
+        "engines": engines,
     }
+    _write(out, table, summary)
+    shutil.rmtree(scratch, ignore_errors=True)
     return summary
 
 
@@ -213,44 +214,82 @@ def _parallel(out: Path) -> dict[str, Any]:
     return res
 
 
-def _write(out: Path, table: pd.DataFrame, engines: dict[str, Any],
-           machine: dict[str, Any]) -> None:
+def _write(out: Path, table: pd.DataFrame, summary: dict[str, Any]) -> None:
+    """``throughput.csv``, ``summary.json`` (the machine, the parallel decks, the headline
+    ratios), ``throughput.md`` (:func:`render_markdown` of the two) and ``throughput.png``."""
+    with atomic_path(out / "throughput.csv") as tmp:
+        table.to_csv(tmp, index=False)
+    write_text(out / "summary.json", json.dumps(summary, indent=2, default=float) + "\n")
+    plot(table, out / "throughput.png")
+    write_text(out / "throughput.md", render_markdown(table, summary))
+
+
+def plot(table: pd.DataFrame, path: Path) -> None:
+    """Cost per particle-step (ns) against N, one line per method (log N)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    with atomic_path(out / "throughput.csv") as tmp:
-        table.to_csv(tmp, index=False)
     fig, ax = plt.subplots(figsize=(6, 4))
-    for method, grp in table.groupby("method"):
-        ax.plot(grp["n"], grp["cost_per_particle_step_s"] * 1e9, "o-", label=method)
+    colours = plt.get_cmap("viridis")
+    methods = sorted(table["method"].unique())
+    for k, method in enumerate(methods):
+        grp = table[table.method == method].sort_values("n")
+        ax.plot(grp["n"], grp["cost_per_particle_step_s"] * 1e9, "o-", label=method,
+                color=colours(k / max(1, len(methods) - 1)))
     ax.set_xscale("log")
     ax.set_xlabel("grains N")
     ax.set_ylabel("cost per particle-step (ns)")
     ax.set_title("throughput (lower is faster), measured in one run")
     ax.legend(fontsize=8)
     fig.tight_layout()
-    with atomic_path(out / "throughput.png") as tmp:
+    with atomic_path(path) as tmp:
         fig.savefig(tmp, format="png", dpi=120)
     plt.close(fig)
+
+
+def render_markdown(table: pd.DataFrame, summary: dict[str, Any]) -> str:
+    """``throughput.md`` from the table and the summary: the headline figures (the reference
+    Verlet against LAMMPS at every size, its cost growth, frictionless and Gear-6 against it),
+    every row, and the parallel decks. Pure: the committed folder renders to its own file."""
+    rows = table.set_index(["method", "n"])
+    sizes = sorted(table["n"].unique())
     lines = ["# Throughput (particle-steps per second), measured in one run", "",
-             f"Machine: {machine['cores']} cores, 1-minute load average "
-             f"{machine['load_average_1min_start']:.2f} at the start and "
-             f"{machine['load_average_1min_end']:.2f} at the end (a load near the core count "
-             "means other jobs shared the cores: the multi-rank rows suffer first).", "",
-             "LAMMPS and the reference Verlet ran alternately; each is credited with its "
-             "fastest repetition (interference only slows a run), and the ratio's range over "
-             "the interleaved pairs is given beside it.", "",
-             "| method | N | runs | particle-steps/s | ratio to LAMMPS (1 rank) | ratio range "
-             "over the pairs | cost per simulated s at dt_crit/4 (s) |",
-             "|---|---|---|---|---|---|---|"]
+             f"Machine: {summary['cores']} cores, 1-minute load average "
+             f"{summary['load_average_1min_start']:.2f} at the start and "
+             f"{summary['load_average_1min_end']:.2f} at the end (a load near the core count "
+             "means other jobs shared the cores: the multi-rank rows suffer first). LAMMPS and "
+             f"the reference Verlet ran alternately, {summary['repeats']} times each per size; "
+             "each is credited with its fastest repetition (interference only slows a run), "
+             "and the ratio's range over the interleaved pairs is given beside it.", "",
+             "## Headline figures", "", "| figure | measured |", "|---|---|"]
+    for n in sizes:
+        r = rows.loc[("reference-verlet", n)]
+        lines.append(f"| reference Verlet / LAMMPS (1 rank), {n} grains | "
+                     f"**{r.ratio_to_lammps:.2f}** (pairs {r.pair_ratio_low:.2f}–"
+                     f"{r.pair_ratio_high:.2f}) |")
+    lines.append(f"| cost per particle-step, {sizes[-1]} over {sizes[0]} grains (reference "
+                 f"Verlet) | {summary['cost_growth_largest_over_smallest']:.2f} |")
+    fric = [rows.loc[("reference-verlet-frictionless", n), "particle_steps_per_s"]
+            / rows.loc[("reference-verlet", n), "particle_steps_per_s"] for n in sizes]
+    lines.append("| frictionless over frictional (reference Verlet), per particle-step | "
+                 + ", ".join(f"{f:.2f}× at {n}" for f, n in zip(fric, sizes, strict=True))
+                 + " |")
+    lines.append("| reference Gear-6 / LAMMPS | "
+                 + ", ".join(f"{rows.loc[('reference-gear6', n), 'ratio_to_lammps']:.2f} at {n}"
+                             for n in sizes) + " |")
+    lines += ["", "## Every row", "",
+              "| method | N | runs | particle-steps/s | ratio to LAMMPS (1 rank) | ratio range "
+              "over the pairs | cost per simulated s at dt_crit/4 (s) |",
+              "|---|---|---|---|---|---|---|"]
     for r in table.itertuples():
         per_s = r.cost_per_simulated_s_at_quarter_dt_crit_s
         spread = ("-" if math.isnan(r.pair_ratio_low)
                   else f"{r.pair_ratio_low:.2f}–{r.pair_ratio_high:.2f}")
         lines.append(f"| {r.method} | {r.n} | {r.repeats} | {r.particle_steps_per_s:.3g} | "
                      f"{r.ratio_to_lammps:.2f} | {spread} | {per_s:.3g} |")
+    engines = summary.get("engines") or {}
     lines += ["", "## Parallel decks at 2400 grains (each engine's own loop time)", "",
               "| engine | ranks | particle-steps/s | speed-up over 1 rank |", "|---|---|---|---|"]
     for key in ("lammps", "liggghts"):
@@ -263,4 +302,4 @@ def _write(out: Path, table: pd.DataFrame, engines: dict[str, Any],
     for key in ("lammps_ranks_error", "liggghts_ranks_error"):
         if key in engines:
             lines.append(f"\n{key}: {engines[key]}")
-    write_text(out / "throughput.md", "\n".join(lines) + "\n")
+    return "\n".join(lines) + "\n"

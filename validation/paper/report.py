@@ -180,11 +180,74 @@ def sweep_context(folder: Path) -> dict[str, Any]:
             "path": str(folder.relative_to(HERE))}
 
 
+#: The experiments whose runs test the similarity against the experiment's first run; E3's runs
+#: use it (each stands for the paper's drum at one reading of its Ω) and compare with no run.
+COMPARED = ("E1", "E2")
+
+#: The surface figures a similarity row takes from its own sweep table (``source``): the
+#: S-shape measure and its standard error, convection cells, the intermittency of v̄(t) and
+#: the avalanches (the columns of ``drumgen sweep collect``).
+SURFACE_COLUMNS = {"s_shape": "surface_s_shape_mean", "s_shape_se": "surface_s_shape_se",
+                   "cells": "n_cells_mean", "cv": "intermittency_cv",
+                   "events": "n_avalanches", "event_size": "avalanche_size_mean_deg"}
+
+#: A surface reads as flat when its S-shape measure (the cubic term's height at the wall over
+#: R_drum) is below this: at full size (R_drum = 80 mm) 4 mm, two grain diameters, the
+#: resolution of a surface made of grains; the window's steadily flowing points stand at
+#: |s| <= 0.01.
+FLAT_S_SHAPE = 0.05
+
+
+#: The paper's angle at its lowest Ω (0.002 s⁻¹), "Θ ≈ 8°", read as 8 ± 1° (it gives whole
+#: degrees): a run's 95 % interval meeting [7°, 9°] is "near the paper's".
+PAPER_LOW_THETA_DEG = 8.0
+PAPER_DEGREE_PRECISION = 1.0
+
+#: "Several" convection cells: a mean over the frame windows of at least 1.5 (more than one
+#: cell in most windows).
+SEVERAL_CELLS = 1.5
+
+#: A "sharp" avalanche: a slip of Θ of at least 1° (the whole degrees the paper gives).
+SHARP_SLIP_DEG = 1.0
+
+
+def paper_low_omega(row: dict[str, Any]) -> dict[str, Any]:
+    """A run at the paper's lowest Ω held against the paper's claims there (see the rules
+    above): ``near_8`` (its interval meets 8 ± 1°), ``flat``, ``several_cells``, ``sharp``
+    (its mean slip is at least :data:`SHARP_SLIP_DEG`); None where a figure is missing."""
+    surf = row["surface"]
+    lo = PAPER_LOW_THETA_DEG - PAPER_DEGREE_PRECISION
+    hi = PAPER_LOW_THETA_DEG + PAPER_DEGREE_PRECISION
+
+    def known(x: float) -> bool:
+        return x is not None and math.isfinite(x)
+
+    return {"near_8": bool(row["ci_low"] <= hi and row["ci_high"] >= lo),
+            "above_8": bool(row["ci_low"] > hi),
+            "flat": surf["flat"],
+            "several_cells": (surf["cells"] >= SEVERAL_CELLS) if known(surf["cells"]) else None,
+            "sharp": (surf["event_size"] >= SHARP_SLIP_DEG) if known(surf["event_size"])
+            else (False if surf["events"] == 0 else None)}
+
+
+def _surface(row: dict[str, Any]) -> dict[str, Any]:
+    """The row's surface figures from its committed sweep table (NaN where it has none)."""
+    path = HERE / str(row["source"])
+    table = _optional_csv(path)
+    if not len(table):
+        return dict.fromkeys(SURFACE_COLUMNS, math.nan) | {"flat": None}
+    rec = table.iloc[0]
+    out = {k: float(rec[c]) if c in rec else math.nan for k, c in SURFACE_COLUMNS.items()}
+    out["flat"] = (abs(out["s_shape"]) < FLAT_S_SHAPE) if math.isfinite(out["s_shape"]) else None
+    return out
+
+
 def similarity_context() -> dict[str, Any]:
     """The similarity runs (``similarity/runs.csv``) by experiment, with each run's
     comparison to its experiment's reference run (the first of the experiment's rows in
-    the study file): the difference of the angles and the half-width of its 95 % interval,
-    √(h_ref² + h²) from the two runs' own half-widths (independent runs)."""
+    the study file; only the experiments of :data:`COMPARED`): the difference of the angles
+    and the half-width of its 95 % interval, √(h_ref² + h²) from the two runs' own half-widths
+    (independent runs); and each run's surface figures (:func:`_surface`)."""
     sys.path.insert(0, str(HERE))
     import similarity
 
@@ -198,10 +261,15 @@ def similarity_context() -> dict[str, Any]:
         row = by_name.get(run.name)
         if row is not None:
             exp["rows"].append(dict(row))
-    for exp in out["experiments"].values():
+    for name, exp in out["experiments"].items():
         ref = next((r for r in exp["rows"] if r["name"] == exp["planned"][0].name), None)
+        if name not in COMPARED:
+            ref = None
+        exp["compared"] = name in COMPARED
         exp["reference"] = ref
         for row in exp["rows"]:
+            row["surface"] = _surface(row)
+            row["paper"] = paper_low_omega(row)
             row["is_reference"] = row is ref
             if ref is None or row is ref:
                 row["delta"] = row["delta_hw"] = math.nan
@@ -215,6 +283,9 @@ def similarity_context() -> dict[str, Any]:
             row["agrees"] = (abs(row["delta"]) <= row["delta_hw"]) if both else None
     out["by_name"] = {row["name"]: row for exp in out["experiments"].values()
                       for row in exp["rows"]}
+    out["rules"] = {"flat_s_shape": FLAT_S_SHAPE, "paper_theta": PAPER_LOW_THETA_DEG,
+                    "paper_precision": PAPER_DEGREE_PRECISION, "several_cells": SEVERAL_CELLS,
+                    "sharp_slip": SHARP_SLIP_DEG}
     return out
 
 

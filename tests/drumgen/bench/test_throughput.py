@@ -4,6 +4,7 @@ benchmark reports, it does not judge), and the frictionless scene computes less.
 
 from __future__ import annotations
 
+import json
 import math
 
 import pandas as pd
@@ -74,3 +75,10 @@ def test_interleaved_methods_are_credited_their_fastest_run(result) -> None:  # 
     for method in ("reference-verlet-frictionless", "reference-gear6"):  # run once
         assert df.loc[method, "repeats"] == 1
         assert math.isnan(df.loc[method, "pair_ratio_low"])
+
+
+def test_markdown_is_the_render_of_what_was_written(result) -> None:  # type: ignore[no-untyped-def]
+    out, _ = result
+    summary = json.loads((out / "summary.json").read_text())
+    table = pd.read_csv(out / "throughput.csv")
+    assert throughput.render_markdown(table, summary) == (out / "throughput.md").read_text()
