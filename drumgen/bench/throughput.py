@@ -123,20 +123,19 @@ def run(out: Path, *, full: bool = False, sizes: tuple[int, ...] = SIZES,
             bar.update_to(done)
         lammps_rate = max(lammps_rates)
         pairs = [v / lam for v, lam in zip(verlet_rates, lammps_rates, strict=True)]
-        rows.append(_row("lammps-verlet", n, lammps_rate, base, "verlet", lammps_rate,
-                         lammps_rates))
-        rows.append(_row("reference-verlet", n, max(verlet_rates), base, "verlet", lammps_rate,
-                         verlet_rates, pairs))
+        rows.append(_row("lammps-verlet", n, lammps_rates, base, "verlet", lammps_rate))
+        rows.append(_row("reference-verlet", n, verlet_rates, base, "verlet", lammps_rate,
+                         pairs))
         scene = bench_scene(n, steps, friction=False)
         r = _reference(scene, packing, scratch / f"reference-verlet-frictionless-{n}")
-        rows.append(_row("reference-verlet-frictionless", n, r["particle_steps_per_s"], scene,
-                         "verlet", lammps_rate))
+        rows.append(_row("reference-verlet-frictionless", n, [r["particle_steps_per_s"]],
+                         scene, "verlet", lammps_rate))
         done += 1
         bar.update_to(done)
         dt6 = physics.critical_time_step(base, packing, integrator="gear6").dt_crit / 4
         g6 = bench_scene(n, max(200, steps // 2), integrator="gear6", dt=dt6)
         r = _reference(g6, packing, scratch / f"reference-gear6-{n}")
-        rows.append(_row("reference-gear6", n, r["particle_steps_per_s"], g6, "gear6",
+        rows.append(_row("reference-gear6", n, [r["particle_steps_per_s"]], g6, "gear6",
                          lammps_rate))
         done += 1
         bar.update_to(done)
@@ -157,7 +156,7 @@ def run(out: Path, *, full: bool = False, sizes: tuple[int, ...] = SIZES,
         "cost_growth_largest_over_smallest": float(
             ref.loc[large, "cost_per_particle_step_s"]
             / ref.loc[small, "cost_per_particle_step_s"]),
-        "frictionless_speedup": _frictionless_speedup(table),
+        "frictionless_speedup": float(frictionless_speedups(table).mean()),
         **machine,
         "engines": engines,
     }
@@ -166,21 +165,21 @@ def run(out: Path, *, full: bool = False, sizes: tuple[int, ...] = SIZES,
     return summary
 
 
-def _row(method: str, n: int, rate: float, scene: Scene, integ: str, lammps_rate: float,
-         rates: list[float] | None = None, pair_ratios: list[float] | None = None
-         ) -> dict[str, Any]:
-    """One table row: ``rate`` the method's credited rate (particle-steps/s; the fastest of
-    ``rates`` where it was repeated), its ratio to LAMMPS's credited rate, and for the
-    interleaved methods the number of repetitions, their slowest rate and the range of the
+def _row(method: str, n: int, rates: list[float], scene: Scene, integ: str, lammps_rate: float,
+         pair_ratios: list[float] | None = None) -> dict[str, Any]:
+    """One table row from the method's measured ``rates`` (particle-steps/s, one per
+    repetition): the credited rate (the fastest), its ratio to LAMMPS's credited rate, the
+    number of repetitions, the slowest rate, and for the interleaved methods the range of the
     ratio over the interleaved pairs (blank for a single run)."""
+    rate = max(rates)
     dt_crit = physics.critical_time_step(scene, physics.reference_bed(scene),
                                          integrator=integ).dt_crit
     cost = 1.0 / rate
     return {
         "method": method, "n": n, "particle_steps_per_s": rate,
         "cost_per_particle_step_s": cost, "ratio_to_lammps": rate / lammps_rate,
-        "repeats": len(rates) if rates else 1,
-        "slowest_particle_steps_per_s": min(rates) if rates else rate,
+        "repeats": len(rates),
+        "slowest_particle_steps_per_s": min(rates),
         "pair_ratio_low": min(pair_ratios) if pair_ratios else math.nan,
         "pair_ratio_high": max(pair_ratios) if pair_ratios else math.nan,
         "dt_crit_s": dt_crit,
@@ -189,11 +188,12 @@ def _row(method: str, n: int, rate: float, scene: Scene, integ: str, lammps_rate
     }
 
 
-def _frictionless_speedup(table: pd.DataFrame) -> float:
+def frictionless_speedups(table: pd.DataFrame) -> pd.Series:
+    """Per N: the reference Verlet's rate without friction over its rate with it."""
     a = table[table.method == "reference-verlet"].set_index("n")["particle_steps_per_s"]
     b = table[table.method == "reference-verlet-frictionless"].set_index("n")[
         "particle_steps_per_s"]
-    return float((b / a).mean())
+    return (b / a).sort_index()
 
 
 def _parallel(out: Path) -> dict[str, Any]:
@@ -271,10 +271,8 @@ def render_markdown(table: pd.DataFrame, summary: dict[str, Any]) -> str:
                      f"{r.pair_ratio_high:.2f}) |")
     lines.append(f"| cost per particle-step, {sizes[-1]} over {sizes[0]} grains (reference "
                  f"Verlet) | {summary['cost_growth_largest_over_smallest']:.2f} |")
-    fric = [rows.loc[("reference-verlet-frictionless", n), "particle_steps_per_s"]
-            / rows.loc[("reference-verlet", n), "particle_steps_per_s"] for n in sizes]
     lines.append("| frictionless over frictional (reference Verlet), per particle-step | "
-                 + ", ".join(f"{f:.2f}× at {n}" for f, n in zip(fric, sizes, strict=True))
+                 + ", ".join(f"{f:.2f}× at {n}" for n, f in frictionless_speedups(table).items())
                  + " |")
     lines.append("| reference Gear-6 / LAMMPS | "
                  + ", ".join(f"{rows.loc[('reference-gear6', n), 'ratio_to_lammps']:.2f} at {n}"
