@@ -331,14 +331,37 @@ def render(ctx: dict[str, Any] | None = None) -> str:
     return env.get_template(TEMPLATE).render(**(ctx or context()))
 
 
+def paper_pi_s_ranges(groups: dict[str, Any]) -> dict[str, tuple[float, float]]:
+    """Π_S at the paper's lowest and highest Ω per reading, from :func:`mapping`'s rows of one
+    model (``mapping()["models"][model]``)."""
+    out: dict[str, tuple[float, float]] = {}
+    for reading in READINGS:
+        values = [row["pi_s"] for row in groups["paper"] if row["reading"] == reading]
+        out[reading] = (min(values), max(values))
+    return out
+
+
+def draw_figures(ctx: dict[str, Any]) -> list[Path]:
+    """The report's own figures (beside the sweeps', which ``drumgen sweep collect`` draws):
+    Θ against Π_S for the spheres (``rate_group_figure.py``)."""
+    sys.path.insert(0, str(HERE))
+    import rate_group_figure
+
+    spheres = ctx["mapping"]["models"]["spheres"]
+    return [rate_group_figure.draw(paper_pi_s_ranges(spheres))]
+
+
 def main(argv: list[str]) -> int:
-    text = render()
+    ctx = context()
+    text = render(ctx)
     if "--check" in argv:
         same = REPORT.is_file() and REPORT.read_text() == text
         print(f"{REPORT}: {'up to date' if same else 'differs from a fresh render'}")
         return 0 if same else 1
     REPORT.write_text(text)
     print(f"{REPORT}: rendered")
+    for figure in draw_figures(ctx):
+        print(f"{figure}: drawn")
     return 0
 
 
