@@ -6,6 +6,7 @@ those values, so the text is deterministic by construction)."""
 from __future__ import annotations
 
 import importlib.util
+import math
 import sys
 from pathlib import Path
 
@@ -41,24 +42,27 @@ def test_number_formats() -> None:
     assert mod.signed(-0.25) == "−0.25"
 
 
-def _e3_row(theta: float, half: float, **surface: float) -> dict:  # type: ignore[type-arg]
+def _e3_row(theta: float, half: float, shell: float = 0.97, **surface: float) -> dict:  # type: ignore[type-arg]
     surf = {"s_shape": 0.01, "s_shape_se": 0.004, "cells": 2.0, "cv": 0.3, "events": 4.0,
             "event_size": 0.4} | surface
     return {"ci_low": theta - half, "ci_high": theta + half, "theta_deg": theta,
-            "surface": surf | {"flat": abs(surf["s_shape"]) < 0.05}}
+            "shell_turn_ratio": shell, "surface": surf | {"flat": abs(surf["s_shape"]) < 0.05}}
 
 
 def test_paper_low_omega_rules() -> None:
     """The rules E3's runs are read by: an interval meeting 8 ± 1° is near the paper's 8°; a
-    mean of 1.5 cells is several; a mean slip of 1° is sharp; a run with no slips has none."""
+    mean of 1.5 cells is several; a mean slip of 1° is sharp; a run with no slips has none; a
+    wall grips from an outer shell at 0.9 of Ω."""
     mod = _load()
     near = mod.paper_low_omega(_e3_row(9.5, 0.6))
     assert near["near_8"]
     assert not near["above_8"]
     assert near["flat"]
-    far = mod.paper_low_omega(_e3_row(12.0, 1.0, cells=1.2, event_size=1.0))
+    assert near["grips"]
+    far = mod.paper_low_omega(_e3_row(12.0, 1.0, shell=0.73, cells=1.2, event_size=1.0))
     assert not far["near_8"]
     assert far["above_8"]
+    assert not far["grips"]
     assert far["several_cells"] is False
     assert far["sharp"] is True
     quiet = mod.paper_low_omega(_e3_row(8.0, 0.5, events=0.0, event_size=float("nan")))
@@ -66,24 +70,74 @@ def test_paper_low_omega_rules() -> None:
     assert mod.paper_low_omega(_e3_row(8.0, 0.5, cells=1.5))["several_cells"] is True
 
 
-def test_report_renders_e3_verdicts_when_its_runs_are_complete() -> None:
-    """With E3's four runs in the context (copies of a committed E2 row standing in for them),
-    the E3 paragraph and the low-Ω verdicts of §4 are rendered from them, with nothing left
-    undefined (the template's undefined values raise)."""
+def test_reading_consistency() -> None:
+    """A reading agrees with the paper's text when it puts 0.1 s⁻¹ above 2 rpm and 0.002 s⁻¹
+    below: 0.1 rad/s is 0.955 rpm (inside the power law's interval), 0.1 rev/s 6 rpm."""
     mod = _load()
+    paper = mod.mapping()["models"]["spheres"]["paper"]
+    rpm = {row["label"]: row["rpm"] for row in paper}
+    assert abs(rpm["0.1 rev/s"] - 6.0) < 1e-12  # 0.1 x 60, float64 round-off
+    assert abs(rpm["0.1 rad/s"] - 6.0 / (2.0 * math.pi)) < 1e-12
+    assert mod.reading_consistency(paper) == {"rad/s": False, "rev/s": True}
+    faster = [dict(row, rpm=row["rpm"] * 30.0) for row in paper]  # a drum 30 times faster
+    assert mod.reading_consistency(faster) == {"rad/s": True, "rev/s": False}
+
+
+def test_fluctuation_rules() -> None:
+    """Slips: sharp from a mean ΔΘ of 1°; an emulation keeps the fluctuations when CV and mean
+    slip lie within a factor 2 of the direct run's (the committed E2 pair does not)."""
+    mod = _load()
+    assert mod.sharp_slips({"events": 4, "event_size": 1.3})
+    assert not mod.sharp_slips({"events": 21, "event_size": 0.39})
+    assert not mod.sharp_slips({"events": 0, "event_size": float("nan")})
+    assert mod.within_factor(1.0, 2.0) is True
+    assert mod.within_factor(1.0, 2.01) is False
+    assert mod.within_factor(float("nan"), 1.0) is None
+    reach = mod.context()["similarity"]["emulation"]
+    assert reach["scaling"] == 10.0  # E1's and E2's agreeing runs scale the gammas by 1/10
+    assert reach["keeps_fluctuations"] is False
+
+
+def _with_e3(mod, thetas: dict[str, float]) -> str:  # type: ignore[no-untyped-def]
+    """The report rendered with E3's runs in the context: copies of the committed E2 emulated
+    row with the given angles (half-width 0.2°) and a flat surface, for the names given."""
     ctx = mod.context()
     sim = ctx["similarity"]
     base = sim["by_name"]["e2-fr1e-4-emulated"]
-    for name in ("e3-rad-rough", "e3-rev-rough", "e3-rad-smooth", "e3-rev-smooth"):
-        row = dict(base, name=name, experiment="E3")
+    for name, theta in thetas.items():
+        row = dict(base, name=name, experiment="E3", theta_deg=theta, ci_low=theta - 0.2,
+                   ci_high=theta + 0.2)
+        row["surface"] = dict(base["surface"], s_shape=0.01, flat=True)
         row["paper"] = mod.paper_low_omega(row)
         sim["by_name"][name] = row
         sim["experiments"]["E3"]["rows"].append(row)
-    text = mod.render(ctx)
+    return mod.render(ctx)
+
+
+def _cells(text: str, claim: str) -> list[str]:
+    row = next(line for line in text.splitlines() if line.startswith(f"| {claim} |"))
+    return [c.strip() for c in row.strip().strip("|").split(" | ")]
+
+
+def test_report_renders_e3_verdicts_when_its_runs_are_complete() -> None:
+    """With E3's four runs in the context, the E3 paragraph and the low-Ω verdicts of §4 are
+    rendered from them, with nothing left undefined (the template's undefined values raise),
+    and each branch of the wall rule gives its verdict: 8° between the smooth and the rough
+    wall's angles is set by the wall; both walls above 8° is not reproduced; a rough wall near
+    8° reproduces it."""
+    mod = _load()
+    text = _with_e3(mod, {"e3-rad-rough": 10.2, "e3-rev-rough": 12.0, "e3-rad-smooth": 2.0,
+                          "e3-rev-smooth": 11.0})
     assert "the rough-wall run is not complete yet" not in text
-    theta = f"{base['theta_deg']:.1f}°"
-    assert f"E3 at the paper's 0.002 s⁻¹, rough wall: Θ = {theta}" in text
-    verdict = "**reproduced**" if base["paper"]["near_8"] and base["paper"]["flat"] \
-        else "**not reproduced**"
-    row_2a = next(line for line in text.splitlines() if line.startswith("| 2a |"))
-    assert verdict in row_2a
+    assert "not complete yet" not in text.split("## 4.")[0].split("**E3, the paper's")[1]
+    rad, rev = _cells(text, "2a")[3:5]
+    assert "**not determined** (set by the wall)" in rad
+    assert "on the smooth wall 2.0°" in rad
+    assert "**not reproduced**: above 8° on both walls" in rev
+    near = _with_e3(mod, {"e3-rad-rough": 8.3, "e3-rev-rough": 8.1})
+    rad, rev = _cells(near, "2a")[3:5]
+    assert "**reproduced** on a wall that grips" in rad
+    assert "**reproduced** on a wall that grips" in rev
+    # 1a is read in rpm: the same verdict in both columns, from the lowest Ω run
+    one_a = _cells(near, "1a")
+    assert one_a[3] == one_a[4]

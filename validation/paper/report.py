@@ -35,6 +35,11 @@ REPORT = HERE / "REPORT.md"
 PAPER_OMEGA = (0.002, 0.1)
 #: The two readings of the paper's "1/s": radians or revolutions per second.
 READINGS = {"rad/s": 1.0, "rev/s": 2.0 * math.pi}
+#: The one speed the paper gives in an unambiguous unit: its power law Θ − Θ_c ∝ Ω^m holds
+#: "for the interval 0 < Ω < 2 rpm"; "for larger angular velocities the profile is not close
+#: to an even plane but S-shaped" (rev/min).
+PAPER_FIT_RPM = 2.0
+RAD_PER_S_PER_RPM = 2.0 * math.pi / 60.0
 MODES = ("pilot", "full")
 MODELS = ("spheres", "clumps")
 SENSITIVITY = ("spheres-sd20", "spheres-mu0.1", "spheres-mugrains0.1", "spheres-ysi",
@@ -112,10 +117,25 @@ def _groups(model: str, omega: float) -> dict[str, Any]:
             "grip_deg": rg.grip.theta_deg if rg.grip is not None else None}
 
 
+def reading_consistency(paper: list[dict[str, Any]]) -> dict[str, bool]:
+    """Per reading of the paper's "1/s": whether its own statements agree with it. The paper
+    shows its 0.1 s⁻¹ run S-shaped and its 0.002 s⁻¹ run nearly an even plane, and says the
+    profile turns S-shaped above 2 rpm (:data:`PAPER_FIT_RPM`): a reading is consistent when it
+    puts the paper's highest Ω above 2 rpm and its lowest below. ``paper``: :func:`mapping`'s
+    rows of one model (each with ``reading`` and ``rpm``)."""
+    out: dict[str, bool] = {}
+    for reading in READINGS:
+        rpm = sorted(row["rpm"] for row in paper if row["reading"] == reading)
+        out[reading] = bool(rpm[0] < PAPER_FIT_RPM < rpm[-1])
+    return out
+
+
 def mapping() -> dict[str, Any]:
-    """The paper's Ω under each reading, and the sweeps' window, in Fr and the Π's."""
+    """The paper's Ω under each reading, its 2 rpm, and the sweeps' window, in Fr and the Π's
+    (each row with its speed in rpm)."""
     window = [float(f) for f in _sweep("full", "spheres")["froude"]]
-    out: dict[str, Any] = {"window_froude": window, "models": {}}
+    out: dict[str, Any] = {"window_froude": window, "models": {},
+                           "fit_rpm": PAPER_FIT_RPM}
     for model in MODELS:
         scene = _preset_scene(model)
         big_r, g = scene.drum.radius, scene.gravity
@@ -126,7 +146,13 @@ def mapping() -> dict[str, Any]:
             for om in PAPER_OMEGA:
                 paper.append(_groups(model, om * factor)
                              | {"label": f"{om:g} {reading}", "reading": reading})
+        limit = _groups(model, PAPER_FIT_RPM * RAD_PER_S_PER_RPM) | {
+            "label": f"{PAPER_FIT_RPM:g} rpm (the end of the paper's power law)"}
+        for row in (*rows, *paper, limit):
+            row["rpm"] = row["omega"] / RAD_PER_S_PER_RPM
         out["models"][model] = {"radius_m": big_r, "window": rows, "paper": paper,
+                                "fit_limit": limit,
+                                "consistent": reading_consistency(paper),
                                 "gamma_s": scene.contact.gamma_s,
                                 "gamma_n": scene.contact.gamma_n,
                                 "gamma_sp": scene.bonds.gamma_sp if scene.bonds else None}
@@ -167,6 +193,7 @@ def sweep_rows(folder: Path) -> list[dict[str, Any]]:
             "steps": r["steps"], "wall_s": r["wall_s"], "particles": r["particles"],
             "rate": r["particle_steps_per_s"],
         })
+        rows[-1]["sharp"] = sharp_slips(rows[-1])
     return rows
 
 
@@ -210,6 +237,29 @@ SEVERAL_CELLS = 1.5
 #: A "sharp" avalanche: a slip of Θ of at least 1° (the whole degrees the paper gives).
 SHARP_SLIP_DEG = 1.0
 
+#: A wall "grips" when the bed's outer shell turns at this fraction of Ω or more (the rough
+#: walls' runs stand at 0.91 … 0.97, the smooth wall's at 0.68 … 0.73 in the window).
+GRIPS_SHELL = 0.9
+
+#: An emulation keeps a run's fluctuations when its intermittency CV(v̄) and its mean slip
+#: both lie within this factor of the direct run's (single runs have no error on either, so a
+#: factor, not an interval: the slip sizes of one run scatter by about that much between
+#: halves of a turn).
+FLUCTUATION_FACTOR = 2.0
+
+
+def within_factor(a: float, b: float, factor: float = FLUCTUATION_FACTOR) -> bool | None:
+    """Whether positive ``a`` and ``b`` lie within ``factor`` of each other; None if either is
+    missing or not positive."""
+    if not (math.isfinite(a) and math.isfinite(b)) or a <= 0 or b <= 0:
+        return None
+    return max(a, b) / min(a, b) <= factor
+
+
+def sharp_slips(row: dict[str, Any]) -> bool:
+    """Whether a sweep point's slips are sharp (mean ΔΘ ≥ :data:`SHARP_SLIP_DEG`)."""
+    return bool(row["events"] > 0 and row["event_size"] >= SHARP_SLIP_DEG)
+
 
 def paper_low_omega(row: dict[str, Any]) -> dict[str, Any]:
     """A run at the paper's lowest Ω held against the paper's claims there (see the rules
@@ -224,6 +274,7 @@ def paper_low_omega(row: dict[str, Any]) -> dict[str, Any]:
 
     return {"near_8": bool(row["ci_low"] <= hi and row["ci_high"] >= lo),
             "above_8": bool(row["ci_low"] > hi),
+            "grips": bool(row["shell_turn_ratio"] >= GRIPS_SHELL),
             "flat": surf["flat"],
             "several_cells": (surf["cells"] >= SEVERAL_CELLS) if known(surf["cells"]) else None,
             "sharp": (surf["event_size"] >= SHARP_SLIP_DEG) if known(surf["event_size"])
@@ -283,9 +334,42 @@ def similarity_context() -> dict[str, Any]:
             row["agrees"] = (abs(row["delta"]) <= row["delta_hw"]) if both else None
     out["by_name"] = {row["name"]: row for exp in out["experiments"].values()
                       for row in exp["rows"]}
+    preset_gamma_s = _preset_scene("spheres").contact.gamma_s
+    for row in out["by_name"].values():
+        row["scaling"] = preset_gamma_s / row["gamma_s"]
+    out["emulation"] = emulation_reach(out["by_name"])
+    cells = [row["surface"]["cells"] for row in out["by_name"].values() if row["mu"] > 0]
+    cells += [r["cells"] for mode in MODES for r in sweep_rows(HERE / mode / "spheres")]
+    finite = [float(c) for c in cells if c is not None and math.isfinite(float(c))]
+    # the most cells any run of ours with friction counts (the μ = 0 beds do not flow)
+    out["max_cells"] = max(finite) if finite else math.nan
     out["rules"] = {"flat_s_shape": FLAT_S_SHAPE, "paper_theta": PAPER_LOW_THETA_DEG,
                     "paper_precision": PAPER_DEGREE_PRECISION, "several_cells": SEVERAL_CELLS,
-                    "sharp_slip": SHARP_SLIP_DEG}
+                    "sharp_slip": SHARP_SLIP_DEG, "grips_shell": GRIPS_SHELL,
+                    "fluctuation_factor": FLUCTUATION_FACTOR}
+    return out
+
+
+#: The emulation's test pair: the direct run a decade of Ω below the window and its emulation.
+DIRECT_RUN, EMULATED_RUN = "e2-fr1e-6-direct", "e2-fr1e-4-emulated"
+
+
+def emulation_reach(rows: dict[str, dict[str, Any]]) -> dict[str, Any]:
+    """What the similarity runs show the emulation keeps, and how far: ``scaling`` is the
+    largest γ scaling (preset γ_S over the run's) of a compared run that agrees with its
+    reference (E1, E2; None if none does); ``keeps_cv`` and ``keeps_slip`` whether the
+    emulation's CV(v̄) and mean slip lie within :data:`FLUCTUATION_FACTOR` of the direct run's
+    (None while either run is missing)."""
+    agreeing = [r["scaling"] for r in rows.values() if r.get("agrees")]
+    direct, emulated = rows.get(DIRECT_RUN), rows.get(EMULATED_RUN)
+    out: dict[str, Any] = {"scaling": max(agreeing) if agreeing else None,
+                           "keeps_cv": None, "keeps_slip": None}
+    if direct is not None and emulated is not None:
+        out["keeps_cv"] = within_factor(direct["surface"]["cv"], emulated["surface"]["cv"])
+        out["keeps_slip"] = within_factor(direct["surface"]["event_size"],
+                                          emulated["surface"]["event_size"])
+    out["keeps_fluctuations"] = (None if out["keeps_cv"] is None or out["keeps_slip"] is None
+                                 else out["keeps_cv"] and out["keeps_slip"])
     return out
 
 
