@@ -188,6 +188,7 @@ def sweep_rows(folder: Path) -> list[dict[str, Any]]:
             "events": r["n_avalanches"], "event_size": r["avalanche_size_mean_deg"],
             "s_shape": r["surface_s_shape_mean"], "s_shape_se": r["surface_s_shape_se"],
             "cells": r["n_cells_mean"], "shell": s.get("shell_turn_ratio", math.nan),
+            "shell_median": s.get("shell_turn_ratio_median", math.nan),
             "shell_events": s.get("shell_turn_ratio_events_median", math.nan),
             "rise": w.get("rise_rate_over_omega_median", math.nan),
             "steps": r["steps"], "wall_s": r["wall_s"], "particles": r["particles"],
