@@ -392,6 +392,15 @@ def cost_context() -> dict[str, Any]:
     return out
 
 
+def stationary_ratio_mean(ratio: dict[str, Any], spheres: dict[str, Any],
+                          clumps: dict[str, Any]) -> dict[str, Any]:
+    """The clumps-to-spheres ratio of Θ (``claims.json``'s ``ratio_clumps_to_spheres``) over
+    the Froude numbers where both sweeps' points are stationary: their mean and count."""
+    kept = [r for fr, r in zip(ratio["froude"], ratio["ratio"], strict=True)
+            if spheres["at"][f"{fr:g}"]["stationary"] and clumps["at"][f"{fr:g}"]["stationary"]]
+    return {"mean": sum(kept) / len(kept) if kept else math.nan, "n": len(kept)}
+
+
 def context() -> dict[str, Any]:
     ctx: dict[str, Any] = {"mapping": mapping(), "sweeps": {}, "sensitivity": {},
                            "claims": {m: claims_context(m) for m in MODES},
@@ -399,6 +408,9 @@ def context() -> dict[str, Any]:
     for mode in MODES:
         for model in MODELS:
             ctx["sweeps"][f"{mode}/{model}"] = sweep_context(HERE / mode / model)
+        ctx["claims"][mode]["ratio_stationary"] = stationary_ratio_mean(
+            ctx["claims"][mode]["ratio_clumps_to_spheres"], ctx["sweeps"][f"{mode}/spheres"],
+            ctx["sweeps"][f"{mode}/clumps"])
     for name in SENSITIVITY:
         folder = HERE / "pilot" / f"sens-{name}"
         if (folder / "sweep.csv").is_file():
