@@ -40,7 +40,7 @@ from drumgen.engines import rundir
 from drumgen.engines import watch as run_watch
 from drumgen.engines.lammps import contact as cl
 from drumgen.engines.liggghts import contact as cg
-from drumgen.lifecycle.folder import Refused, check_dumps, open_run
+from drumgen.lifecycle.folder import Refused, check_dumps
 from drumgen.lifecycle.stop import Interrupted, signal_name
 from drumgen.model import effects as physics
 from drumgen.model.atom_types import atom_types
@@ -360,14 +360,13 @@ def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int =
         raise DrumgenError(f"--ranks: {ranks} (the reference engine is serial; allowed: 1; "
                            "use --engine lammps for MPI runs)")
     del templates
-    with open_run(Path(out), scene, scene_path, engine=ENGINE, resume=resume, force=force,
-                  checkpoint=lambda o, m: check_checkpoint(o, m, scene)) as folder:
-        if folder.manifest is not None and folder.manifest.get("completed"):
-            return folder.manifest
-        start = rundir.settled_start(folder, scene, ENGINE, version(), packing,
-                                     allow_unstable_dt=allow_unstable_dt)
-        return _run(scene, folder, allow_unstable_dt=allow_unstable_dt, progress=progress,
-                    start=start, extra_columns=extra_columns, track_energy=track_energy)
+    return rundir.run_in_folder(
+        Path(out), scene, scene_path, engine=ENGINE, engine_version=version, resume=resume,
+        force=force, checkpoint=lambda o, m: check_checkpoint(o, m, scene), start=packing,
+        allow_unstable_dt=allow_unstable_dt,
+        body=lambda folder, start: _run(scene, folder, allow_unstable_dt=allow_unstable_dt,
+                                        progress=progress, start=start,
+                                        extra_columns=extra_columns, track_energy=track_energy))
 
 
 def check_checkpoint(out: Path, manifest: dict[str, Any], scene: Scene) -> bool:

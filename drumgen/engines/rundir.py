@@ -42,7 +42,7 @@ from drumgen.core.atomic import write_json
 from drumgen.core.errors import DrumgenError, DtGuardError
 from drumgen.core.version import __version__
 from drumgen.dumps.frame_time import FRAME_TIME_RULE
-from drumgen.lifecycle.folder import last_write
+from drumgen.lifecycle.folder import RunFolder, last_write, open_run
 from drumgen.lifecycle.stop import Interrupted, signal_name
 from drumgen.model.effects import check_time_step
 from drumgen.model.packing import Packing
@@ -184,11 +184,12 @@ def record_run(manifest: dict[str, Any], *, from_step: int, wall_s: float) -> No
     _sum_wall(manifest)
 
 
-def settled_start(folder: Any, scene: Scene, engine: str, engine_version: str,
+def settled_start(folder: Any, scene: Scene, engine: str, engine_version: Callable[[], str],
                   start: Packing | Callable[[], Packing] | None, *,
                   allow_unstable_dt: bool = False) -> Packing | None:
     """The run's start state: ``start`` itself, or, when it is a callable (the start must be
-    settled first), its result, settled in the locked run folder. A run that is not continuing
+    settled first), its result, settled in the locked run folder (``engine_version`` is called
+    only then: it may launch the engine). A run that is not continuing
     from a checkpoint writes its manifest first (``stage: "settling"``, ``completed: false``)
     and keeps it as ``folder.manifest``, so that a run killed while settling resumes (settling
     again from scratch: it is deterministic, the result the same); a stop request while
@@ -200,7 +201,7 @@ def settled_start(folder: Any, scene: Scene, engine: str, engine_version: str,
         return start
     manifest = None
     if not folder.resume:
-        manifest = carry_over(base_manifest(scene, engine, engine_version, stage="settling"),
+        manifest = carry_over(base_manifest(scene, engine, engine_version(), stage="settling"),
                               folder.manifest)
         write_manifest(folder.dir, manifest)
         folder.manifest = manifest
@@ -219,6 +220,25 @@ def settled_start(folder: Any, scene: Scene, engine: str, engine_version: str,
             finish(folder.dir, manifest, completed=False,
                    failure="interrupted while settling (continue with drumgen run --resume)")
         raise
+
+
+def run_in_folder(out: Path, scene: Scene, scene_path: Path | None, *, engine: str,
+                  engine_version: Callable[[], str], resume: bool, force: bool,
+                  checkpoint: Callable[[Path, dict[str, Any]], bool],
+                  start: Packing | Callable[[], Packing] | None, allow_unstable_dt: bool,
+                  body: Callable[[RunFolder, Packing | None], dict[str, Any]]
+                  ) -> dict[str, Any]:
+    """The part of a run every engine shares: open the run folder ``out`` for ``scene``
+    (:func:`drumgen.lifecycle.folder.open_run`: locked, owned, ``resume`` checked by
+    ``checkpoint``, ``force`` empties a folder holding another run), return a complete run's
+    manifest as it is, else settle the start in the locked folder (:func:`settled_start`) and
+    hand folder and start to the engine's ``body``, whose manifest is returned."""
+    with open_run(Path(out), scene, scene_path, engine=engine, resume=resume, force=force,
+                  checkpoint=checkpoint) as folder:
+        if folder.manifest is not None and folder.manifest.get("completed"):
+            return folder.manifest
+        return body(folder, settled_start(folder, scene, engine, engine_version, start,
+                                          allow_unstable_dt=allow_unstable_dt))
 
 
 def write_manifest(out: Path, manifest: dict[str, Any]) -> None:

@@ -55,7 +55,7 @@ from drumgen.engines.lammps.deck import (
 from drumgen.engines.lammps.log import LammpsOutput, OutputParser
 from drumgen.engines.watch import EngineMonitor, Watch
 from drumgen.lifecycle import supervise
-from drumgen.lifecycle.folder import Refused, check_dumps, open_run
+from drumgen.lifecycle.folder import Refused, check_dumps
 from drumgen.lifecycle.stop import Interrupted, signal_name
 from drumgen.model.effects import check_time_step
 from drumgen.model.packing import Packing, unsettled_start
@@ -319,14 +319,13 @@ def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int =
     step boundary where it writes a restart file (``completed: false``, ``interrupted``)."""
     out = Path(out)
     command("in.drum", ranks=ranks)  # validates ranks and finds the binaries before any work
-    with open_run(out, scene, scene_path, engine=ENGINE, resume=resume, force=force,
-                  checkpoint=lambda o, m: check_restart(o, m, scene)) as folder:
-        if folder.manifest is not None and folder.manifest.get("completed"):
-            return folder.manifest
-        packing = rundir.settled_start(folder, scene, ENGINE, version(), packing,
-                                        allow_unstable_dt=allow_unstable_dt)
-        return _run(scene, folder, ranks=ranks, allow_unstable_dt=allow_unstable_dt,
-                    progress=progress, templates=templates, packing=packing)
+    return rundir.run_in_folder(
+        out, scene, scene_path, engine=ENGINE, engine_version=version, resume=resume,
+        force=force, checkpoint=lambda o, m: check_restart(o, m, scene), start=packing,
+        allow_unstable_dt=allow_unstable_dt,
+        body=lambda folder, start: _run(scene, folder, ranks=ranks,
+                                        allow_unstable_dt=allow_unstable_dt, progress=progress,
+                                        templates=templates, packing=start))
 
 
 def _run(scene: Scene, folder: Any, *, ranks: int, allow_unstable_dt: bool, progress: bool,

@@ -69,7 +69,7 @@ from drumgen.engines.liggghts.process import (
     version,
 )
 from drumgen.engines.watch import EngineMonitor, Watch
-from drumgen.lifecycle.folder import RunFolder, open_run
+from drumgen.lifecycle.folder import RunFolder
 from drumgen.lifecycle.stop import signal_name
 from drumgen.model.atom_types import atom_types
 from drumgen.model.effects import check_time_step
@@ -98,14 +98,13 @@ def run(scene: Scene, out: Path, *, scene_path: Path | None = None, ranks: int =
     newest intact restart file (a complete run is returned as it is)."""
     binary()
     launcher(ranks)
-    with open_run(Path(out), scene, scene_path, engine=ENGINE, resume=resume, force=force,
-                  checkpoint=lambda o, m: restarts.check_restart(o, m, scene)) as folder:
-        if folder.manifest is not None and folder.manifest.get("completed"):
-            return folder.manifest
-        packing = rundir.settled_start(folder, scene, ENGINE, version(), packing,
-                                       allow_unstable_dt=allow_unstable_dt)
-        return _run(scene, folder, ranks=ranks, allow_unstable_dt=allow_unstable_dt,
-                    progress=progress, templates=templates, packing=packing)
+    return rundir.run_in_folder(
+        Path(out), scene, scene_path, engine=ENGINE, engine_version=version, resume=resume,
+        force=force, checkpoint=lambda o, m: restarts.check_restart(o, m, scene),
+        start=packing, allow_unstable_dt=allow_unstable_dt,
+        body=lambda folder, start: _run(scene, folder, ranks=ranks,
+                                        allow_unstable_dt=allow_unstable_dt, progress=progress,
+                                        templates=templates, packing=start))
 
 
 def _timestep_check(manifest: dict[str, Any], log: LogState, every: int,
