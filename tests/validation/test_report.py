@@ -104,6 +104,9 @@ def _with_e3(mod, thetas: dict[str, float]) -> str:  # type: ignore[no-untyped-d
     ctx = mod.context()
     sim = ctx["similarity"]
     base = sim["by_name"]["e2-fr1e-4-emulated"]
+    for name in [n for n in sim["by_name"] if n.startswith("e3-")]:  # only the runs given
+        del sim["by_name"][name]
+    sim["experiments"]["E3"]["rows"] = []
     for name, theta in thetas.items():
         row = dict(base, name=name, experiment="E3", theta_deg=theta, ci_low=theta - 0.2,
                    ci_high=theta + 0.2)
@@ -124,7 +127,7 @@ def test_report_renders_e3_verdicts_when_its_runs_are_complete() -> None:
     rendered from them, with nothing left undefined (the template's undefined values raise),
     and each branch of the wall rule gives its verdict: 8° between the smooth and the rough
     wall's angles is set by the wall; both walls above 8° is not reproduced; a rough wall near
-    8° reproduces it."""
+    8° reproduces it; a rough wall above 8° without the smooth wall's run is open."""
     mod = _load()
     text = _with_e3(mod, {"e3-rad-rough": 10.2, "e3-rev-rough": 12.0, "e3-rad-smooth": 2.0,
                           "e3-rev-smooth": 11.0})
@@ -138,6 +141,10 @@ def test_report_renders_e3_verdicts_when_its_runs_are_complete() -> None:
     rad, rev = _cells(near, "2a")[3:5]
     assert "**reproduced** on a wall that grips" in rad
     assert "**reproduced** on a wall that grips" in rev
+    # a rough wall above 8° with the smooth wall's run missing and its bound above 8°: open
+    alone = _with_e3(mod, {"e3-rev-rough": 12.0})
+    assert "**open**: above 8° on a wall that grips" in _cells(alone, "2a")[4]
+    assert _cells(alone, "2a")[3] == "**not tested**"
     # 1a is read in rpm: the same verdict in both columns, from the lowest Ω run
     one_a = _cells(near, "1a")
     assert one_a[3] == one_a[4]
