@@ -242,6 +242,10 @@ SHARP_SLIP_DEG = 1.0
 #: walls' runs stand at 0.91 … 0.97, the smooth wall's at 0.68 … 0.73 in the window).
 GRIPS_SHELL = 0.9
 
+#: A bed "rests" when its outer shell turns at less than this fraction of Ω: the wall slides
+#: under a heap that does not flow (the frictionless beds stand at 0.002 … 0.005).
+RESTING_SHELL = 0.1
+
 #: An emulation keeps a run's fluctuations when its intermittency CV(v̄) and its mean slip
 #: both lie within this factor of the direct run's (single runs have no error on either, so a
 #: factor, not an interval: the slip sizes of one run scatter by about that much between
@@ -276,6 +280,7 @@ def paper_low_omega(row: dict[str, Any]) -> dict[str, Any]:
     return {"near_8": bool(row["ci_low"] <= hi and row["ci_high"] >= lo),
             "above_8": bool(row["ci_low"] > hi),
             "grips": bool(row["shell_turn_ratio"] >= GRIPS_SHELL),
+            "rests": bool(row["shell_turn_ratio"] < RESTING_SHELL),
             "flat": surf["flat"],
             "several_cells": (surf["cells"] >= SEVERAL_CELLS) if known(surf["cells"]) else None,
             "sharp": (surf["event_size"] >= SHARP_SLIP_DEG) if known(surf["event_size"])
@@ -339,14 +344,16 @@ def similarity_context() -> dict[str, Any]:
     for row in out["by_name"].values():
         row["scaling"] = preset_gamma_s / row["gamma_s"]
     out["emulation"] = emulation_reach(out["by_name"])
-    cells = [row["surface"]["cells"] for row in out["by_name"].values() if row["mu"] > 0]
+    cells = [row["surface"]["cells"] for row in out["by_name"].values()
+             if row["mu"] > 0 and not row["paper"]["rests"]]
     cells += [r["cells"] for mode in MODES for r in sweep_rows(HERE / mode / "spheres")]
     finite = [float(c) for c in cells if c is not None and math.isfinite(float(c))]
-    # the most cells any run of ours with friction counts (the μ = 0 beds do not flow)
+    # the most cells any run of ours counts whose bed flows (not μ = 0, not resting)
     out["max_cells"] = max(finite) if finite else math.nan
     out["rules"] = {"flat_s_shape": FLAT_S_SHAPE, "paper_theta": PAPER_LOW_THETA_DEG,
                     "paper_precision": PAPER_DEGREE_PRECISION, "several_cells": SEVERAL_CELLS,
                     "sharp_slip": SHARP_SLIP_DEG, "grips_shell": GRIPS_SHELL,
+                    "resting_shell": RESTING_SHELL,
                     "fluctuation_factor": FLUCTUATION_FACTOR}
     return out
 
