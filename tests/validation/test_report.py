@@ -98,7 +98,7 @@ def test_fluctuation_rules() -> None:
     assert reach["keeps_fluctuations"] is False
 
 
-def _with_e3(mod, thetas: dict[str, float]) -> str:  # type: ignore[no-untyped-def]
+def _with_e3(mod, thetas: dict[str, float], moving: tuple[str, ...] = ()) -> str:  # type: ignore[no-untyped-def]
     """The report rendered with E3's runs in the context: copies of the committed E2 emulated
     row with the given angles (half-width 0.2°) and a flat surface, for the names given."""
     ctx = mod.context()
@@ -111,6 +111,8 @@ def _with_e3(mod, thetas: dict[str, float]) -> str:  # type: ignore[no-untyped-d
         row = dict(base, name=name, experiment="E3", theta_deg=theta, ci_low=theta - 0.2,
                    ci_high=theta + 0.2)
         row["surface"] = dict(base["surface"], s_shape=0.01, flat=True)
+        if name in moving:  # a run that is not stationary
+            row.update(stationary=False, stationarity_reason="transient past the spin-up")
         row["paper"] = mod.paper_low_omega(row)
         sim["by_name"][name] = row
         sim["experiments"]["E3"]["rows"].append(row)
@@ -145,6 +147,13 @@ def test_report_renders_e3_verdicts_when_its_runs_are_complete() -> None:
     alone = _with_e3(mod, {"e3-rev-rough": 12.0})
     assert "**open**: above 8° on a wall that grips" in _cells(alone, "2a")[4]
     assert _cells(alone, "2a")[3] == "**not tested**"
+    # a smooth-wall run near 8° that is not stationary leaves the claim open
+    creeping = _with_e3(mod, {"e3-rev-rough": 12.0, "e3-rev-smooth": 8.5})
+    ctx_row = mod.context()["similarity"]["by_name"]["e2-fr1e-4-emulated"]
+    assert ctx_row["stationary"]  # the copies are stationary: "reproduced" on the smooth wall
+    assert "**reproduced** on the preset's smooth wall" in _cells(creeping, "2a")[4]
+    moving = _with_e3(mod, {"e3-rev-rough": 12.0, "e3-rev-smooth": 8.5}, moving=("e3-rev-smooth",))
+    assert "**open**: near 8° on the smooth wall" in _cells(moving, "2a")[4]
     # 1a is read in rpm: the same verdict in both columns, from the lowest Ω run
     one_a = _cells(near, "1a")
     assert one_a[3] == one_a[4]
