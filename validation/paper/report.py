@@ -344,12 +344,6 @@ def similarity_context() -> dict[str, Any]:
     for row in out["by_name"].values():
         row["scaling"] = preset_gamma_s / row["gamma_s"]
     out["emulation"] = emulation_reach(out["by_name"])
-    cells = [row["surface"]["cells"] for row in out["by_name"].values()
-             if row["mu"] > 0 and not row["paper"]["rests"]]
-    cells += [r["cells"] for mode in MODES for r in sweep_rows(HERE / mode / "spheres")]
-    finite = [float(c) for c in cells if c is not None and math.isfinite(float(c))]
-    # the most cells any run of ours counts whose bed flows (not μ = 0, not resting)
-    out["max_cells"] = max(finite) if finite else math.nan
     out["rules"] = {"flat_s_shape": FLAT_S_SHAPE, "paper_theta": PAPER_LOW_THETA_DEG,
                     "paper_precision": PAPER_DEGREE_PRECISION, "several_cells": SEVERAL_CELLS,
                     "sharp_slip": SHARP_SLIP_DEG, "grips_shell": GRIPS_SHELL,
@@ -399,6 +393,17 @@ def cost_context() -> dict[str, Any]:
     return out
 
 
+def max_flowing_cells(runs: dict[str, dict[str, Any]], sweeps: list[dict[str, Any]]) -> float:
+    """The most convection cells per window any run of ours counts whose bed flows: the
+    similarity runs with μ > 0 whose bed does not rest, and the sweeps' points (the contexts
+    :func:`sweep_context` built); NaN if none has a count."""
+    cells = [r["surface"]["cells"] for r in runs.values()
+             if r["mu"] > 0 and not r["paper"]["rests"]]
+    cells += [r["cells"] for sweep in sweeps for r in sweep["rows"]]
+    finite = [float(c) for c in cells if c is not None and math.isfinite(float(c))]
+    return max(finite) if finite else math.nan
+
+
 def stationary_ratio_mean(ratio: dict[str, Any], spheres: dict[str, Any],
                           clumps: dict[str, Any]) -> dict[str, Any]:
     """The clumps-to-spheres ratio of Θ (``claims.json``'s ``ratio_clumps_to_spheres``) over
@@ -418,6 +423,8 @@ def context() -> dict[str, Any]:
         ctx["claims"][mode]["ratio_stationary"] = stationary_ratio_mean(
             ctx["claims"][mode]["ratio_clumps_to_spheres"], ctx["sweeps"][f"{mode}/spheres"],
             ctx["sweeps"][f"{mode}/clumps"])
+    ctx["similarity"]["max_cells"] = max_flowing_cells(
+        ctx["similarity"]["by_name"], [ctx["sweeps"][f"{mode}/spheres"] for mode in MODES])
     for name in SENSITIVITY:
         folder = HERE / "pilot" / f"sens-{name}"
         if (folder / "sweep.csv").is_file():
